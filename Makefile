@@ -1,0 +1,27 @@
+# Two entry points: `make demo` and `make test`. Both create .venv (Python 3.12) when missing.
+SHELL := /bin/bash
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+export ANYDEXRT_HAND_DIR ?= $(abspath ../shared/hands)
+
+.PHONY: demo test install clean bench
+
+$(PY):
+	@PY312=$$(scripts/find-python312.sh) && echo "creating $(VENV) with $$PY312" && $$PY312 -m venv $(VENV)
+
+$(STAMP): $(PY) pyproject.toml
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test]'
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/anydexrt demo
+
+test: $(STAMP)
+	$(PY) -m pytest -q tests
+
+clean:
+	rm -rf $(VENV) build *.egg-info

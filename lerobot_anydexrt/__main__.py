@@ -1,0 +1,5 @@
+import sys
+
+from lerobot_anydexrt.cli import main
+
+sys.exit(main())

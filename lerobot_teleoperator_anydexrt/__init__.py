@@ -1,0 +1,4 @@
+"""Imported by LeRobot's plugin discovery (distribution names starting with `lerobot_teleoperator_`).
+
+Importing it registers the `anydexrt_manus` teleoperator and the `anydexrt_flexiv_wuji` robot.
+"""

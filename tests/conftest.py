@@ -1,0 +1,18 @@
+"""Test settings: hand assets from ../shared/hands, caches and LeRobot calibration in a temp dir.
+
+LeRobot reads HF_LEROBOT_* at import time, so they are set here before any test imports it.
+"""
+
+import os
+import tempfile
+from pathlib import Path
+
+_ROOT = Path(__file__).resolve().parents[1]
+SHARED = _ROOT.parent / "shared"
+_TMP = Path(tempfile.mkdtemp(prefix="anydexrt-tests-"))
+
+os.environ.setdefault("ANYDEXRT_HAND_DIR", str(SHARED / "hands"))
+os.environ.setdefault("ANYDEXRT_CACHE_DIR", str(_TMP / "cache"))
+os.environ.setdefault("HF_LEROBOT_HOME", str(_TMP / "lerobot"))
+os.environ.setdefault("HF_LEROBOT_CALIBRATION", str(_TMP / "lerobot" / "calibration"))
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
