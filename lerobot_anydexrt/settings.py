@@ -8,11 +8,22 @@ from pathlib import Path
 HAND_DIR_ENV = "ANYDEXRT_HAND_DIR"
 CACHE_DIR_ENV = "ANYDEXRT_CACHE_DIR"
 
+# Set by `set_hand_asset_dir` (e.g. from a CLI option); takes precedence over the environment.
+_hand_dir_override: Path | None = None
+
 
 def hand_asset_dir() -> Path | None:
     """Directory holding `<hand>/<hand>_right_kinematics.urdf` for the built-in hand specs."""
+    if _hand_dir_override is not None:
+        return _hand_dir_override
     value = os.environ.get(HAND_DIR_ENV)
     return Path(value).expanduser() if value else None
+
+
+def set_hand_asset_dir(path: str | Path | None) -> None:
+    """Use `path` as the hand-asset directory for this process (None: back to `ANYDEXRT_HAND_DIR`)."""
+    global _hand_dir_override
+    _hand_dir_override = Path(path).expanduser() if path is not None else None
 
 
 def cache_dir() -> Path:

@@ -2,3 +2,5 @@
 
 Importing it registers the `anydexrt_manus` teleoperator and the `anydexrt_flexiv_wuji` robot.
 """
+
+import lerobot_anydexrt.robots.anydexrt_flexiv_wuji  # noqa: F401  (registers the robot)
