@@ -4,3 +4,4 @@ Importing it registers the `anydexrt_manus` teleoperator and the `anydexrt_flexi
 """
 
 import lerobot_anydexrt.robots.anydexrt_flexiv_wuji  # noqa: F401  (registers the robot)
+import lerobot_anydexrt.teleoperators.anydexrt_manus  # noqa: F401  (registers the teleoperator)

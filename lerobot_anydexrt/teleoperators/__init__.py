@@ -1,0 +1,1 @@
+"""LeRobot teleoperators shipped by the plugin (one folder per device, LeRobot's convention)."""

@@ -1,0 +1,182 @@
+"""`AnyDexRTManus`: MANUS glove + Vive tracker -> AnyDexRT retargeting -> safety -> robot action.
+
+Retargeting runs inside `get_action()` because LeRobot's stock record / teleoperate loops have no
+processor hook (see `docs/teleop-recording.md`). The action holds every `anydexrt_flexiv_wuji` action
+key plus the raw operator data (`glove.*` fingertips, `tracker.*` pose), which the robot echoes into
+its observation so every recorded episode keeps the glove stream for later re-retargeting.
+
+The retargeter artifact is this teleoperator's calibration; it is a directory, not LeRobot's
+`{id}.json` of `MotorCalibration`s, so the JSON load / save hooks of the base class are overridden.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lerobot.teleoperators.teleoperator import Teleoperator
+from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
+
+from . import poses
+from .artifact import resolve_artifact
+from .config_anydexrt_manus import AnyDexRTManusConfig
+from .faults import FaultLog
+from .glove import GloveSource, frame_fault, make_glove
+from .safety import SafetyPipeline, State
+from .tracker import Mounting, TrackerSource, make_tracker
+
+logger = logging.getLogger("lerobot_anydexrt.teleop")
+
+
+class AnyDexRTManus(Teleoperator):
+    """Teleoperator `anydexrt_manus`; every setting is in `AnyDexRTManusConfig`."""
+
+    config_class = AnyDexRTManusConfig
+    name = "anydexrt_manus"
+
+    def __init__(self, config: AnyDexRTManusConfig):
+        super().__init__(config)
+        self.config = config
+        self.clock = time.monotonic
+        self.faults = FaultLog()
+        self.mounting = Mounting(
+            poses.from_xyz_rpy(config.mounting.tracker_to_wrist_xyz, config.mounting.tracker_to_wrist_rpy_deg),
+            poses.split(poses.from_xyz_rpy([0, 0, 0], config.mounting.world_to_base_rpy_deg))[1],
+        )
+        self.retargeter: Any = None
+        self.glove: GloveSource | None = None
+        self.tracker: TrackerSource | None = None
+        self.safety: SafetyPipeline | None = None
+        self._last_seq: int | None = None
+        self._hand_target: np.ndarray | None = None
+        self._raw_tips = np.zeros((5, 3))
+        self._raw_tracker = poses.IDENTITY_POSE.copy()
+
+    # The calibration is the artifact directory (resolved in `connect`), never `{id}.json`.
+    def _load_calibration(self, fpath: Path | None = None) -> None:
+        """Ignore LeRobot's `{id}.json`: it holds motor calibrations, this device has none."""
+
+    def _save_calibration(self, fpath: Path | None = None) -> None:
+        """Nothing to write: the retargeter artifact is saved by the calibration flow itself."""
+
+    @cached_property
+    def hand(self) -> Any:
+        from lerobot_anydexrt.hands import load_hand
+
+        return load_hand(self.config.hand)
+
+    @cached_property
+    def action_features(self) -> dict[str, type]:
+        return dict.fromkeys(features.action_keys(self.hand) + features.echo_keys(), float)
+
+    @property
+    def feedback_features(self) -> dict[str, type]:
+        return {}
+
+    @property
+    def is_connected(self) -> bool:
+        return self.safety is not None
+
+    @property
+    def is_calibrated(self) -> bool:
+        return self.retargeter is not None
+
+    def calibrate(self) -> None:
+        """Load this id's retargeter (building the simulated-operator default when there is none)."""
+        from lerobot_anydexrt.retarget import Retargeter
+
+        self.retargeter = Retargeter.load(resolve_artifact(self.config, self.calibration_dir, self.id), hand=self.hand)
+
+    def configure(self) -> None:
+        """Nothing to configure on the glove side; kept for the LeRobot interface."""
+
+    @check_if_already_connected
+    def connect(self, calibrate: bool = True) -> None:
+        if not self.is_calibrated:
+            self.calibrate()
+        glove = make_glove(self.config, self.faults, self.clock)
+        tracker = make_tracker(self.config, self.faults, self.clock)
+        try:
+            glove.start()
+            tracker.start()
+        except Exception:
+            glove.stop()
+            tracker.stop()
+            raise
+        self.glove, self.tracker = glove, tracker
+        self.retargeter.reset()
+        self.safety = SafetyPipeline(
+            self.config.safety,
+            self.hand.lower,
+            self.hand.upper,
+            self.hand.neutral_q(),
+            np.asarray(self.config.home_tcp, float),
+            self.faults,
+        )
+        logger.info("%s connected (glove=%s, tracker=%s)", self, self.config.glove, self.config.tracker)
+
+    @property
+    def state(self) -> State:
+        """The safety pipeline's state (waiting, engaged, holding, stopped)."""
+        assert self.safety is not None
+        return self.safety.state
+
+    @check_if_not_connected
+    def get_action(self) -> dict[str, float]:
+        assert self.glove is not None and self.tracker is not None and self.safety is not None
+        hand_target = self._glove_target()
+        sample = self.tracker.latest()
+        wrist = None
+        if sample is not None:
+            self._raw_tracker = sample.pose
+            wrist = self.mounting.wrist_in_base(sample.pose)
+        cmd = self.safety.step(self.clock(), hand_target, wrist, self.glove.age(), self.tracker.age())
+        values = np.concatenate([cmd.tcp, cmd.hand_q, self._raw_tips.reshape(-1), self._raw_tracker])
+        return dict(zip(self.action_features, values.tolist(), strict=True))
+
+    def _glove_target(self) -> np.ndarray | None:
+        """Retarget the newest glove frame once; None when there is no trusted frame."""
+        assert self.glove is not None
+        frame = self.glove.latest()
+        if frame is None:
+            return None
+        if frame.seq == self._last_seq:
+            return self._hand_target
+        self._last_seq = frame.seq
+        fault = frame_fault(frame.points, frame.wrist_pose)
+        if fault is not None:
+            self.faults.report(f"glove.{fault}", f"frame {frame.seq} rejected")
+            self._hand_target = None
+            return None
+        try:
+            q = np.asarray(self.retargeter.retarget(frame.fingertips), dtype=np.float64)
+        except AnyDexRTError as exc:
+            self.faults.report("retarget.error", str(exc))
+            q = None
+        if q is not None and (q.shape != (len(self.hand.joint_names),) or not np.all(np.isfinite(q))):
+            self.faults.report("retarget.nonfinite", "retargeter output rejected")
+            q = None
+        self._raw_tips = frame.fingertips.copy()
+        self._hand_target = q
+        return q
+
+    def send_feedback(self, feedback: dict[str, Any]) -> None:
+        """The glove has no actuators; feedback is ignored."""
+
+    @check_if_not_connected
+    def disconnect(self) -> None:
+        assert self.glove is not None and self.tracker is not None
+        self.glove.stop()
+        self.tracker.stop()
+        counts = self.faults.counts()
+        if counts:
+            logger.info("%s faults this session: %s", self, counts)
+        self.glove = self.tracker = self.safety = None

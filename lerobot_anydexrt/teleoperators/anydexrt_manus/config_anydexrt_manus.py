@@ -1,0 +1,113 @@
+"""Configuration of the `anydexrt_manus` teleoperator (`--teleop.type=anydexrt_manus`).
+
+Every field is a `--teleop.<field>=...` flag of lerobot-record / -teleoperate; the safety settings
+are nested (`--teleop.safety.max_joint_vel=3`). The defaults run with no hardware at all: simulated
+glove and tracker, the Wuji hand, and a retargeter built from the simulated operator.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from lerobot.teleoperators.config import TeleoperatorConfig
+
+from lerobot_anydexrt.errors import AnyDexRTError
+
+GLOVES = ("sim", "replay", "live")
+TRACKERS = ("sim", "openvr", "none")
+LIVE_FORMATS = ("anydexrt", "geort", "bidex")
+LIVE_TRANSPORTS = ("udp", "zmq")
+
+
+class TeleopConfigError(AnyDexRTError, ValueError):
+    """A teleoperator setting is out of range (also a ValueError, as LeRobot's own configs raise)."""
+
+
+@dataclass
+class SafetyConfig:
+    """Safety pipeline settings; the defaults are conservative for a first session with a real robot."""
+
+    # Freshness watchdog: stale glove or tracker -> hold the last command; longer -> stop (re-engage).
+    hold_after_s: float = 0.1
+    stop_after_s: float = 0.5
+    # Engage gate: engage after inputs were fresh this long, and only near the robot hand's pose.
+    auto_engage: bool = True
+    engage_delay_s: float = 0.5
+    engage_max_joint_error_rad: float = 0.8
+    # Exponential smoothing factor per step (1 = off, smaller = smoother and laggier).
+    smoothing_alpha: float = 0.5
+    # Per-step velocity limits (applied with the measured step time, capped at max_step_s).
+    max_joint_vel: float = 5.0  # rad/s per hand joint
+    max_linear_vel: float = 0.25  # m/s of the TCP
+    max_angular_vel: float = 1.0  # rad/s of the TCP
+    max_step_s: float = 0.05
+    # Workspace box of the TCP target in the arm base frame (metres) and the wrist -> TCP motion scale.
+    workspace_min: list[float] = field(default_factory=lambda: [0.25, -0.45, 0.05])
+    workspace_max: list[float] = field(default_factory=lambda: [0.80, 0.45, 0.75])
+    arm_scale: float = 1.0
+
+
+@dataclass
+class MountingConfig:
+    """Fixed transforms: tracker -> wrist (the strap), and the tracking world's axes in the arm base frame."""
+
+    tracker_to_wrist_xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    tracker_to_wrist_rpy_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # SteamVR's standing universe is +y up; the arm base is +z up.
+    world_to_base_rpy_deg: list[float] = field(default_factory=lambda: [90.0, 0.0, 0.0])
+
+
+@TeleoperatorConfig.register_subclass("anydexrt_manus")
+@dataclass
+class AnyDexRTManusConfig(TeleoperatorConfig):
+    """MANUS glove + Vive tracker teleoperator with AnyDexRT retargeting inside `get_action()`."""
+
+    # Glove backend: sim (simulated operator), replay (a file or dataset episode), live (UDP / ZMQ).
+    glove: str = "sim"
+    # Wrist tracker backend: sim, openvr (Vive tracker via SteamVR, the `vive` extra) or none.
+    tracker: str = "sim"
+    # Robot hand to retarget to: a built-in hand name or a hand spec path.
+    hand: str = "wuji"
+    # Trained retargeter directory; default: this id's calibration, else one built from the simulated operator.
+    artifact: Path | None = None
+    # replay: a human-data file (.npz / .npy) or a LeRobotDataset root, with the episode to replay.
+    replay_path: Path | None = None
+    replay_episode: int = 0
+    replay_loop: bool = True
+    # live: where the MANUS SDK client sends datagrams (docs/glove-protocol.md).
+    live_host: str = "127.0.0.1"
+    live_port: int = 9870
+    live_format: str = "anydexrt"
+    live_transport: str = "udp"
+    # openvr: serial number of the Vive tracker on the wrist (empty: the first generic tracker).
+    tracker_serial: str = ""
+    mounting: MountingConfig = field(default_factory=MountingConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+    # TCP target before the first engage (x, y, z, qw, qx, qy, qz in the arm base frame): set it to the
+    # arm's pose at start-up (the default is the mock arm's home, tool pointing down).
+    home_tcp: list[float] = field(default_factory=lambda: [0.55, 0.0, 0.35, 0.0, 0.0, 1.0, 0.0])
+    # Frame rate of the sim glove and of human-data replay (Hz); seed of the simulated operator.
+    glove_rate: float = 100.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name, value, allowed in (
+            ("glove", self.glove, GLOVES),
+            ("tracker", self.tracker, TRACKERS),
+            ("live_format", self.live_format, LIVE_FORMATS),
+            ("live_transport", self.live_transport, LIVE_TRANSPORTS),
+        ):
+            if value not in allowed:
+                raise TeleopConfigError(f"--teleop.{name}={value!r} is not one of {', '.join(allowed)}")
+        if self.glove == "replay" and self.replay_path is None:
+            raise TeleopConfigError("--teleop.glove=replay needs --teleop.replay_path (a human-data file or a dataset root)")
+        ws_min, ws_max = self.safety.workspace_min, self.safety.workspace_max
+        if len(ws_min) != 3 or len(ws_max) != 3 or any(lo >= hi for lo, hi in zip(ws_min, ws_max)):
+            raise TeleopConfigError("--teleop.safety.workspace_min/max need 3 values each, min below max on every axis")
+        if len(self.home_tcp) != 7:
+            raise TeleopConfigError("--teleop.home_tcp needs 7 values: x, y, z, qw, qx, qy, qz")
+        if not 0 < self.safety.smoothing_alpha <= 1:
+            raise TeleopConfigError("--teleop.safety.smoothing_alpha must be in (0, 1]")
+        if not 0 < self.safety.hold_after_s <= self.safety.stop_after_s:
+            raise TeleopConfigError("--teleop.safety.hold_after_s must be positive and at most stop_after_s")

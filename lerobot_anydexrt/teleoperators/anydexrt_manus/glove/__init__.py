@@ -1,0 +1,32 @@
+"""Glove sources: one interface (`GloveSource`), three backends (`sim`, `replay`, `live`)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ..faults import FaultLog
+from .base import Clock, GloveSource
+from .frame import GloveFrame, frame_fault
+
+if TYPE_CHECKING:
+    from ..config_anydexrt_manus import AnyDexRTManusConfig
+
+__all__ = ["Clock", "GloveFrame", "GloveSource", "frame_fault", "make_glove"]
+
+
+def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> GloveSource:
+    """The glove backend `config.glove` names, not yet started."""
+    if config.glove == "sim":
+        from .sim import SimGlove
+
+        return SimGlove(rate=config.glove_rate, seed=config.seed, clock=clock)
+    if config.glove == "replay":
+        from .replay import open_replay
+
+        assert config.replay_path is not None  # checked by the config
+        return open_replay(config.replay_path, config.replay_episode, config.glove_rate, config.replay_loop, clock)
+    from .live import LiveGlove
+
+    return LiveGlove(
+        config.live_port, host=config.live_host, fmt=config.live_format, transport=config.live_transport, faults=faults, clock=clock
+    )

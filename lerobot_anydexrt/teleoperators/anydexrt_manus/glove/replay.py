@@ -1,0 +1,74 @@
+"""Replay glove: a recorded human-data file, or the raw glove stream of a recorded dataset episode.
+
+Frames play at a fixed rate on the source's clock (inject one to step a test deterministically). A
+dataset recorded by this plugin carries the fingertips as `glove.*` slots of `observation.state`;
+because the robot echoes them one frame late, frame `t + 1` holds the input of action `t` and the
+first frame holds no input at all, so playback starts at the second frame.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lerobot_anydexrt.errors import HumanDataError
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.features import glove_keys
+
+from .base import Clock
+from .ticked import TickedGlove
+
+STATE = "observation.state"
+
+
+class ReplayGlove(TickedGlove):
+    """Plays `points (N, 21 | 5, 3)` at `rate` Hz; with `loop` it starts over, else it goes stale at the end."""
+
+    def __init__(self, points: np.ndarray, rate: float, loop: bool = True, clock: Clock = time.monotonic) -> None:
+        super().__init__(rate, clock)
+        points = np.asarray(points, dtype=np.float64)
+        if points.ndim != 3 or points.shape[1:] not in ((21, 3), (5, 3)) or len(points) == 0:
+            raise HumanDataError(f"Replay needs (N, 21, 3) keypoints or (N, 5, 3) fingertips, got {points.shape}.")
+        self.points = points
+        self.loop = loop
+
+    @property
+    def last_tick(self) -> int | None:
+        return None if self.loop else len(self.points) - 1
+
+    def points_at(self, tick: int) -> np.ndarray:
+        return self.points[tick % len(self.points)]
+
+
+def open_replay(path: Path, episode: int, rate: float, loop: bool, clock: Clock = time.monotonic) -> ReplayGlove:
+    """A replay source for a human-data file (at its timestamps' rate, else `rate`) or a dataset root (at its fps)."""
+    path = Path(path).expanduser()
+    if (path / "meta" / "info.json").is_file():
+        points, fps = dataset_glove_stream(path, episode)
+        return ReplayGlove(points, fps, loop, clock)
+    from lerobot_anydexrt.human.data import load_human
+
+    data = load_human(path)
+    if data.timestamps is not None and len(data) > 1 and np.median(np.diff(data.timestamps)) > 0:
+        rate = 1.0 / float(np.median(np.diff(data.timestamps)))
+    return ReplayGlove(data.keypoints if data.keypoints is not None else data.fingertips, rate, loop, clock)
+
+
+def dataset_glove_stream(root: Path, episode: int) -> tuple[np.ndarray, float]:
+    """The recorded fingertips (N, 5, 3) of one episode of a dataset root, and its fps."""
+    info = json.loads((root / "meta" / "info.json").read_text())
+    names = info.get("features", {}).get(STATE, {}).get("names") or []
+    missing = [k for k in glove_keys() if k not in names]
+    if missing:
+        raise HumanDataError(f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); record it with --teleop.type=anydexrt_manus.")
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset(info.get("repo_id", "local/replay"), root=root, episodes=[episode])
+    table = ds.hf_dataset.with_format("numpy")
+    rows = table[STATE][table["episode_index"] == episode]
+    if len(rows) < 2:
+        raise HumanDataError(f"Episode {episode} of {root} has fewer than two frames to replay.")
+    idx = [names.index(k) for k in glove_keys()]
+    return np.asarray(rows[1:, idx], dtype=np.float64).reshape(-1, 5, 3), float(info["fps"])

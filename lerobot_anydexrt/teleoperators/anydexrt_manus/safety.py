@@ -1,0 +1,181 @@
+"""The safety pipeline between retargeting and the robot command.
+
+Order per step: freshness watchdog -> engage gate (with the arm clutch) -> smoothing -> joint-limit
+and workspace clamps -> per-step velocity limit. The output is always a complete, finite command:
+when anything is wrong the pipeline repeats the last command it sent, so a fault can delay motion
+but never produce a jump. State changes and refusals are counted in the `FaultLog`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import poses
+from .config_anydexrt_manus import SafetyConfig
+from .faults import FaultLog
+
+logger = logging.getLogger("lerobot_anydexrt.teleop")
+
+
+class State(Enum):
+    WAITING = "waiting"  # never engaged, or disengaged by the operator
+    ENGAGED = "engaged"  # following the operator
+    HOLDING = "holding"  # engaged, inputs briefly stale: repeat the last command
+    STOPPED = "stopped"  # inputs stale too long: disengaged, re-engage required
+
+
+@dataclass(frozen=True)
+class Command:
+    """What goes to the robot: hand joint targets (D,) and the TCP target pose (7,)."""
+
+    hand_q: np.ndarray
+    tcp: np.ndarray
+
+
+class Clutch:
+    """Relative arm motion: TCP = TCP at engage + (wrist now - wrist at engage), scaled, in base axes."""
+
+    def __init__(self, scale: float) -> None:
+        self.scale = scale
+        self._wrist0: tuple[np.ndarray, Rotation] | None = None
+        self._tcp0: tuple[np.ndarray, Rotation] | None = None
+
+    def anchor(self, wrist: np.ndarray, tcp: np.ndarray) -> None:
+        self._wrist0, self._tcp0 = poses.split(wrist), poses.split(tcp)
+
+    def target(self, wrist: np.ndarray) -> np.ndarray:
+        assert self._wrist0 is not None and self._tcp0 is not None, "anchor() first"
+        p, r = poses.split(wrist)
+        (p0, r0), (t0, q0) = self._wrist0, self._tcp0
+        delta = r * r0.inv()
+        return poses.join(t0 + self.scale * (p - p0), delta * q0)
+
+
+class SafetyPipeline:
+    """Turns retargeted hand targets and wrist poses into safe commands; see the module docstring."""
+
+    def __init__(
+        self,
+        cfg: SafetyConfig,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        home_q: np.ndarray,
+        home_tcp: np.ndarray,
+        faults: FaultLog,
+    ) -> None:
+        self.cfg = cfg
+        self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
+        self.faults = faults
+        self.clutch = Clutch(cfg.arm_scale)
+        self.state = State.WAITING
+        self._ws_min = np.asarray(cfg.workspace_min, float)
+        self._ws_max = np.asarray(cfg.workspace_max, float)
+        home_q = np.clip(np.asarray(home_q, float), self.lower, self.upper)
+        self._cmd = Command(home_q, poses.join(*poses.split(home_tcp)))
+        self._smooth = self._cmd
+        self._fresh_since: float | None = None
+        self._last_time: float | None = None
+        self._engage_requested = cfg.auto_engage
+
+    @property
+    def command(self) -> Command:
+        return self._cmd
+
+    def engage(self) -> None:
+        """Ask to engage (the gate still applies); needed after a stop when `auto_engage` is off."""
+        self._engage_requested = True
+
+    def disengage(self) -> None:
+        """Stop following the operator; the robot holds the last command."""
+        self.state = State.WAITING
+        self._engage_requested = self.cfg.auto_engage
+        self._fresh_since = None
+
+    def step(
+        self,
+        now: float,
+        hand_target: np.ndarray | None,
+        wrist: np.ndarray | None,
+        glove_age: float,
+        tracker_age: float,
+    ) -> Command:
+        """One control step. `None` targets mean "no trusted input this step"; ages are in seconds."""
+        age = max(glove_age, tracker_age)
+        fresh = hand_target is not None and wrist is not None and age <= self.cfg.hold_after_s
+        self._watchdog(age, fresh)
+        if self.state in (State.WAITING, State.STOPPED):
+            self._try_engage(now, hand_target, wrist, fresh)
+        if self.state is State.ENGAGED:
+            self._cmd = self._follow(now, hand_target, wrist)
+        self._last_time = now
+        return self._cmd
+
+    def _watchdog(self, age: float, fresh: bool) -> None:
+        if self.state not in (State.ENGAGED, State.HOLDING):
+            return
+        if age > self.cfg.stop_after_s:
+            self.state = State.STOPPED
+            self._engage_requested = self.cfg.auto_engage
+            self._fresh_since = None
+            self.faults.report("safety.stop", f"inputs stale for {age:.2f} s: stopped, re-engage required")
+        elif not fresh:
+            if self.state is State.ENGAGED:
+                self.faults.report("safety.hold", "inputs stale or invalid: holding the last command")
+            self.state = State.HOLDING
+        else:
+            self.state = State.ENGAGED
+
+    def _try_engage(self, now: float, hand_target: np.ndarray | None, wrist: np.ndarray | None, fresh: bool) -> None:
+        if not fresh:
+            self._fresh_since = None
+            return
+        if self._fresh_since is None:
+            self._fresh_since = now
+        if not self._engage_requested or now - self._fresh_since < self.cfg.engage_delay_s:
+            return
+        assert hand_target is not None and wrist is not None
+        gap = float(np.max(np.abs(np.clip(hand_target, self.lower, self.upper) - self._cmd.hand_q)))
+        if gap > self.cfg.engage_max_joint_error_rad:
+            self.faults.report("safety.engage_refused", f"hand pose {gap:.2f} rad from the robot hand; match the robot hand pose to engage")
+            return
+        self.clutch.anchor(wrist, self._cmd.tcp)
+        self._smooth = self._cmd
+        self.state = State.ENGAGED
+        logger.info("teleop engaged")
+
+    def _follow(self, now: float, hand_target: np.ndarray, wrist: np.ndarray) -> Command:
+        cfg = self.cfg
+        a = cfg.smoothing_alpha
+        # smoothing (exponential, on the raw targets)
+        q = self._smooth.hand_q + a * (np.asarray(hand_target, float) - self._smooth.hand_q)
+        p_t, r_t = poses.split(self.clutch.target(wrist))
+        p_s, r_s = poses.split(self._smooth.tcp)
+        p = p_s + a * (p_t - p_s)
+        r = r_s * Rotation.from_rotvec(a * (r_s.inv() * r_t).as_rotvec())
+        self._smooth = Command(q, poses.join(p, r))
+        # clamps
+        q = np.clip(q, self.lower, self.upper)
+        p = np.clip(p, self._ws_min, self._ws_max)
+        # per-step velocity limit against the last command actually sent
+        dt = cfg.max_step_s if self._last_time is None else min(max(now - self._last_time, 0.0), cfg.max_step_s)
+        q_prev = self._cmd.hand_q
+        p_prev, r_prev = poses.split(self._cmd.tcp)
+        q = q_prev + np.clip(q - q_prev, -cfg.max_joint_vel * dt, cfg.max_joint_vel * dt)
+        step = p - p_prev
+        dist, max_dist = float(np.linalg.norm(step)), cfg.max_linear_vel * dt
+        if dist > max_dist:
+            p = p_prev + step * (max_dist / dist)
+        rotvec = (r_prev.inv() * r).as_rotvec()
+        angle, max_angle = float(np.linalg.norm(rotvec)), cfg.max_angular_vel * dt
+        if angle > max_angle and angle > 0:
+            r = r_prev * Rotation.from_rotvec(rotvec * (max_angle / angle))
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(p)) and math.isfinite(angle)):
+            self.faults.report("safety.nonfinite", "non-finite command suppressed")
+            return self._cmd
+        return Command(q, poses.join(p, r))

@@ -1,0 +1,168 @@
+"""`AnyDexRTManus.get_action()`: keys, retargeting in the loop, faults held back, the calibration-file pitfall.
+
+The retargeter and hand are small stand-ins here (the real ones are tested in tests/retarget and by the
+recording test), so these tests isolate the teleoperator's own logic.
+"""
+
+import json
+import time
+
+import numpy as np
+import pytest
+from lerobot.utils.errors import DeviceNotConnectedError
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
+from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
+from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import SafetyConfig, TeleopConfigError
+from lerobot_anydexrt.teleoperators.anydexrt_manus.glove import GloveFrame, GloveSource
+from lerobot_anydexrt.teleoperators.anydexrt_manus.safety import State
+
+
+class StubHand:
+    name = "stub"
+    joint_names = [f"j{i}" for i in range(5)]
+    lower, upper = np.full(5, -1.0), np.full(5, 1.0)
+
+    def neutral_q(self):
+        return np.zeros(5)
+
+
+class StubRetargeter:
+    """Joint i = 5 * (distance of fingertip i from the wrist - 0.1), clipped: moves when the hand moves."""
+
+    def __init__(self):
+        self.calls = 0
+        self.fail = False
+
+    def retarget(self, tips):
+        self.calls += 1
+        if self.fail:
+            raise AnyDexRTError("boom")
+        return np.clip(5 * (np.linalg.norm(tips, axis=1) - 0.1), -2, 2)
+
+    def reset(self):
+        pass
+
+
+class ScriptedGlove(GloveSource):
+    """Frames set by the test; host time = now unless told otherwise."""
+
+    def __init__(self):
+        super().__init__()
+        self.frame = None
+
+    def start(self):
+        pass
+
+    def stop(self):
+        pass
+
+    def latest(self):
+        return self.frame
+
+    def put(self, tips, seq, age=0.0):
+        self.frame = GloveFrame(self.clock() - age, 0.0, seq, np.asarray(tips, dtype=float))
+
+
+TIPS = np.tile([0.0, 0.0, 0.15], (5, 1))
+
+
+@pytest.fixture
+def teleop():
+    cfg = AnyDexRTManusConfig(id="glove_test", glove="sim", tracker="none", safety=SafetyConfig(engage_delay_s=0.0, smoothing_alpha=1.0))
+    t = AnyDexRTManus(cfg)
+    t.hand = StubHand()
+    t.retargeter = StubRetargeter()
+    t.connect()
+    t.glove = ScriptedGlove()
+    yield t
+    t.disconnect()
+
+
+def _steps(t, n, **put):
+    action = None
+    for k in range(n):
+        if put:
+            t.glove.put(put["tips"], put.get("seq", 0) + k, put.get("age", 0.0))
+        action = t.get_action()
+        time.sleep(0.002)
+    return action
+
+
+def _hand(action):
+    return np.array([action[k] for k in features.hand_action_keys(StubHand())])
+
+
+def test_action_has_every_robot_key_and_the_raw_operator_data(teleop):
+    action = _steps(teleop, 3, tips=TIPS)
+    assert list(action) == features.action_keys(StubHand()) + features.echo_keys()
+    assert list(teleop.action_features) == list(action)
+    assert all(isinstance(v, float) and np.isfinite(v) for v in action.values())
+    assert [action[f"glove.{f}.z"] for f in ("thumb", "pinky")] == [0.15, 0.15]
+    assert teleop.state is State.ENGAGED and np.all(_hand(action) > 0)
+
+
+def test_each_glove_frame_is_retargeted_once(teleop):
+    teleop.glove.put(TIPS, 1)
+    for _ in range(5):
+        teleop.get_action()
+    assert teleop.retargeter.calls == 1
+
+
+@pytest.mark.parametrize(
+    "bad, kind",
+    [
+        (np.full((5, 3), np.nan), "glove.nan"),
+        (np.full((5, 3), np.inf), "glove.nan"),
+        (np.zeros((4, 3)), "glove.shape"),
+        (TIPS * 1000, "glove.range"),
+    ],
+)
+def test_bad_frames_never_reach_the_action(teleop, bad, kind):
+    good = _hand(_steps(teleop, 20, tips=TIPS))
+    action = _steps(teleop, 5, tips=bad, seq=100)
+    np.testing.assert_array_equal(_hand(action), good)
+    assert teleop.faults.count(kind) == 5 and teleop.state is State.HOLDING
+    assert action["glove.thumb.z"] == 0.15  # the echo keeps the last trusted input
+
+
+def test_retargeter_errors_are_counted_and_held(teleop):
+    good = _hand(_steps(teleop, 20, tips=TIPS))
+    teleop.retargeter.fail = True
+    action = _steps(teleop, 3, tips=TIPS * 0.9, seq=50)
+    np.testing.assert_array_equal(_hand(action), good)
+    assert teleop.faults.count("retarget.error") == 3
+
+
+def test_stale_glove_holds_then_stops(teleop):
+    good = _hand(_steps(teleop, 20, tips=TIPS))
+    action = _steps(teleop, 2, tips=TIPS * 1.5, seq=200, age=0.2)
+    np.testing.assert_array_equal(_hand(action), good)
+    _steps(teleop, 1, tips=TIPS * 1.5, seq=300, age=1.0)
+    assert teleop.state is State.STOPPED
+
+
+def test_get_action_needs_connect():
+    t = AnyDexRTManus(AnyDexRTManusConfig(id="unconnected"))
+    with pytest.raises(DeviceNotConnectedError):
+        t.get_action()
+
+
+def test_a_foreign_calibration_json_does_not_break_the_constructor(tmp_path):
+    (tmp_path / "mine.json").write_text(json.dumps({"artifact": "x", "anchors": [1, 2, 3]}))
+    t = AnyDexRTManus(AnyDexRTManusConfig(id="mine", calibration_dir=tmp_path))
+    assert t.calibration == {}
+    t._save_calibration()
+    assert json.loads((tmp_path / "mine.json").read_text())["anchors"] == [1, 2, 3]
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"glove": "vr"}, {"tracker": "kinect"}, {"glove": "replay"}, {"home_tcp": [0.0] * 3},
+     {"safety": SafetyConfig(smoothing_alpha=0.0)}, {"safety": SafetyConfig(hold_after_s=1.0, stop_after_s=0.5)},
+     {"safety": SafetyConfig(workspace_min=[1, 0, 0], workspace_max=[0, 1, 1])}],
+)
+def test_bad_settings_are_clear_errors(kwargs):
+    with pytest.raises(TeleopConfigError, match="--teleop"):
+        AnyDexRTManusConfig(**kwargs)
