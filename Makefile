@@ -4,6 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export ANYDEXRT_HAND_DIR ?= $(abspath ../shared/hands)
+export OMP_WAIT_POLICY ?= PASSIVE
 
 .PHONY: demo test install clean bench
 

@@ -9,8 +9,9 @@ forward kinematics, so that its axes mean the same on both sides (raw URDF tip f
 
 - e1: distal direction, last joint -> tip;
 - e3: the palmar (bending) side: the part of (last joint -> previous joint) orthogonal to e1 points to
-  where the finger curls; near a straight finger it blends into the palm normal's orthogonal part, so
-  the frame rotates with the hand instead of falling back to a fixed sensor axis;
+  where the finger curls (negated when the finger is bent backwards); near a straight finger it blends
+  into the palm normal's orthogonal part, so the frame rotates with the hand instead of falling back to
+  a fixed sensor axis;
 - e2 = e3 x e1.
 
 Frames are returned as rotation matrices whose *columns* are (e1, e2, e3) in the hand frame, so a
@@ -52,7 +53,9 @@ def local_frames_torch(
     # sin of the bend angle; full weight on the bending direction above STRAIGHT_BLEND_RAD.
     weight = (bend_norm / back_norm / np.sin(STRAIGHT_BLEND_RAD)).clamp(0.0, 1.0)
     palm = _unit(_orthogonal_part(palm_normal.expand_as(e1), e1))
-    e3 = _unit(weight * _unit(bend) + (1.0 - weight) * palm)
+    # A finger bent backwards (hyperextended) still has its palmar side opposite the bend.
+    side = torch.where((bend * palm).sum(-1, keepdim=True) < 0.0, -1.0, 1.0)
+    e3 = _unit(weight * side * _unit(bend) + (1.0 - weight) * palm)
     e3 = _unit(_orthogonal_part(e3, e1))
     e2 = torch.linalg.cross(e3, e1)
     return torch.stack([e1, e2, e3], dim=-1)

@@ -16,3 +16,5 @@ os.environ.setdefault("ANYDEXRT_CACHE_DIR", str(_TMP / "cache"))
 os.environ.setdefault("HF_LEROBOT_HOME", str(_TMP / "lerobot"))
 os.environ.setdefault("HF_LEROBOT_CALIBRATION", str(_TMP / "lerobot" / "calibration"))
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
+# torch/OpenMP spin-waiting makes small calls 3-10x slower on shared cores.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")

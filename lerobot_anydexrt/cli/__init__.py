@@ -9,12 +9,17 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from lerobot_anydexrt.errors import AnyDexRTError
 
+# torch's OpenMP threads spin-wait between calls, which makes small FK / MLP calls 3-10x slower on
+# shared cores; set before torch is imported by any subcommand (a user's explicit setting wins).
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 # Subcommand modules under lerobot_anydexrt.cli, in the order `--help` lists them.
-SUBCOMMANDS: tuple[str, ...] = ()
+SUBCOMMANDS: tuple[str, ...] = ("hands", "operator", "train", "eval", "retarget", "report", "reretarget")
 
 
 def build_parser() -> argparse.ArgumentParser:

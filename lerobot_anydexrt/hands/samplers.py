@@ -1,0 +1,78 @@
+"""Named joint samplers for robot fingertip tables.
+
+`uniform` covers the URDF limits. `human_like` is the one the retargeter needs (see
+`notes/method-findings.md`): uniform samples hyperextend PIP/DIP joints, which flips the palmar axis
+of many nearest-sample fingertip frames; keeping flexion joints on their flexing side and coupling DIP
+to PIP like a human finger makes those frames match the human ones. Both hold fixed joints still.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.hands.model import HandModel
+
+Sampler = Callable[[HandModel, int, np.random.Generator], np.ndarray]
+"""(hand, n, rng) -> joint samples (n, D) within the hand's limits."""
+
+SAMPLERS: dict[str, Sampler] = {}
+
+
+def register_sampler(name: str) -> Callable[[Sampler], Sampler]:
+    """Decorator adding a sampler to `SAMPLERS` under `name`."""
+
+    def add(sampler: Sampler) -> Sampler:
+        SAMPLERS[name] = sampler
+        return sampler
+
+    return add
+
+
+def get_sampler(name: str) -> Sampler:
+    if name not in SAMPLERS:
+        raise AnyDexRTError(f"unknown joint sampler '{name}'; use one of: {', '.join(SAMPLERS)}.")
+    return SAMPLERS[name]
+
+
+def sample_joints(hand: HandModel, sampler: str, n: int, seed: int = 0) -> np.ndarray:
+    """n joint configurations (n, D) of `hand` drawn by the named sampler, reproducible from `seed`."""
+    if n < 1:
+        raise AnyDexRTError(f"the number of joint samples must be at least 1, got {n}.")
+    return get_sampler(sampler)(hand, int(n), np.random.default_rng(seed))
+
+
+def _hold_fixed(hand: HandModel, q: np.ndarray) -> np.ndarray:
+    for name, value in hand.fixed_joints.items():
+        q[:, hand.joint_names.index(name)] = value
+    return q
+
+
+@register_sampler("uniform")
+def uniform(hand: HandModel, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Every joint uniform within its URDF limits."""
+    return _hold_fixed(hand, rng.uniform(hand.lower, hand.upper, size=(n, hand.dof)))
+
+
+@register_sampler("human_like")
+def human_like(hand: HandModel, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Flexion joints only between neutral and full flexion; DIP = ratio x PIP flexion where coupled."""
+    lower, upper = hand.lower.copy(), hand.upper.copy()
+    neutral = hand.neutral_q()
+    for roles in hand.roles.values():
+        for joint, sign in zip(roles.flexion, roles.flexion_sign):
+            if sign > 0:
+                lower[joint] = neutral[joint]
+            else:
+                upper[joint] = neutral[joint]
+    q = rng.uniform(lower, upper, size=(n, hand.dof))
+    for roles in hand.roles.values():
+        if roles.coupling is None:
+            continue
+        pip, dip, ratio = roles.coupling
+        sign = dict(zip(roles.flexion, roles.flexion_sign))
+        pip_flexion = sign[pip] * (q[:, pip] - neutral[pip])
+        q[:, dip] = np.clip(neutral[dip] + sign[dip] * ratio * pip_flexion, lower[dip], upper[dip])
+    return _hold_fixed(hand, q)

@@ -1,0 +1,203 @@
+"""Hand spec: the few facts about a robot hand that its URDF does not say (a small YAML file).
+
+A spec names the URDF, the root link and each finger's tip link; actuated joints, per-finger joint
+groups, mimic coupling and limits come from the URDF. Optional entries correct what cannot be read
+from it: a fixed base rotation into the shared frame convention, joints to hold still (e.g. a wrist),
+and per-finger overrides of the flexion / abduction joints and of the DIP/PIP coupling ratio.
+
+```yaml
+name: myhand
+urdf: $ANYDEXRT_HAND_DIR/myhand/myhand_right_kinematics.urdf   # or relative to this file, or absolute
+root_link: palm
+base_rotation: [0.0, 0.0, 0.0]      # optional rpy (rad), URDF root axes -> shared convention
+fixed_joints: {wrist_joint: 0.0}    # optional: held at this value, excluded from the finger groups
+fingers:
+  thumb: {tip_link: thumb_tip}
+  index: {tip_link: index_tip, tip_offset: [0, 0, 0.01], coupling: 0.667}
+  middle: {tip_link: middle_tip, flexion_joints: [m1, m2, m3], abduction_joints: [m0]}
+  ring: {tip_link: ring_tip, coupling: false}
+  pinky: {tip_link: pinky_tip}      # 4-finger hands omit pinky
+```
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from lerobot_anydexrt import settings
+from lerobot_anydexrt.errors import HandSpecError
+from lerobot_anydexrt.frames import FINGERS
+
+# Human DIP flexion is about 2/3 of PIP flexion; the human-like sampler couples robot DIP joints so.
+DEFAULT_DIP_PIP_RATIO = 2.0 / 3.0
+REQUIRED_FINGERS = FINGERS[:4]
+
+_TOP_KEYS = {"name", "urdf", "root_link", "fingers", "base_rotation", "fixed_joints"}
+_FINGER_KEYS = {"tip_link", "tip_offset", "flexion_joints", "abduction_joints", "coupling"}
+_HAND_DIR_VAR = re.compile(r"\$\{?" + settings.HAND_DIR_ENV + r"\}?")
+
+
+@dataclass(frozen=True)
+class FingerSpec:
+    """One finger: its tip link and the optional overrides of what is derived from the URDF."""
+
+    tip_link: str
+    tip_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    flexion_joints: tuple[str, ...] | None = None
+    abduction_joints: tuple[str, ...] | None = None
+    # DIP/PIP flexion ratio of the human-like sampler (None: DIP sampled independently).
+    coupling: float | None = None
+
+
+@dataclass(frozen=True)
+class HandSpec:
+    name: str
+    urdf: Path
+    root_link: str
+    fingers: dict[str, FingerSpec]
+    base_rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    fixed_joints: dict[str, float] = field(default_factory=dict)
+    source: Path | None = None
+
+    @property
+    def finger_names(self) -> tuple[str, ...]:
+        return tuple(self.fingers)
+
+    def fingerprint(self) -> str:
+        """Canonical JSON of everything that changes the model except file locations (for cache keys)."""
+        data = asdict(self)
+        data.pop("urdf")
+        data.pop("source")
+        return json.dumps(data, sort_keys=True)
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> HandSpec:
+        path = Path(path).expanduser().resolve()
+        if not path.is_file():
+            raise HandSpecError(f"hand spec file {path} does not exist; pass a built-in hand name or an existing YAML file.")
+        try:
+            data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError) as exc:
+            raise HandSpecError(f"hand spec file {path} cannot be read ({exc}); check its permissions.") from None
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f" at line {mark.line + 1}" if mark is not None else ""
+            raise HandSpecError(f"hand spec file {path} is not valid YAML{where}; fix its syntax.") from None
+        return cls.from_dict(data, path)
+
+    @classmethod
+    def from_dict(cls, data: Any, path: Path) -> HandSpec:
+        """Validate a parsed spec; `path` is the spec file (relative URDF paths start from its folder)."""
+        return _SpecReader(path).read(data)
+
+
+class _SpecReader:
+    """Validation of one spec file, so every message can name the file and the entry."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, message: str) -> HandSpecError:
+        return HandSpecError(f"hand spec {self.path}: {message}")
+
+    def read(self, data: Any) -> HandSpec:
+        if not isinstance(data, dict):
+            raise self.fail("expected a mapping with name, urdf, root_link and fingers at the top level.")
+        self._no_unknown(data, _TOP_KEYS, "top level")
+        for key in ("name", "urdf", "root_link", "fingers"):
+            if key not in data:
+                raise self.fail(f"missing required entry `{key}`; add it.")
+        return HandSpec(
+            name=self._string(data["name"], "name"),
+            urdf=self._urdf_path(self._string(data["urdf"], "urdf")),
+            root_link=self._string(data["root_link"], "root_link"),
+            fingers=self._fingers(data["fingers"]),
+            base_rotation=self._vector(data.get("base_rotation", (0.0, 0.0, 0.0)), "base_rotation"),
+            fixed_joints=self._fixed_joints(data.get("fixed_joints") or {}),
+            source=self.path,
+        )
+
+    def _no_unknown(self, data: dict, allowed: set[str], where: str) -> None:
+        unknown = sorted(set(map(str, data)) - allowed)
+        if unknown:
+            raise self.fail(f"unknown entry `{unknown[0]}` at {where}; allowed: {', '.join(sorted(allowed))}.")
+
+    def _string(self, value: Any, key: str) -> str:
+        if not isinstance(value, (str, int)) or isinstance(value, bool) or str(value) == "":
+            raise self.fail(f"`{key}` must be a non-empty string, got {value!r}.")
+        return str(value)
+
+    def _number(self, value: Any, key: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise self.fail(f"`{key}` must be a finite number, got {value!r}.")
+        return float(value)
+
+    def _vector(self, value: Any, key: str) -> tuple[float, float, float]:
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            raise self.fail(f"`{key}` must be a list of three numbers [x, y, z], got {value!r}.")
+        x, y, z = (self._number(v, key) for v in value)
+        return x, y, z
+
+    def _names(self, value: Any, key: str) -> tuple[str, ...]:
+        if not isinstance(value, (list, tuple)):
+            raise self.fail(f"`{key}` must be a list of joint names, got {value!r}.")
+        return tuple(self._string(v, key) for v in value)
+
+    def _urdf_path(self, value: str) -> Path:
+        if _HAND_DIR_VAR.search(value):
+            hand_dir = settings.hand_asset_dir()
+            if hand_dir is None:
+                raise self.fail(
+                    f"`urdf` uses ${settings.HAND_DIR_ENV}, which is not set; set it to the folder holding "
+                    "<hand>/<hand>_right_kinematics.urdf (or pass --hand-dir)."
+                )
+            value = _HAND_DIR_VAR.sub(lambda _: str(hand_dir.resolve()), value)  # a relative setting means the cwd
+        value = os.path.expandvars(value)
+        if "$" in value:
+            raise self.fail(f"`urdf` {value!r} uses an environment variable that is not set; set it or write the path out.")
+        urdf = Path(value).expanduser()
+        return urdf if urdf.is_absolute() else (self.path.parent / urdf).resolve()
+
+    def _fingers(self, value: Any) -> dict[str, FingerSpec]:
+        if not isinstance(value, dict):
+            raise self.fail("`fingers` must map finger names (thumb, index, middle, ring, pinky) to {tip_link: ...}.")
+        self._no_unknown(value, set(FINGERS), "fingers")
+        for finger in REQUIRED_FINGERS:
+            if finger not in value:
+                raise self.fail(f"`fingers` has no `{finger}`; every hand needs thumb, index, middle and ring.")
+        return {finger: self._finger(finger, value[finger]) for finger in FINGERS if finger in value}
+
+    def _finger(self, finger: str, value: Any) -> FingerSpec:
+        key = f"fingers.{finger}"
+        if not isinstance(value, dict) or "tip_link" not in value:
+            raise self.fail(f"`{key}` must be a mapping with at least `tip_link`, got {value!r}.")
+        self._no_unknown(value, _FINGER_KEYS, key)
+        default_coupling = None if finger == "thumb" else DEFAULT_DIP_PIP_RATIO
+        coupling = value.get("coupling", default_coupling)
+        if coupling is False or coupling is None:
+            coupling = None
+        else:
+            coupling = self._number(coupling, f"{key}.coupling")
+            if not 0.0 < coupling <= 2.0:
+                raise self.fail(f"`{key}.coupling` is a DIP/PIP flexion ratio in (0, 2], got {coupling}; or use false.")
+        optional = lambda k: self._names(value[k], f"{key}.{k}") if value.get(k) is not None else None  # noqa: E731
+        return FingerSpec(
+            tip_link=self._string(value["tip_link"], f"{key}.tip_link"),
+            tip_offset=self._vector(value.get("tip_offset", (0.0, 0.0, 0.0)), f"{key}.tip_offset"),
+            flexion_joints=optional("flexion_joints"),
+            abduction_joints=optional("abduction_joints"),
+            coupling=coupling,
+        )
+
+    def _fixed_joints(self, value: Any) -> dict[str, float]:
+        if not isinstance(value, dict):
+            raise self.fail(f"`fixed_joints` must map joint names to values, got {value!r}.")
+        return {self._string(k, "fixed_joints"): self._number(v, f"fixed_joints.{k}") for k, v in value.items()}
