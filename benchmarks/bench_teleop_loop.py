@@ -2,7 +2,9 @@
 
 The loop is LeRobot's record loop without the dataset: robot observation, `teleop.get_action()`
 (glove frame -> AnyDexRT retargeting -> safety pipeline), `robot.send_action()`, then a precise sleep
-to the 10 ms period. Embedded defaults: sim glove (100 Hz), sim tracker, mock arm, mock Wuji hand.
+to the 10 ms period. Embedded defaults: sim glove (100 Hz, `manus` error model), sim tracker, mock
+arm, mock Wuji hand, the cached default retargeter (built first if missing, outside the timing). The
+1-minute load average is written before and after: on shared cores it explains the tail.
 
     .venv/bin/python benchmarks/bench_teleop_loop.py --seconds 30 --out docs/bench-teleop.md
 """
@@ -28,7 +30,7 @@ def run(seconds: float, fps: float) -> dict[str, np.ndarray]:
 
     teleop = AnyDexRTManus(AnyDexRTManusConfig(id="bench"))
     robot = AnyDexRTFlexivWuji(AnyDexRTFlexivWujiConfig(id="bench"))
-    teleop.connect()
+    teleop.connect()  # loads (or first builds) the default retargeter, before any timing
     robot.connect()
     period, compute, action_t, engaged = [], [], [], []
     try:
@@ -54,7 +56,7 @@ def run(seconds: float, fps: float) -> dict[str, np.ndarray]:
     return {"period": np.array(period), "compute": np.array(compute), "get_action": np.array(action_t), "engaged": np.array(engaged)}
 
 
-def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str) -> str:
+def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str, load: tuple[float, float]) -> str:
     ms = lambda a, q: f"{np.percentile(a, q) * 1e3:.2f}"  # noqa: E731
     rows = [
         ("loop period", r["period"]),
@@ -69,6 +71,7 @@ def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str) -
         f"Machine: {platform.machine()}, {os.cpu_count()} CPU cores visible, {platform.platform()}, Python {platform.python_version()}.",
         f"Date: {datetime.date.today().isoformat()}. Duration {seconds:.0f} s at a target of {fps:.0f} Hz "
         f"({1e3 / fps:.1f} ms); {len(r['period'])} periods; engaged {100 * r['engaged'].mean():.0f} % of steps.",
+        f"1-minute load average: {load[0]:.2f} before, {load[1]:.2f} after (other jobs shared the cores).",
         "",
         "Loop: mock robot observation, `AnyDexRTManus.get_action()` (sim glove, sim tracker, AnyDexRT retargeting "
         "to the Wuji hand, safety pipeline), mock robot `send_action`, `precise_sleep` to the period.",
@@ -77,7 +80,7 @@ def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str) -
         "|---|---|---|---|",
         *[f"| {name} | {ms(a, 50)} | {ms(a, 99)} | {np.max(a) * 1e3:.2f} |" for name, a in rows],
         "",
-        f"Periods over 11 ms (a 10 % overrun): {100 * np.mean(r['period'] > 1.1 / fps):.2f} %.",
+        f"Periods over {1.1e3 / fps:.1f} ms (a 10 % overrun): {100 * np.mean(r['period'] > 1.1 / fps):.2f} %.",
         "",
     ]
     return "\n".join(lines)
@@ -89,8 +92,9 @@ def main() -> None:
     parser.add_argument("--fps", type=float, default=100.0)
     parser.add_argument("--out", type=Path, default=None, help="write the Markdown report here")
     args = parser.parse_args()
+    before = os.getloadavg()[0]
     result = run(args.seconds, args.fps)
-    text = report(result, args.seconds, args.fps, " ".join([".venv/bin/python", *sys.argv]))
+    text = report(result, args.seconds, args.fps, " ".join([".venv/bin/python", *sys.argv]), (before, os.getloadavg()[0]))
     print(text)
     if args.out:
         args.out.write_text(text)

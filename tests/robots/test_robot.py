@@ -57,6 +57,23 @@ def test_features_without_cameras(tmp_path):
     assert robot.observation_features == features.observation_features(robot.hand_model)
 
 
+def test_sim_camera_renders_the_measured_state_as_an_image_feature(tmp_path, clock):
+    robot = make(tmp_path, sim_camera=True, sim_camera_height=24, sim_camera_width=54)
+    use_clock(robot, clock)
+    assert robot.observation_features["sim"] == (24, 54, 3)
+    robot.connect()
+    try:
+        first = robot.get_observation()["sim"]
+        assert first.shape == (24, 54, 3) and first.dtype == np.uint8
+        robot.send_action(action(robot, q=robot.hand_model.upper))
+        clock.advance(1.0)  # the mock hand settles on its targets
+        moved = robot.get_observation()["sim"]
+        hand_columns = moved[:, : 54 * 20 // 23, 1]  # green channel of the 20 hand-joint bars
+        assert (hand_columns == 255).mean() > 0.9 and (moved != first).any()
+    finally:
+        robot.disconnect()
+
+
 def test_a_foreign_calibration_file_does_not_break_the_constructor(tmp_path):
     (tmp_path / "t.json").write_text(json.dumps({"anchors": [[0.1, 0.2]], "version": 1}))
     assert make(tmp_path).is_calibrated
@@ -200,6 +217,7 @@ def test_disconnect_stops_the_arm_before_disabling_the_hand(tmp_path, monkeypatc
         ({"workspace_min": [1.0, 0.0, 0.0]}, "below workspace_max"),
         ({"max_tcp_linear_vel": 0.0}, "max_tcp_linear_vel must be positive"),
         ({"can_node_ids": [1, 1]}, "distinct"),
+        ({"sim_camera_width": 4}, "sim_camera"),
     ],
 )
 def test_bad_settings_are_explained(overrides, message):

@@ -159,7 +159,7 @@ def test_a_foreign_calibration_json_does_not_break_the_constructor(tmp_path):
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{"glove": "vr"}, {"tracker": "kinect"}, {"glove": "replay"}, {"home_tcp": [0.0] * 3},
+    [{"glove": "vr"}, {"tracker": "kinect"}, {"glove": "replay"}, {"home_tcp": [0.0] * 3}, {"glove_preset": "dataglove"},
      {"safety": SafetyConfig(smoothing_alpha=0.0)}, {"safety": SafetyConfig(hold_after_s=1.0, stop_after_s=0.5)},
      {"safety": SafetyConfig(workspace_min=[1, 0, 0], workspace_max=[0, 1, 1])}],
 )

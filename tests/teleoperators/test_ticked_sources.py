@@ -60,6 +60,23 @@ def test_sim_glove_model_can_drop_frames():
     assert 40 < len(seqs) < 160  # dropped ticks keep the previous frame (which then ages)
 
 
+def test_sim_glove_measures_through_the_glove_error_model():
+    """`manus` reads the operator's fingertips millimetres off the truth and drops some frames; `ideal` is exact."""
+    tips = list(MEDIAPIPE_TIPS)
+    ideal, manus = (SimGlove(rate=100, seed=2, clock=FakeClock(), preset=p) for p in ("ideal", "manus"))
+    errors, dropped = [], 0
+    for tick in range(0, 2000, 4):
+        truth = ideal.skeleton.forward(ideal.stream.q_at(tick / 100))[tips]
+        np.testing.assert_allclose(ideal.points_at(tick)[tips], truth, atol=1e-9)
+        measured = manus.points_at(tick)
+        if measured is None:
+            dropped += 1
+            continue
+        errors.append(np.linalg.norm(measured[tips] - truth, axis=-1).mean())
+    assert 0.002 < np.median(errors) < 0.03
+    assert 0 < dropped < 0.1 * 500
+
+
 def test_replay_plays_at_rate_then_goes_stale_without_loop():
     clock = FakeClock()
     points = np.arange(10 * 5 * 3, dtype=float).reshape(10, 5, 3) * 1e-3

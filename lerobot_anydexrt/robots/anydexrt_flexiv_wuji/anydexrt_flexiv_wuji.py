@@ -48,6 +48,7 @@ from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.limits import (
     limit_tcp,
     relative_caps,
 )
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.sim_camera import SIM_CAMERA_KEY, SimCamera, render_bars
 
 logger = logging.getLogger(__name__)
 
@@ -74,6 +75,8 @@ class AnyDexRTFlexivWuji(Robot):
         self.arm = make_arm(config)
         self.hand = make_hand(config, self.hand_model)
         self.cameras = make_cameras_from_configs(config.cameras)
+        if config.sim_camera:
+            self.cameras[SIM_CAMERA_KEY] = SimCamera(self._render_state, config.sim_camera_height, config.sim_camera_width)
         self.faults: Counter[str] = Counter()
         self._clock = time.monotonic
         self._connected = False
@@ -81,6 +84,7 @@ class AnyDexRTFlexivWuji(Robot):
         self._last_tcp = np.zeros(7)
         self._last_q = np.zeros(len(self._hand_keys))
         self._last_time = 0.0
+        self._measured_tcp, self._measured_q = np.asarray(config.mock_home_tcp, dtype=float), self.hand_model.neutral_q()
 
     # --- calibration: none needed; never parse a stray {id}.json as motor calibration ---------------
 
@@ -184,6 +188,7 @@ class AnyDexRTFlexivWuji(Robot):
         with self._shutdown_on_error():
             arm = self.arm.read()
             q = self.hand.read()
+            self._measured_tcp, self._measured_q = arm.tcp, q  # what the sim camera draws
             images = {}
             for key, cam in self.cameras.items():
                 if getattr(cam, "use_rgb", True):
@@ -196,6 +201,12 @@ class AnyDexRTFlexivWuji(Robot):
         obs.update(self._echo)
         obs.update(images)
         return obs
+
+    def _render_state(self) -> np.ndarray:
+        """The sim camera's frame of the last measured hand joints and TCP position."""
+        hand_unit = (np.asarray(self._measured_q, dtype=float) - self._lower) / np.maximum(self._upper - self._lower, 1e-9)
+        tcp_unit = (self._measured_tcp[:3] - self._workspace_min) / (self._workspace_max - self._workspace_min)
+        return render_bars(hand_unit, tcp_unit, self.config.sim_camera_height, self.config.sim_camera_width)
 
     # --- action -----------------------------------------------------------------------------------
 

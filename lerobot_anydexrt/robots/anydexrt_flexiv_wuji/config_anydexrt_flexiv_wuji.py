@@ -13,6 +13,7 @@ from lerobot.cameras import CameraConfig
 from lerobot.robots.config import RobotConfig
 
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.sim_camera import SIM_CAMERA_KEY
 
 ARM_BACKENDS = ("mock", "flexiv")
 HAND_BACKENDS = ("mock", "wuji", "can")
@@ -73,6 +74,11 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
     mock_hand_time_constant_s: float = 0.05
 
     cameras: dict[str, CameraConfig] = field(default_factory=dict)
+    # A camera `sim` that renders the measured state as bars (sim_camera.py): lets image-based LeRobot
+    # policies train on datasets recorded without a real camera. Height x width in pixels.
+    sim_camera: bool = False
+    sim_camera_height: int = 48
+    sim_camera_width: int = 64
     # Disable the hand's joints on a normal disconnect (they are always disabled after a fault).
     disable_torque_on_disconnect: bool = True
 
@@ -107,6 +113,12 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
         ):
             raise AnyDexRTError(
                 f"can_node_ids must be distinct CANopen node ids in 1..{CAN_MAX_NODE_ID}; fix --robot.can_node_ids."
+            )
+        if not (8 <= self.sim_camera_height <= 1024 and 8 <= self.sim_camera_width <= 1024):
+            raise AnyDexRTError("sim_camera_height and sim_camera_width must be 8..1024 pixels; fix --robot.sim_camera_*.")
+        if self.sim_camera and SIM_CAMERA_KEY in self.cameras:
+            raise AnyDexRTError(
+                f"--robot.sim_camera=true adds a camera named {SIM_CAMERA_KEY!r}; rename the configured camera {SIM_CAMERA_KEY!r}."
             )
         _check_positive(
             max_tcp_linear_vel=self.max_tcp_linear_vel,

@@ -90,6 +90,13 @@ class AnyDexRTManus(Teleoperator):
         return self.retargeter is not None
 
     def calibrate(self) -> None:
+        """`lerobot-calibrate`: the guided anchor calibration of this id (`lerobot_anydexrt.calibration`), then load it."""
+        from lerobot_anydexrt.calibration.session import calibrate_from_lerobot
+
+        calibrate_from_lerobot(self)
+        self.load_retargeter()
+
+    def load_retargeter(self) -> None:
         """Load this id's retargeter (building the simulated-operator default when there is none)."""
         from lerobot_anydexrt.retarget import Retargeter
 
@@ -101,7 +108,7 @@ class AnyDexRTManus(Teleoperator):
     @check_if_already_connected
     def connect(self, calibrate: bool = True) -> None:
         if not self.is_calibrated:
-            self.calibrate()
+            self.load_retargeter()
         glove = make_glove(self.config, self.faults, self.clock)
         tracker = make_tracker(self.config, self.faults, self.clock)
         try:

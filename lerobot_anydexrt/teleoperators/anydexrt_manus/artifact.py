@@ -15,12 +15,21 @@ from lerobot_anydexrt.errors import ArtifactError
 from lerobot_anydexrt.settings import cache_dir
 
 if TYPE_CHECKING:
+    from lerobot_anydexrt.human.anchors import AnchorSet
     from lerobot_anydexrt.human.data import HumanData
 
     from .config_anydexrt_manus import AnyDexRTManusConfig
 
 logger = logging.getLogger("lerobot_anydexrt.teleop")
 MANIFEST = "manifest.json"
+# The default is built inside the first `lerobot-record` / `-teleoperate` run, so it trains on a short
+# schedule: 100 Adam steps of 1024 points per finger (half the steps and batch of `TrainConfig`'s
+# 200 x 2048): 33 s of training measured on 2 cores at load 6.5 (plus ~20 s for the solver's pinch
+# templates); `lerobot-calibrate` or `anydexrt train` give the full schedule.
+DEFAULT_SCHEDULE = {"epochs": 10, "points_per_epoch": 10_240, "batch_size": 1024}
+# Glove frames of free motion and labelled pinch / non-pinch poses the default trains on.
+DEFAULT_FREE_POSES = 6000
+DEFAULT_CONTACT_POSES = 1000
 
 
 def calibration_artifact_dir(calibration_dir: Path, teleop_id: str | None, hand: str) -> Path:
@@ -28,8 +37,9 @@ def calibration_artifact_dir(calibration_dir: Path, teleop_id: str | None, hand:
     return Path(calibration_dir) / f"{teleop_id or 'default'}.anydexrt" / Path(hand).stem
 
 
-def default_artifact_dir(hand: str, seed: int) -> Path:
-    return cache_dir() / "teleop-default" / f"{Path(hand).stem}-seed{seed}"
+def default_artifact_dir(hand: str, glove_preset: str, seed: int) -> Path:
+    """Cache directory of the simulated-operator default for this hand, glove preset and seed."""
+    return cache_dir() / "teleop-default" / f"{Path(hand).stem}-{glove_preset}-seed{seed}"
 
 
 def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None) -> Path:
@@ -42,34 +52,37 @@ def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_
     calibrated = calibration_artifact_dir(calibration_dir, teleop_id, config.hand)
     if (calibrated / MANIFEST).is_file():
         return calibrated
-    default = default_artifact_dir(config.hand, config.seed)
+    default = default_artifact_dir(config.hand, config.glove_preset, config.seed)
     if not (default / MANIFEST).is_file():
         logger.warning(
             "No calibration for teleop id %r: training a retargeter for %s from the simulated operator (once, cached in %s). "
             "Run lerobot-calibrate for your own hand.",
             teleop_id, config.hand, default,
         )
-        build_default_artifact(config.hand, config.seed, default)
+        build_default_artifact(config.hand, config.glove_preset, config.seed, default)
     return default
 
 
-def build_default_artifact(hand_name: str, seed: int, out: Path) -> Path:
-    """Train a retargeter for `hand_name` on the built-in simulated operator and save it to `out`.
+def build_default_artifact(hand_name: str, glove_preset: str, seed: int, out: Path) -> Path:
+    """Train a retargeter for `hand_name` on the sim glove's operator, measured by the sim glove, and save it.
 
-    Written to a sibling temp directory first and renamed, so a crash or a second process never
-    leaves a half-written artifact in the cache.
+    The data are what a calibration collects, seen through the same simulated glove session the `sim`
+    backend streams from (same operator, preset and seed), so the default is that glove's calibration.
+    Written to a sibling temp directory first and renamed, so a crash or a second process never leaves
+    a half-written artifact in the cache.
     """
     import shutil
     import tempfile
 
     from lerobot_anydexrt.hands import load_hand
-    from lerobot_anydexrt.human.anchors import simulated_anchors
     from lerobot_anydexrt.retarget import Retargeter
     from lerobot_anydexrt.retarget.training import TrainConfig, train
 
     hand = load_hand(hand_name)
-    human = simulated_operator_data(seed)
-    trained = train(hand, human, simulated_anchors(human, seed=seed), TrainConfig(seed=seed))
+    human, anchors, contact = simulated_calibration_data(glove_preset, seed)
+    config = TrainConfig(seed=seed, progress=False, **DEFAULT_SCHEDULE)
+    trained = train(hand, human, anchors, config, contact)
+    logger.info("Trained the default %s retargeter in %.1f s.", hand.name, trained.train_seconds)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
     try:
@@ -83,20 +96,23 @@ def build_default_artifact(hand_name: str, seed: int, out: Path) -> Path:
     return out
 
 
-def simulated_operator_data(seed: int, n_free: int = 6000, n_pinch: int = 120) -> HumanData:
-    """Free-exploration and labelled pinch samples of the sim glove's operator (what a calibration collects).
+def simulated_calibration_data(glove_preset: str, seed: int) -> tuple[HumanData, AnchorSet, HumanData]:
+    """Free motion, the paper's anchors and labelled pinch / non-pinch poses of the sim glove's operator.
 
-    Pinch poses are solved by least squares (`human.pinch`, ~0.05-0.2 s each on 2 loaded cores), hence few.
+    All three are measured by one `SimulatedGlove` session of the sim backend's operator (anchors held
+    still, so without dropped frames), as a calibration through that glove would record them.
     """
     import numpy as np
 
-    from lerobot_anydexrt.human.data import HumanData
-    from lerobot_anydexrt.human.operator import SimulatedOperator, exploration_poses, synergy_poses
-    from lerobot_anydexrt.human.pinch import pinch_labels, pinch_set
+    from lerobot_anydexrt.human.anchors import human_anchors
+    from lerobot_anydexrt.human.pinch import pinch_set
+    from lerobot_anydexrt.retarget.simulated_guidance import simulated_free_motion
 
-    op = SimulatedOperator.create(0, population_seed=seed)
+    from .glove.sim import sim_glove_session
+
+    glove = sim_glove_session(glove_preset, seed)
     rng = np.random.default_rng(seed)
-    free = np.concatenate([synergy_poses(op, n_free * 2 // 3, rng), exploration_poses(op, n_free // 3, rng)])
-    pinches, _ = pinch_set(op, n_pinch, rng)
-    keypoints = op.skeleton.forward(np.concatenate([free, pinches]))
-    return HumanData.from_keypoints(keypoints, labels=pinch_labels(keypoints).astype(np.float32), meta={"source": "anydexrt_manus default"})
+    human = simulated_free_motion(glove.operator, glove, DEFAULT_FREE_POSES, rng)
+    anchors = human_anchors(glove.operator, rng, measure=glove.keypoints)
+    pinch_q, _ = pinch_set(glove.operator, DEFAULT_CONTACT_POSES, rng)
+    return human, anchors, glove.measure(pinch_q).measured

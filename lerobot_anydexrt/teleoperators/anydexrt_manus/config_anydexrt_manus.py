@@ -12,6 +12,7 @@ from pathlib import Path
 
 from lerobot.teleoperators.config import TeleoperatorConfig
 
+from lerobot_anydexrt.calibration.settings import CalibrationSettings
 from lerobot_anydexrt.errors import AnyDexRTError
 
 GLOVES = ("sim", "replay", "live")
@@ -84,12 +85,16 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
     tracker_serial: str = ""
     mounting: MountingConfig = field(default_factory=MountingConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    # The guided calibration run by lerobot-calibrate (`--teleop.calibration.anchor_lambda=1.5`, ...).
+    calibration: CalibrationSettings = field(default_factory=CalibrationSettings)
     # TCP target before the first engage (x, y, z, qw, qx, qy, qz in the arm base frame): set it to the
     # arm's pose at start-up (the default is the mock arm's home, tool pointing down).
     home_tcp: list[float] = field(default_factory=lambda: [0.55, 0.0, 0.35, 0.0, 0.0, 1.0, 0.0])
     # Frame rate of the sim glove and of human-data replay (Hz); seed of the simulated operator.
     glove_rate: float = 100.0
     seed: int = 0
+    # Error model of the sim glove (`lerobot_anydexrt.human.glove`): ideal, manus or noisy.
+    glove_preset: str = "manus"
 
     def __post_init__(self) -> None:
         for name, value, allowed in (
@@ -100,6 +105,10 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
         ):
             if value not in allowed:
                 raise TeleopConfigError(f"--teleop.{name}={value!r} is not one of {', '.join(allowed)}")
+        from lerobot_anydexrt.human.glove import PRESETS  # lazy: keeps plugin discovery light
+
+        if self.glove_preset not in PRESETS:
+            raise TeleopConfigError(f"--teleop.glove_preset={self.glove_preset!r} is not one of {', '.join(PRESETS)}")
         if self.glove == "replay" and self.replay_path is None:
             raise TeleopConfigError("--teleop.glove=replay needs --teleop.replay_path (a human-data file or a dataset root)")
         ws_min, ws_max = self.safety.workspace_min, self.safety.workspace_max

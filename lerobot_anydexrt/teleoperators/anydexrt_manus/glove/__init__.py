@@ -19,7 +19,7 @@ def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> G
     if config.glove == "sim":
         from .sim import SimGlove
 
-        return SimGlove(rate=config.glove_rate, seed=config.seed, clock=clock)
+        return SimGlove(rate=config.glove_rate, seed=config.seed, clock=clock, preset=config.glove_preset)
     if config.glove == "replay":
         from .replay import open_replay
 

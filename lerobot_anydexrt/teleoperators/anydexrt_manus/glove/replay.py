@@ -56,8 +56,9 @@ def open_replay(path: Path, episode: int, rate: float, loop: bool, clock: Clock 
     return ReplayGlove(data.keypoints if data.keypoints is not None else data.fingertips, rate, loop, clock)
 
 
-def dataset_glove_stream(root: Path, episode: int) -> tuple[np.ndarray, float]:
+def dataset_glove_stream(root: str | Path, episode: int) -> tuple[np.ndarray, float]:
     """The recorded fingertips (N, 5, 3) of one episode of a dataset root, and its fps."""
+    root = Path(root)
     info = json.loads((root / "meta" / "info.json").read_text())
     names = info.get("features", {}).get(STATE, {}).get("names") or []
     missing = [k for k in glove_keys() if k not in names]
@@ -66,8 +67,8 @@ def dataset_glove_stream(root: Path, episode: int) -> tuple[np.ndarray, float]:
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     ds = LeRobotDataset(info.get("repo_id", "local/replay"), root=root, episodes=[episode])
-    table = ds.hf_dataset.with_format("numpy")
-    rows = table[STATE][table["episode_index"] == episode]
+    table = ds.hf_dataset.select_columns([STATE, "episode_index"]).with_format("numpy")[:]  # images not decoded
+    rows = np.asarray(table[STATE])[np.asarray(table["episode_index"]) == episode]
     if len(rows) < 2:
         raise HumanDataError(f"Episode {episode} of {root} has fewer than two frames to replay.")
     idx = [names.index(k) for k in glove_keys()]

@@ -1,0 +1,392 @@
+"""Issue 3's quality bar for the AnyDexRT retargeter on the seven hands, with held-out simulated operators.
+
+Protocol: train on simulated operator 0 (a glove recording of free motion and held pinches, and its own
+anchors measured through the same glove); test on operators 1 and 2 (other hands, other gloves), never
+seen in training. Every figure at both levels of `notes/evaluation.md` - mapper level (the mapped targets
+with the frame of their nearest robot sample) and end to end (FK of the solved joints) - with the mapped
+extent and the anchor error beside them, since a collapsed map scores well on mapper LMC alone.
+
+Per hand:
+- seed 0: GMC / LMC mapper and end to end (eps 5 mm, 4 random directions), end to end with on-manifold
+  directions (the test operators' own frame-to-frame motion near each sample, `human_motion_directions`),
+  frame-to-frame LMC on the test trajectory, mapped extent and anchor error, pinch success on frames
+  where the *true* thumb-finger gap is < 1.5 cm (the glove reads those fingertips apart: its pinch gap)
+  with the classifier's snapping on and off, and the solver's continuity option against plain nearest
+  (end-to-end LMC, frame-to-frame LMC, joint jumps between frames);
+- seeds 0-4: std of LMC and the mapped-tip spread (std of the mapped position of fixed test points across
+  seeds, mean over points and fingers);
+- rotations about y by -90, -45, 45, 90 degrees of training and test data (and anchors) alike: LMC change;
+- dex-retargeting's vector optimizer (offline protocol) end to end on a subset of the same test frames,
+  beside AnyDexRT on that subset.
+
+Resumable: each trained artifact and each result is cached under --cache (default
+$ANYDEXRT_CACHE_DIR/bench_retargeter); a result is recomputed when the solver settings change.
+
+    python benchmarks/bench_retargeter.py [--quick] [--hands wuji inspire] [--seeds 5] [--out docs/retargeter.md]
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import datetime  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from lerobot_anydexrt.settings import cache_dir  # noqa: E402
+
+HANDS = ("wuji", "ability", "allegro", "inspire", "leap", "shadow", "xhand")
+ROTATIONS = (-90.0, -45.0, 45.0, 90.0)
+TRAIN_OPERATOR, TEST_OPERATORS = 0, (1, 2)
+
+
+def log(message: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {message}", flush=True)
+
+
+# --- data -------------------------------------------------------------------------------------------
+def operator_data(index: int, n: int, seed: int, with_anchors: bool):
+    """A glove recording (measured HumanData, true tips inside) of operator `index`, and its anchors."""
+    from lerobot_anydexrt.human.anchors import human_anchors
+    from lerobot_anydexrt.human.glove import SimulatedGlove
+    from lerobot_anydexrt.human.operator import SimulatedOperator
+    from lerobot_anydexrt.human.recording import record
+
+    op = SimulatedOperator.create(index)
+    human = record(op, n, seed=seed).measured
+    if not with_anchors:
+        return human, None
+    glove = SimulatedGlove(op, seed=seed)
+    return human, human_anchors(op, np.random.default_rng([seed, op.index, op.population_seed, 1]), glove.keypoints)
+
+
+def rotated(human, anchors, degrees: float):
+    from scipy.spatial.transform import Rotation
+
+    from lerobot_anydexrt.human.data import rotate_y
+
+    if not degrees:
+        return human, anchors
+    return rotate_y(human, degrees), None if anchors is None else anchors.rotated(Rotation.from_euler("y", degrees, degrees=True))
+
+
+# --- one trained retargeter -------------------------------------------------------------------------
+class Bench:
+    def __init__(self, args: argparse.Namespace):
+        from lerobot_anydexrt.human.data import concat
+
+        self.args = args
+        self.root = Path(args.cache)
+        (self.root / "results").mkdir(parents=True, exist_ok=True)
+        log("recording the simulated operators")
+        self.train_human, self.train_anchors = operator_data(TRAIN_OPERATOR, args.train_frames, 0, True)
+        tests = [operator_data(k, args.test_frames, k, False)[0] for k in TEST_OPERATORS]
+        for k in range(1, len(tests)):  # one timeline: each recording starts after the previous one
+            tests[k] = dataclasses.replace(tests[k], timestamps=tests[k].timestamps + tests[k - 1].timestamps[-1] + 1.0)
+        self.test_human = concat(tests)
+        # Trajectory pieces of each test operator for the frame-to-frame figures.
+        self.episodes = np.concatenate([np.full(len(t), k) for k, t in enumerate(tests)])
+        rng = np.random.default_rng(0)
+        self.pick = np.sort(rng.choice(len(self.test_human), size=min(args.n, len(self.test_human)), replace=False))
+        self.peer_pick = self.pick[:: max(1, len(self.pick) // args.peer_n)][: args.peer_n]
+        self._templates: dict[str, object] = {}
+        self._hands: dict[str, object] = {}
+
+    def hand(self, name: str):
+        from lerobot_anydexrt.hands import load_hand
+
+        if name not in self._hands:
+            self._hands[name] = load_hand(name)
+        return self._hands[name]
+
+    def config(self, seed: int):
+        from lerobot_anydexrt.retarget.training import TrainConfig
+
+        extra = {"points_per_epoch": self.args.steps // 20 * 2048} if self.args.steps else {}
+        return TrainConfig(seed=seed, progress=False, robot_table_size=self.args.table, **extra)
+
+    def retargeter(self, hand_name: str, seed: int, degrees: float):
+        """The cached artifact of (hand, seed, rotation), trained on operator 0 when missing."""
+        from lerobot_anydexrt.errors import ArtifactError
+        from lerobot_anydexrt.retarget import Retargeter
+        from lerobot_anydexrt.retarget.training import train
+
+        hand = self.hand(hand_name)
+        path = self.root / "artifacts" / f"{hand_name}_s{seed}_r{degrees:+.0f}"
+        try:
+            return Retargeter.load(path, hand)
+        except ArtifactError:
+            pass
+        human, anchors = rotated(self.train_human, self.train_anchors, degrees)
+        start = time.perf_counter()
+        trained = train(hand, human, anchors, self.config(seed))
+        r = Retargeter.from_trained(trained, hand, templates=self._templates.get(hand_name))
+        self._templates[hand_name] = r.templates
+        r.save(path)
+        log(f"trained {hand_name} seed {seed} rot {degrees:+.0f} in {time.perf_counter() - start:.0f} s")
+        return r
+
+    # --- one evaluation -----------------------------------------------------------------------------
+    def result(self, hand_name: str, seed: int, degrees: float) -> dict:
+        from lerobot_anydexrt.retarget.solver import SolverConfig
+
+        path = self.root / "results" / f"{hand_name}_s{seed}_r{degrees:+.0f}.json"
+        solver = SolverConfig().to_dict()
+        if path.is_file():
+            cached = json.loads(path.read_text())
+            if cached.get("solver") == solver and cached.get("n") == len(self.pick):
+                return cached
+        r = self.retargeter(hand_name, seed, degrees)
+        if r.solver.config != SolverConfig():  # an artifact cached before the solver defaults changed
+            r.solver = self.default_solver(r)
+        out = {"solver": solver, "n": len(self.pick), **self.evaluate(r, degrees, full=seed == 0 and not degrees)}
+        path.write_text(json.dumps(out))
+        log(f"{hand_name} seed {seed} rot {degrees:+.0f}: mapper LMC {out['mapper']['lmc']:.1f}, end-to-end LMC {out['e2e']['lmc']:.1f}")
+        return out
+
+    def default_solver(self, r, **overrides):
+        from lerobot_anydexrt.hands.tables import sample_table
+        from lerobot_anydexrt.retarget.solver import FingerSolver, SolverConfig
+
+        table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
+        return FingerSolver(r.hand, table.q, table.tips, SolverConfig(**overrides))
+
+    def evaluate(self, r, degrees: float, full: bool) -> dict:
+        from lerobot_anydexrt.hands.tables import sample_table
+        from lerobot_anydexrt.metrics import end_to_end, mapper_level, motion_consistency
+        from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
+
+        human, anchors = rotated(self.test_human, None, degrees)
+        x, frames = human.fingertips[self.pick], human.frames[self.pick]
+        table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
+        mapper = motion_consistency(mapper_level(r.map_fingertips, table.tips, table.frames), x, frames)
+        e2e = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
+        mapped = r.map_fingertips(x)
+        _, train_anchors = rotated(self.train_human, self.train_anchors, degrees)
+        h_anchor, r_anchor = anchor_pairs(r.hand, train_anchors)
+        anchor_err = [float(np.linalg.norm(r.map_fingertips(np.pad(h[:, None], ((0, 0), (f, 4 - f), (0, 0))))[:, f] - a, axis=-1).mean() * 1000)
+                      for f, (h, a) in enumerate(zip(h_anchor, r_anchor))]
+        out = {
+            "mapper": {"gmc": mapper.gmc, "lmc": mapper.lmc, "per_finger_lmc": mapper.per_finger_lmc.tolist()},
+            "e2e": {"gmc": e2e.gmc, "lmc": e2e.lmc, "per_finger_lmc": e2e.per_finger_lmc.tolist(), "zero": e2e.zero_response.tolist()},
+            "mapped_extent_mm": (np.ptp(mapped, axis=0).max(-1) * 1000).tolist(),
+            "robot_extent_mm": (np.ptp(table.tips, axis=0).max(-1) * 1000).tolist(),
+            "anchor_error_mm": anchor_err,
+            "probe_mapped": mapped[: self.args.spread_points].tolist(),
+        }
+        if full:
+            out |= self.full_figures(r, human, x, frames)
+        return out
+
+    def full_figures(self, r, human, x, frames) -> dict:
+        from lerobot_anydexrt.metrics import end_to_end, frame_to_frame_consistency, human_motion_directions, motion_consistency, pinch_metrics
+
+        dirs = human_motion_directions(x, human.fingertips, episodes=self.episodes)
+        on_manifold = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames, directions=dirs)
+        f2f_rows = slice(0, self.args.f2f_frames)
+        truth, measured = human.true_fingertips, human.fingertips
+        gap = np.linalg.norm(truth[:, 1 : r.n_fingers] - truth[:, :1], axis=-1)
+        pinching = np.flatnonzero((gap < 0.015).any(-1))
+        pinch = {}
+        for use in (True, False):
+            r.use_contact = use
+            robot = r.hand.fingertips(r.retarget_batch(measured[pinching]))
+            res = pinch_metrics(truth[pinching], robot)
+            pinch["with" if use else "without"] = {"success": res.overall_success_rate, "median_mm": res.overall_median_distance * 1000, "n": res.n_total}
+        r.use_contact = True
+        glove_gap = np.linalg.norm(measured[pinching, 1 : r.n_fingers] - measured[pinching, :1], axis=-1)[gap[pinching] < 0.015]
+        pinch["glove_gap_median_mm"] = float(np.median(glove_gap) * 1000)
+        continuity = {}
+        for name, overrides in (("plain nearest", {}), ("continuity 1 mm, 8 candidates", {"continuity_m": 1e-3, "candidates": 8})):
+            r.solver = self.default_solver(r, **overrides)
+            pert = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
+            f2f = frame_to_frame_consistency(end_to_end(r.retarget_batch, r.hand), human.fingertips[f2f_rows], human.frames[f2f_rows])
+            r.reset()
+            q = np.stack([r.retarget(frame) for frame in human.fingertips[f2f_rows]])
+            jump = np.abs(np.diff(q, axis=0)).max(-1)
+            continuity[name] = {"lmc": pert.lmc, "f2f_lmc": f2f.lmc, "f2f_zero": float(f2f.zero_response.mean()),
+                                "jump_median_rad": float(np.median(jump)), "jump_p99_rad": float(np.percentile(jump, 99))}
+        r.solver = self.default_solver(r)
+        return {"on_manifold": {"gmc": on_manifold.gmc, "lmc": on_manifold.lmc}, "pinch": pinch, "continuity": continuity,
+                "peer_ours": self.peer_figures(lambda q, q0=None: r.retarget_batch(q, q0), r.hand)}
+
+    def peer_figures(self, retarget, hand) -> dict:
+        from lerobot_anydexrt.metrics import end_to_end, motion_consistency
+
+        x, frames = self.test_human.fingertips[self.peer_pick], self.test_human.frames[self.peer_pick]
+        res = motion_consistency(end_to_end(retarget, hand), x, frames)
+        return {"gmc": res.gmc, "lmc": res.lmc, "n": len(x)}
+
+    def peer(self, hand_name: str) -> dict:
+        from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter
+
+        path = self.root / "results" / f"{hand_name}_dexretargeting.json"
+        if path.is_file() and json.loads(path.read_text()).get("n") == len(self.peer_pick):
+            return json.loads(path.read_text())
+        start = time.perf_counter()
+        out = self.peer_figures(OptimizationRetargeter(self.hand(hand_name), "vector"), self.hand(hand_name))
+        path.write_text(json.dumps(out))
+        log(f"{hand_name} dex-retargeting: LMC {out['lmc']:.1f} ({time.perf_counter() - start:.0f} s)")
+        return out
+
+
+# --- report -----------------------------------------------------------------------------------------
+def f1(v) -> str:
+    return "–" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.1f}"
+
+
+def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, started: float, load: tuple) -> str:
+    lines = [
+        "# The retargeter against issue 3's quality bar (held-out simulated operators)",
+        "",
+        f"Generated by `{' '.join([Path(sys.executable).name, *sys.argv])}` on {datetime.date.today().isoformat()}; machine: "
+        f"{os.cpu_count()} CPU cores ({platform.machine()}), torch {torch.__version__} on 1 thread, numpy {np.__version__}; "
+        f"1-minute load average {load[0]:.1f} at the start and {os.getloadavg()[0]:.1f} at the end (shared machine); "
+        f"{(time.time() - started) / 60:.0f} min.",
+        "",
+        f"Training: simulated operator {TRAIN_OPERATOR}, {len(bench.train_human)} glove frames (trajectory sampler: synergies, "
+        f"single-digit sweeps, held pinches) and its anchors; `TrainConfig` defaults ({bench.config(0).total_steps} steps) with a "
+        f"{args.table}-sample human-like table. Test: operators {', '.join(map(str, TEST_OPERATORS))}, {len(bench.test_human)} frames, "
+        f"{len(bench.pick)} sampled for the perturbation metrics (eps 5 mm, 4 random directions per finger). "
+        "Mapper level = mapped targets with the frame of the nearest robot sample; end to end = FK of the solved joints.",
+        "",
+        "## Motion consistency, seed 0 (bar: mapper LMC ≥ 90; end-to-end LMC above dex-retargeting)",
+        "",
+        "| hand | mapper GMC / LMC | end-to-end GMC / LMC | e2e LMC on-manifold dirs | zero responses e2e | mapped / robot extent mm (mean over fingers) | anchor error mm (thumb, mean) | dex-retargeting e2e LMC | AnyDexRT e2e LMC, same frames |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for hand in args.hands:
+        r = results.get((hand, 0, 0.0))
+        if r is None:
+            lines.append(f"| {hand} | not run | | | | | | | |")
+            continue
+        peer, ours = peers.get(hand, {}), r.get("peer_ours", {})
+        lines.append(
+            f"| {hand} | {f1(r['mapper']['gmc'])} / {f1(r['mapper']['lmc'])} | {f1(r['e2e']['gmc'])} / {f1(r['e2e']['lmc'])} | "
+            f"{f1(r.get('on_manifold', {}).get('lmc'))} | {100 * np.mean(r['e2e']['zero']):.0f} % | "
+            f"{np.mean(r['mapped_extent_mm']):.0f} / {np.mean(r['robot_extent_mm']):.0f} | "
+            f"{r['anchor_error_mm'][0]:.1f}, {np.mean(r['anchor_error_mm']):.1f} | {f1(peer.get('lmc'))} (n={peer.get('n', 0)}) | {f1(ours.get('lmc'))} |"
+        )
+    lines += ["", "Per-finger end-to-end LMC (seed 0), thumb first:", ""]
+    for hand in args.hands:
+        r = results.get((hand, 0, 0.0))
+        if r is not None:
+            lines.append(f"- {hand}: mapper {[round(v, 1) for v in r['mapper']['per_finger_lmc']]}, end to end {[round(v, 1) for v in r['e2e']['per_finger_lmc']]}")
+    lines += [
+        "",
+        f"## Stability over seeds 0-{args.seeds - 1} (bar: LMC std ≤ 0.5, mapped-tip spread ≤ 2 mm)",
+        "",
+        "| hand | seeds done | mapper LMC mean ± std | e2e LMC mean ± std | mapped-tip spread mm |",
+        "|---|---|---|---|---|",
+    ]
+    for hand in args.hands:
+        runs = [results[(hand, s, 0.0)] for s in range(args.seeds) if (hand, s, 0.0) in results]
+        if len(runs) < 2:
+            lines.append(f"| {hand} | {len(runs)} | – | – | – |")
+            continue
+        m, e = np.array([x["mapper"]["lmc"] for x in runs]), np.array([x["e2e"]["lmc"] for x in runs])
+        probe = np.array([x["probe_mapped"] for x in runs])  # (S, P, F, 3)
+        spread = float(np.sqrt(probe.var(axis=0).sum(-1)).mean() * 1000)
+        lines.append(f"| {hand} | {len(runs)} | {m.mean():.1f} ± {m.std(ddof=1):.2f} | {e.mean():.1f} ± {e.std(ddof=1):.2f} | {spread:.2f} |")
+    lines += [
+        "",
+        "## Rotation about y of training and test data (bar: LMC within 2 points of the unrotated one)",
+        "",
+        "| hand | " + " | ".join(f"{d:+.0f}° mapper / e2e LMC (Δ e2e)" for d in ROTATIONS) + " |",
+        "|---|" + "---|" * len(ROTATIONS),
+    ]
+    for hand in args.hands:
+        base = results.get((hand, 0, 0.0))
+        cells = []
+        for d in ROTATIONS:
+            r = results.get((hand, 0, d))
+            cells.append("not run" if r is None or base is None else
+                         f"{f1(r['mapper']['lmc'])} / {f1(r['e2e']['lmc'])} ({r['e2e']['lmc'] - base['e2e']['lmc']:+.1f})")
+        lines.append(f"| {hand} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "## Pinch on true pinch frames, through the glove's pinch gap (bar: ≥ 90 % with the classifier, clearly lower without)",
+        "",
+        "| hand | pinch frames | glove-measured gap median mm | success with classifier | without | robot gap median mm with / without |",
+        "|---|---|---|---|---|---|",
+    ]
+    for hand in args.hands:
+        p = results.get((hand, 0, 0.0), {}).get("pinch")
+        if p:
+            lines.append(f"| {hand} | {p['with']['n']} | {p['glove_gap_median_mm']:.1f} | {100 * p['with']['success']:.0f} % | "
+                         f"{100 * p['without']['success']:.0f} % | {p['with']['median_mm']:.1f} / {p['without']['median_mm']:.1f} |")
+    lines += [
+        "",
+        "## Solver continuity vs plain nearest neighbour (seed 0)",
+        "",
+        f"End-to-end LMC (perturbation protocol), frame-to-frame LMC and joint jumps on the first {args.f2f_frames} test frames "
+        "(120 Hz trajectory). The default is the one with the better motion consistency.",
+        "",
+        "| hand | solver | e2e LMC | frame-to-frame LMC | f2f zero responses | joint jump median / p99 rad |",
+        "|---|---|---|---|---|---|",
+    ]
+    for hand in args.hands:
+        for name, c in results.get((hand, 0, 0.0), {}).get("continuity", {}).items():
+            lines.append(f"| {hand} | {name} | {f1(c['lmc'])} | {f1(c['f2f_lmc'])} | {100 * c['f2f_zero']:.0f} % | "
+                         f"{c['jump_median_rad']:.3f} / {c['jump_p99_rad']:.3f} |")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="two hands, two seeds, ±90° only, small sizes (minutes)")
+    parser.add_argument("--hands", nargs="+", choices=HANDS, default=list(HANDS))
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--rotations", type=float, nargs="*", default=list(ROTATIONS))
+    parser.add_argument("--n", type=int, default=300, help="test frames for the perturbation metrics")
+    parser.add_argument("--peer-n", type=int, default=60, help="test frames for dex-retargeting (3-12 ms per solve)")
+    parser.add_argument("--train-frames", type=int, default=5000)
+    parser.add_argument("--test-frames", type=int, default=1500, help="frames per test operator")
+    parser.add_argument("--f2f-frames", type=int, default=1000)
+    parser.add_argument("--spread-points", type=int, default=200)
+    parser.add_argument("--table", type=int, default=100_000, help="robot sample table size")
+    parser.add_argument("--steps", type=int, default=0, help="training steps (0: TrainConfig's default)")
+    parser.add_argument("--cache", default=str(cache_dir() / "bench_retargeter"))
+    parser.add_argument("--out", default="docs/retargeter.md")
+    args = parser.parse_args()
+    if args.quick:
+        args.hands = args.hands if "--hands" in sys.argv else ["wuji", "inspire"]
+        args.seeds, args.rotations, args.n, args.peer_n = 2, [90.0], 100, 20
+        args.train_frames, args.test_frames, args.f2f_frames, args.table, args.steps = 2000, 500, 300, 20_000, 60
+        args.cache = args.cache + "_quick" if "--cache" not in sys.argv else args.cache
+        args.out = args.out if "--out" in sys.argv else str(Path(args.out).with_name("retargeter-quick.md"))
+    torch.set_num_threads(1)
+    started, load = time.time(), os.getloadavg()
+    bench = Bench(args)
+    results: dict = {}
+    peers: dict = {}
+    # Most informative first, so an interrupted (and later resumed) run reports every hand on every bar
+    # early: seed 0; then rotations and seeds in rounds (the largest rotations and seeds 1-2 first).
+    rounds = [[d for d in args.rotations if abs(d) >= 90], list(range(1, min(3, args.seeds))),
+              [d for d in args.rotations if abs(d) < 90], list(range(3, args.seeds))]
+    jobs = [(h, 0, 0.0) for h in args.hands]
+    for k, items in enumerate(rounds):
+        jobs += [(h, 0, float(d)) if k % 2 == 0 else (h, int(d), 0.0) for d in items for h in args.hands]
+    for hand in args.hands:
+        peers[hand] = bench.peer(hand)
+    for job in jobs:
+        results[job] = bench.result(*job)
+        Path(args.out).write_text(report(bench, results, peers, args, started, load), encoding="utf-8")
+    print(report(bench, results, peers, args, started, load))
+
+
+if __name__ == "__main__":
+    main()

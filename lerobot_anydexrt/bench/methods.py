@@ -1,0 +1,152 @@
+"""The retargeters the benchmark compares, behind one interface: fit on a training set, then retarget.
+
+Each `Method` fits a `Fitted` for a hand from a `TrainingSet` (the optimisation baselines fit nothing:
+they are configured from the hand model). A `Fitted` offers what the metrics need:
+
+- `retarget(x (N, 5, 3), q_init (N, D) | None) -> q (N, D)`: the offline protocol the perturbation
+  metrics score (each row solved on its own; a perturbed row warm-started from its sample's solution);
+- `step(tips (5, 3)) -> q (D,)` and `reset()`: the stateful per-frame call a teleoperation loop makes,
+  which Table 2 times;
+- `map_fingertips(x) -> (..., F, 3)` or None: the method's mapped fingertips before any solver (its
+  mapper level); the optimisers have no mapper.
+
+`hyperparameters` names what a user sets or tunes per hand, counted as the paper counts them: AnyDexRT's
+three training settings (its loss terms are summed without weights), GeoRT's four loss weights, and the
+per-hand fields of a dex-retargeting config plus the wrist-frame alignment it assumes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from lerobot_anydexrt.baselines.geort import LOSS_TERMS as GEORT_LOSS_TERMS
+from lerobot_anydexrt.errors import AnyDexRTError
+
+if TYPE_CHECKING:
+    from lerobot_anydexrt.bench.protocol import TrainingSet
+    from lerobot_anydexrt.bench.sizes import BenchSize
+    from lerobot_anydexrt.hands.model import HandModel
+    from lerobot_anydexrt.retarget.retargeter import Retargeter
+
+_DEX_RETARGETING_FIELDS = ("scaling_factor", "huber_delta", "normal_delta", "low_pass_alpha")
+_ALIGNMENT = "wrist-frame alignment"
+
+
+@dataclass
+class Fitted:
+    """One method fitted for one hand (see the module docstring)."""
+
+    retarget: Callable[[np.ndarray, np.ndarray | None], np.ndarray]
+    step: Callable[[np.ndarray], np.ndarray]
+    reset: Callable[[], None]
+    map_fingertips: Callable[[np.ndarray], np.ndarray] | None
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class FitContext:
+    """Seed-independent pieces shared by the fits of one run (AnyDexRT's solver and pinch templates per hand)."""
+
+    runtimes: dict[str, Retargeter] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Method:
+    """A registered retargeter: how to fit it and what it costs a user to tune."""
+
+    name: str
+    label: str
+    stochastic: bool  # its result depends on a training seed
+    hyperparameters: tuple[str, ...]
+    fit: Callable[..., Fitted]  # (hand, data, seed, size, context, **options) -> Fitted
+
+
+def _anydexrt_runtime(trained: Any, hand: HandModel, context: FitContext) -> Retargeter:
+    """`Retargeter.from_trained`, reusing the hand's solver and pinch templates (they depend on the hand's
+    sample table only, and building the templates costs seconds per hand) after the first fit."""
+    from lerobot_anydexrt.retarget.retargeter import Retargeter
+
+    first = context.runtimes.get(hand.name)
+    if first is None:
+        first = context.runtimes[hand.name] = Retargeter.from_trained(trained, hand)
+        return first
+    nets = {"mapper": trained.mapper, "classifier": trained.contact}
+    tensors = {f"{name}.{k}": v.detach().cpu().double().numpy() for name, net in nets.items() for k, v in net.state_dict().items()}
+    info = {"table_key": first.info["table_key"], "training": {"seed": trained.config.seed, "train_seconds": trained.train_seconds}}
+    return Retargeter(hand, tensors, trained.human_norm, trained.robot_norm, first.solver, first.templates, first.table, info)
+
+
+def fit_anydexrt(
+    hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, context: FitContext, **train_options: Any
+) -> Fitted:
+    """Train AnyDexRT with its default settings for `size.anydexrt_steps` steps; `train_options` go to
+    `TrainConfig` (the ablation's `ablate` / `full_chamfer`)."""
+    from lerobot_anydexrt.retarget.training import TrainConfig, train
+
+    base = TrainConfig()
+    points = math.ceil(size.anydexrt_steps / base.epochs) * base.batch_size
+    config = TrainConfig(seed=seed, points_per_epoch=points, progress=False, **train_options)
+    trained = train(hand, data.human, None if "anchor" in config.ablate else data.anchors, config, contact_data=data.contact)
+    runtime = _anydexrt_runtime(trained, hand, context)
+    info = {"train_seconds": trained.train_seconds, "steps": config.total_steps, "final_losses": trained.history[-1]}
+    return Fitted(runtime.retarget_batch, runtime.retarget, runtime.reset, runtime.map_fingertips, info)
+
+
+def fit_geort(hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, context: FitContext) -> Fitted:
+    """Train the GeoRT re-implementation (its neural FK, then its IK) on the raw training fingertips."""
+    from lerobot_anydexrt.baselines.geort import GeoRTConfig, train_geort
+
+    config = GeoRTConfig(
+        steps=size.geort_steps, batch=size.geort_batch, fk_steps=size.geort_fk_steps, fk_samples=size.geort_fk_samples, seed=seed
+    )
+    model = train_geort(hand, data.human.fingertips, config, progress=False)
+    info = {"train_seconds": float(sum(model.train_seconds.values())), "steps": config.steps, "fk_error_mm": model.fk_error_mm}
+    return Fitted(model.retarget, lambda tips: model.retarget(tips[None])[0], lambda: None, model.map_fingertips, info)
+
+
+def _fit_optimizer(kind: str) -> Callable[..., Fitted]:
+    def fit(hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, context: FitContext) -> Fitted:
+        """dex-retargeting configured from the hand: offline protocol for the metrics, teleop settings timed."""
+        from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter
+
+        offline = OptimizationRetargeter(hand, kind, offline=True)
+        teleop = OptimizationRetargeter(hand, kind, offline=False)
+        info = {"scaling_factor": offline.config["scaling_factor"]}
+        return Fitted(offline.retarget, teleop.step, teleop.seq.reset, None, info)
+
+    return fit
+
+
+METHODS: dict[str, Method] = {
+    m.name: m
+    for m in (
+        Method("anydexrt", "AnyDexRT", True, ("epochs", "lr", "batch_size"), fit_anydexrt),
+        Method("geort", "GeoRT", True, tuple(f"{t} weight" for t in GEORT_LOSS_TERMS), fit_geort),
+        Method(
+            "optimization-vector",
+            "Optimization (vector)",
+            False,
+            (*_DEX_RETARGETING_FIELDS, "target_origin_link_names", "target_task_link_names", "target_link_human_indices", _ALIGNMENT),
+            _fit_optimizer("vector"),
+        ),
+        Method(
+            "dexpilot",
+            "DexPilot",
+            False,
+            (*_DEX_RETARGETING_FIELDS, "project_dist", "escape_dist", "eta1", "eta2", "wrist_link_name", "finger_tip_link_names", _ALIGNMENT),
+            _fit_optimizer("dexpilot"),
+        ),
+    )
+}
+
+
+def method(name: str) -> Method:
+    """The registered method `name`, or an error listing them."""
+    if name not in METHODS:
+        raise AnyDexRTError(f"Unknown method {name!r}; choose from {', '.join(METHODS)}.")
+    return METHODS[name]

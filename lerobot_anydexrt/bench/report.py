@@ -1,0 +1,276 @@
+"""`docs/benchmarks.md`, its figures and the raw numbers, all written from one run's results.
+
+Every number in the page is formatted from the summary (`summary.summarise`) of the cached task results;
+nothing is typed in. The page states the command, the run size (quick runs are labelled as such), the
+machine, the versions and the date, and restates the paper's ordering claims as checks on these numbers.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import platform
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lerobot_anydexrt.bench import figures
+from lerobot_anydexrt.bench.methods import METHODS
+from lerobot_anydexrt.bench.protocol import TRAINING_OPERATOR
+from lerobot_anydexrt.bench.runner import ABLATION_HAND, CALIBRATION_HAND, DEFAULT
+from lerobot_anydexrt.bench.sizes import BenchSize
+from lerobot_anydexrt.bench.summary import Results
+
+TABLE3_LABELS = {
+    "ablate-p-chamfer": "P-Chamfer",
+    "ablate-distance": "+ distance",
+    "ablate-motion": "+ motion",
+    DEFAULT: "+ anchors (AnyDexRT)",
+    "full-chamfer": "full two-way Chamfer (all terms)",
+}
+_PACKAGES = ("lerobot_teleoperator_anydexrt", "lerobot", "torch", "numpy", "scipy", "dex-retargeting", "pin", "nlopt")
+
+
+def _num(stat: dict[str, Any] | float | None, digits: int = 1, scale: float = 1.0) -> str:
+    """`mean ± std` (std only over several seeds), `mean`, or `n/a`."""
+    if isinstance(stat, dict):
+        if stat["mean"] is None:
+            return "n/a"
+        text = f"{stat['mean'] * scale:.{digits}f}"
+        return text + (f" ± {stat['std'] * scale:.{digits}f}" if stat.get("std") is not None else "")
+    return "n/a" if stat is None else f"{stat * scale:.{digits}f}"
+
+
+def _pair(c: dict[str, Any], a: str, b: str) -> str:
+    if c.get("errors"):
+        return "failed: " + "; ".join(c["errors"])
+    return f"{_num(c[a])} / {_num(c[b])}"
+
+
+def versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for name in _PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def machine() -> dict[str, Any]:
+    import torch
+
+    return {
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "torch_threads": torch.get_num_threads(),
+        "blas_threads_env": {k: os.environ.get(k, "unset") for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")},
+    }
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header), *["| " + " | ".join(r) + " |" for r in rows], ""]
+
+
+def _ordering_lines(checks: list[dict[str, Any]]) -> list[str]:
+    lines = []
+    for c in checks:
+        verdict = "**holds**" if c["holds"] else "**does not hold**"
+        detail = "" if c["holds"] else f" (fails: {', '.join(c['fails_on'])})"
+        extra = ""
+        if "ratios" in c:
+            extra = "; ratios: " + ", ".join(f"{METHODS[k].label if k in METHODS else k} {'n/a' if v is None else f'{v:.1f}×'}" for k, v in c["ratios"].items())
+        if "largest_drop" in c:
+            extra = "; largest LMC drop: " + ", ".join(f"{METHODS[k].label} {_num(v)}" for k, v in c["largest_drop"].items())
+        lines.append(f"- {c['claim']}: {verdict}{detail}{extra}.")
+    return lines + [""]
+
+
+def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figure_names: dict[str, str]) -> str:
+    hands, methods = run["hands"], run["methods"]
+    labels = [METHODS[m].label for m in methods]
+    t1 = summary["table1"]
+    quick = size.name != "full"
+    lines = [
+        "# Benchmarks: AnyDexRT against GeoRT and dex-retargeting (the paper's Table 1-3 and figures)",
+        "",
+        *(
+            [f"> **This is a `{size.name}` run** ({size.seeds} seed(s), {size.anydexrt_steps} AnyDexRT steps, "
+             f"{size.geort_steps} GeoRT IK steps, {size.eval_frames} frames per held-out operator): fewer seeds, samples and "
+             "steps than the full study, same code path. Regenerate the full study with the same command without `--quick`.", ""]
+            if quick else []
+        ),  # fmt: skip
+        f"Command: `{run['command']}`  ",
+        f"Date: {run['date']}; wall time of this invocation {run['wall_seconds'] / 60:.1f} min ({run['tasks_run']} task(s) run, "
+        f"{run['tasks_cached']} from the cache); the {run['tasks']} tasks took {run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
+        f"Machine: {run['machine']['processor']}, {run['machine']['cpu_count']} logical CPUs, torch threads {run['machine']['torch_threads']}; "
+        f"1-minute load average {run['load'][0]:.1f} at the start and {run['load'][1]:.1f} at the end (shared machine: times are upper bounds).  ",
+        "Versions: " + ", ".join(f"{k} {v}" for k, v in run["versions"].items()) + ".",
+        "",
+        "## Protocol",
+        "",
+        f"- Training data (learning methods): simulated operator {TRAINING_OPERATOR} with the `manus` simulated glove, "
+        f"{size.train_frames} free-motion frames, the paper's anchors through the same glove, {size.contact_poses} labelled pinch poses. "
+        "GeoRT trains on the same fingertips (raw metres, shared wrist frame); the optimisers are configured from the hand model "
+        "(offline protocol: no filter, no temporal term, fixed initial guess).",
+        f"- Test data: {size.held_out} held-out operators ({', '.join(f'{o['operator']} (hand scale {o['hand_scale']:.2f})' for o in run['operators'])}), "
+        f"each {size.eval_frames} trajectory frames through their own glove session, and {size.pinch_frames} labelled pinch poses.",
+        f"- GMC / LMC: eps = 5 mm, {size.n_dirs} random directions per frame and finger (seed 0 for every method), averaged per finger, "
+        "then over fingers, then over operators. **End to end** = FK of the solved joints (what the robot does); **mapper** = the "
+        "mapped tips before the solver (frame of the nearest human-like robot sample), only for methods with a mapper.",
+        f"- Seeds: {size.seeds} for the stochastic methods (mean ± sample std); the optimisers are deterministic (one run).",
+        f"- AnyDexRT: default `TrainConfig` for {size.anydexrt_steps} steps; GeoRT: {size.geort_fk_steps} neural-FK steps on "
+        f"{size.geort_fk_samples} uniform samples, {size.geort_steps} IK steps of batch {size.geort_batch} (its paper's weights, AdamW 1e-4; its paper: batch 2048).",
+        "",
+        "## Table 1: motion consistency on held-out operators",
+        "",
+        "End to end, GMC / LMC (%):",
+        "",
+        *_table(["hand", *labels], [[h, *[_pair(t1[h][m], "gmc", "lmc") for m in methods]] for h in hands]
+                + [["**average**", *[f"{_num(summary['average'][m]['gmc'])} / {_num(summary['average'][m]['lmc'])}" for m in methods]]]),
+    ]  # fmt: skip
+    mapped = [m for m in methods if summary["average"][m]["mapper_lmc"] is not None]
+    if mapped:
+        lines += [
+            "Mapper level, GMC / LMC (%), with the mapped extent (mean per-finger range, mm) beside it:",
+            "",
+            *_table(
+                ["hand", *[f"{METHODS[m].label} GMC / LMC" for m in mapped], *[f"{METHODS[m].label} extent" for m in mapped]],
+                [[h, *[_pair(t1[h][m], "mapper_gmc", "mapper_lmc") for m in mapped], *[_num(t1[h][m]["mapped_extent_mm"], 0) for m in mapped]] for h in hands]
+                + [["**average**", *[f"{_num(summary['average'][m]['mapper_gmc'])} / {_num(summary['average'][m]['mapper_lmc'])}" for m in mapped], *[""] * len(mapped)]],
+            ),
+        ]  # fmt: skip
+    lines += [
+        "Zero responses (share of perturbations the robot tip does not follow, end to end):",
+        "",
+        *_table(["hand", *labels], [[h, *[_num(t1[h][m]["zero_response"], 1, 100) + " %" for m in methods]] for h in hands]),
+        "## Coverage and pinch success",
+        "",
+        "C-space coverage (%, end-to-end tips of the held-out trajectories, 5 mm voxels, 1 cm radius) / pinch success (%, robot "
+        "thumb-finger < 1 cm on true human pinch frames, glove-measured input) / its median robot gap (mm):",
+        "",
+        *_table(["hand", *labels], [[h, *[
+            f"{_num(t1[h][m]['coverage'], 1, 100)} / {_num(t1[h][m]['pinch_success'], 0, 100)} / {_num(t1[h][m]['pinch_median_mm'], 0)}"
+            for m in methods]] for h in hands]
+            + [["**average**", *[f"{_num(summary['average'][m]['coverage'], 1, 100)} / {_num(summary['average'][m]['pinch_success'], 0, 100)} / "
+                                  f"{_num(summary['average'][m]['pinch_median_mm'], 0)}" for m in methods]]]),
+    ]  # fmt: skip
+    t2 = summary["table2"]
+    lines += [
+        "## Table 2: hyper-parameters and speed",
+        "",
+        f"Per-frame stateful call, batch 1, torch limited to one thread, {size.latency_frames} held-out frames in order, measured in "
+        f"this run (hand {next(iter(t2.values()))['hand']}, seed 0; the optimisers with dex-retargeting's teleoperation settings).",
+        "",
+        *_table(["method", "# HP", "what is tuned", "Hz (median)", "Hz (p95 frame)", "median Hz over hands"], [
+            [METHODS[m].label, str(t2[m]["n_hyperparameters"]), ", ".join(t2[m]["hyperparameters"]),
+             _num(t2[m]["hz_median"], 0), _num(t2[m]["hz_p95"], 0), _num(t2[m]["hz_median_all_hands"], 0)] for m in methods]),
+    ]  # fmt: skip
+    scaling = {h: t1[h][m]["scaling_factor"] for h in hands for m in methods if t1[h][m]["scaling_factor"] is not None}
+    if scaling:
+        lines += ["dex-retargeting `scaling_factor` per hand (the per-hand tuning it needs): " + ", ".join(f"{h} {v:g}" for h, v in scaling.items()) + ".", ""]
+    if summary["table3"]:
+        t3 = summary["table3"]
+        lines += [
+            f"## Table 3: ablation on {ABLATION_HAND}",
+            "",
+            f"AnyDexRT with loss terms switched off ({size.ablation_seeds} seed(s) per variant; the full method is the Table 1 run).",
+            "",
+            *_table(["objective", "LMC end to end", "GMC end to end", "mapper LMC", "mapped extent mm"], [
+                [TABLE3_LABELS[v], _num(c["lmc"]), _num(c["gmc"]), _num(c["mapper_lmc"]), _num(c["mapped_extent_mm"], 0)] for v, c in t3.items()]),
+        ]  # fmt: skip
+    if summary["calibration"]:
+        cal = summary["calibration"]
+        lines += [
+            f"## Calibration sensitivity ({CALIBRATION_HAND})",
+            "",
+            "Training and test data rotated alike about one wrist axis (a misaligned glove frame); seed 0; 0° is the Table 1 run. "
+            "End-to-end LMC (%), mapper LMC in brackets:",
+            "",
+            f"![calibration]({figure_names['calibration']})",
+            "",
+        ]
+        for axis, per_method in cal.items():
+            degrees = list(next(iter(per_method.values()))["end_to_end"])
+            lines += _table([f"about {axis}", *[f"{float(d):+.0f}°" for d in degrees]], [
+                [METHODS[m].label, *[_num(lv["end_to_end"][d]) + (f" ({_num(lv['mapper'][d])})" if lv["mapper"][d] is not None else "") for d in degrees]]
+                for m, lv in per_method.items()])  # fmt: skip
+    lines += [
+        "## Stability over seeds",
+        "",
+        "Spread of the retargeted (end-to-end) fingertip positions over training seeds: per frame and finger the norm of the "
+        f"per-axis std over seeds, averaged over {size.stability_frames} held-out frames and the fingers (mm).",
+        "",
+        f"![stability]({figure_names['stability']})",
+        "",
+        *_table(["hand", *[METHODS[m].label for m in methods if METHODS[m].stochastic]],
+                [[h, *[_num(t1[h][m]["stability_mm"], 3) for m in methods if METHODS[m].stochastic]] for h in hands]),
+    ]  # fmt: skip
+    if summary["real"]:
+        real = summary["real"]
+        lines += [
+            f"## Real-data check: `{run['real_data']}`",
+            "",
+            "Trained on the first 80 % of the recording (anchors: the simulated operator's carried into its space; contact poses: "
+            "the simulated operator's), scored on the last 20 %. GMC / LMC end to end; mapper LMC; coverage %; pinch success % (n "
+            "frames with a thumb-finger distance < 1.5 cm in the recording).",
+            "",
+            *_table(["hand / method", "GMC / LMC", "mapper LMC", "coverage", "pinch (n)"], [
+                [f"{h} / {METHODS[m].label}", _pair(c, "gmc", "lmc"), _num(c["mapper_lmc"]), _num(c["coverage"], 1, 100),
+                 f"{_num(c['pinch_success'], 0, 100)} ({_num(c['pinch_n'], 0)})"] for h, row in real.items() for m, c in row.items()]),
+        ]  # fmt: skip
+    lines += ["## Fingertip clouds", "", *[f"![{h}]({name})" for h, name in figure_names.items() if h in hands], ""]
+    lines += ["## The published ordering, checked on these numbers", "", *_ordering_lines(summary["ordering"])]
+    lines += ["Raw numbers: `benchmarks.json` beside this page (per task results in the run's cache).", ""]
+    return "\n".join(lines)
+
+
+def write(summary: dict[str, Any], results: Results, run: dict[str, Any], size: BenchSize, out: Path, hands_models: dict[str, Any]) -> Path:
+    """Write `benchmarks.md`, `benchmarks.json` and `figures/bench-*.png` under `out`; returns the page."""
+    from lerobot_anydexrt.hands.tables import sample_table
+
+    fig_dir = out / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    names: dict[str, str] = {}
+    if summary["calibration"]:
+        figures.calibration_figure(summary["calibration"], CALIBRATION_HAND, fig_dir / "bench-calibration.png")
+        names["calibration"] = "figures/bench-calibration.png"
+    figures.stability_figure(summary["table1"], fig_dir / "bench-stability.png")
+    names["stability"] = "figures/bench-stability.png"
+    for key, result in sorted(results.items()):
+        if "clouds" in result and key.variant == DEFAULT:
+            hand = hands_models[key.hand]
+            workspace = sample_table(hand).tips[:: max(1, len(sample_table(hand).tips) // 4000)]
+            figures.cloud_figure(hand, result["clouds"], workspace, fig_dir / f"bench-clouds-{key.hand}.png")
+            names[key.hand] = f"figures/bench-clouds-{key.hand}.png"
+    page = out / "benchmarks.md"
+    page.write_text(markdown(summary, run, size, names), encoding="utf-8")
+    raw = [{k: v for k, v in r.items() if k not in ("positions", "clouds")} for _, r in sorted(results.items())]
+    data = {"run": run, "size": {k: (list(v) if isinstance(v, tuple) else v) for k, v in size.__dict__.items()}, "summary": summary, "tasks": raw}
+    (out / "benchmarks.json").write_text(json.dumps(data, indent=1, default=_json_default), encoding="utf-8")
+    return page
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def run_info(command: str, hands: list[str], methods: list[str], tests: list[Any], real_data: str | None) -> dict[str, Any]:
+    """What the page states about the run, before it starts (load, machine, versions)."""
+    return {
+        "command": command,
+        "date": datetime.datetime.now().isoformat(timespec="minutes"),
+        "hands": hands,
+        "methods": methods,
+        "operators": [{"operator": t.name, "hand_scale": t.hand_scale} for t in tests],
+        "real_data": None if real_data is None else Path(real_data).name,
+        "machine": machine(),
+        "versions": versions(),
+        "load": [os.getloadavg()[0]],
+    }

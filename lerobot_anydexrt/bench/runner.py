@@ -1,0 +1,142 @@
+"""Plan and run the benchmark's tasks, each cached, with one progress bar over all of them.
+
+Tasks (one fit and one evaluation each, keyed by hand / method / variant / seed):
+- Table 1, stability, coverage, pinch, Table 2: every hand x method, every seed of the stochastic
+  methods (one run of the deterministic ones), on the held-out operators;
+- Table 3: AnyDexRT on Wuji with loss terms switched off (its "+ anchors" row is the Table 1 run) and
+  with GeoRT-style two-way Chamfer;
+- calibration sensitivity: every method on Wuji, training and test data rotated about each axis of the
+  size (seed 0);
+- real-data check: every method trained on the first 80 % of a real recording and scored on the rest.
+
+A task whose result is in the cache is not run again; a method that cannot handle a hand reports its
+error message instead of stopping the run (and is not cached, so the next run tries it again).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+from tqdm.auto import tqdm
+
+from lerobot_anydexrt.bench import protocol
+from lerobot_anydexrt.bench.cache import ResultCache, TaskKey
+from lerobot_anydexrt.bench.methods import FitContext, method
+from lerobot_anydexrt.bench.sizes import BenchSize
+from lerobot_anydexrt.errors import AnyDexRTError
+
+DEFAULT = "default"
+REAL = "real"
+ABLATION_HAND = "wuji"
+CALIBRATION_HAND = "wuji"
+# Table 3 (paper: P-Chamfer 4.1, + distance 83.8, + motion 89.1, + anchors 92.3); "+ anchors" is DEFAULT.
+ABLATION: dict[str, dict[str, Any]] = {
+    "ablate-p-chamfer": {"ablate": ("distance", "motion", "anchor")},
+    "ablate-distance": {"ablate": ("motion", "anchor")},
+    "ablate-motion": {"ablate": ("anchor",)},
+    "full-chamfer": {"full_chamfer": True},
+}
+
+
+def rotation_variant(axis: str, degrees: float) -> str:
+    return f"rot-{axis}{degrees:+.0f}"
+
+
+@dataclass(frozen=True)
+class Task:
+    key: TaskKey
+    full: bool = True  # every metric (False: motion consistency only)
+    clouds: bool = False
+    options: dict[str, Any] = field(default_factory=dict)  # TrainConfig switches of the ablation
+    rotation: tuple[str, float] | None = None
+
+
+def plan(hands: Iterable[str], methods: Iterable[str], size: BenchSize, real: bool) -> list[Task]:
+    """Every task of a run, Table 1 first (so a partial run already fills the main table)."""
+    hands, methods = list(hands), [method(m) for m in methods]
+    seeds = lambda m, n: range(n if m.stochastic else 1)  # noqa: E731
+    tasks = [
+        Task(TaskKey(h, m.name, DEFAULT, s), clouds=(s == 0 and m.name == "anydexrt"))
+        for h in hands for m in methods for s in seeds(m, size.seeds)
+    ]  # fmt: skip
+    if ABLATION_HAND in hands and "anydexrt" in [m.name for m in methods] and size.ablation_seeds:
+        tasks += [Task(TaskKey(ABLATION_HAND, "anydexrt", v, s), options=o) for v, o in ABLATION.items() for s in range(size.ablation_seeds)]
+    if CALIBRATION_HAND in hands:
+        tasks += [
+            Task(TaskKey(CALIBRATION_HAND, m.name, rotation_variant(a, d), 0), full=False, rotation=(a, d))
+            for a in size.rotation_axes for d in size.rotations for m in methods
+        ]  # fmt: skip
+    if real:
+        real_hands = hands if size.real_hands is None else [h for h in hands if h in size.real_hands]
+        tasks += [Task(TaskKey(h, m.name, REAL, 0)) for h in real_hands for m in methods]
+    return tasks
+
+
+class Runner:
+    """Runs planned tasks against a cache; holds the study's data (built on first use) and loaded hands."""
+
+    def __init__(self, size: BenchSize, cache: ResultCache, real_path: str | Path | None = None, progress: bool = True) -> None:
+        self.size, self.cache, self.real_path, self.progress = size, cache, real_path, progress
+        self.context = FitContext()
+        self._hands: dict[str, Any] = {}
+
+    @cached_property
+    def training(self) -> protocol.TrainingSet:
+        return protocol.training_set(self.size.train_frames, self.size.contact_poses)
+
+    @cached_property
+    def tests(self) -> list[protocol.TestSet]:
+        return protocol.held_out_sets(self.size.held_out, self.size.eval_frames, self.size.pinch_frames)
+
+    @cached_property
+    def real(self) -> tuple[protocol.TrainingSet, protocol.TestSet]:
+        if self.real_path is None:
+            raise AnyDexRTError("The real-data check needs a recording; pass one with --real-data FILE.")
+        return protocol.real_data(self.real_path)
+
+    def hand(self, name: str) -> Any:
+        from lerobot_anydexrt.hands import load_hand
+
+        if name not in self._hands:
+            self._hands[name] = load_hand(name)
+        return self._hands[name]
+
+    def data(self, task: Task) -> tuple[protocol.TrainingSet, list[protocol.TestSet]]:
+        if task.key.variant == REAL:
+            train, test = self.real
+            return train, [test]
+        if task.rotation is None:
+            return self.training, self.tests
+        rotation = protocol.misalignment(*task.rotation)
+        return self.training.rotated(rotation), [t.rotated(rotation) for t in self.tests]
+
+    def run_task(self, task: Task) -> dict[str, Any]:
+        from lerobot_anydexrt.bench.evaluate import evaluate
+
+        start = time.perf_counter()
+        hand = self.hand(task.key.hand)
+        train, tests = self.data(task)
+        try:
+            fitted = method(task.key.method).fit(hand, train, task.key.seed, self.size, self.context, **task.options)
+            scores = evaluate(fitted, hand, tests, self.size, full=task.full, clouds=task.clouds)
+        except AnyDexRTError as exc:
+            return {"key": asdict(task.key), "error": str(exc)}
+        return {"key": asdict(task.key), "fit": fitted.info, "wall_seconds": time.perf_counter() - start, **scores}
+
+    def run(self, tasks: list[Task]) -> dict[TaskKey, dict[str, Any]]:
+        """Results of `tasks`, running only those not cached (in order, with a progress bar)."""
+        results = {t.key: self.cache.get(t.key) for t in tasks}
+        todo = [t for t in tasks if results[t.key] is None]
+        bar = tqdm(todo, desc="anydexrt bench", unit="task", disable=not self.progress)
+        for task in bar:
+            k = task.key
+            bar.set_postfix_str(f"{k.hand} {k.method} {k.variant} seed {k.seed}")
+            results[k] = self.run_task(task)
+            if "error" not in results[k]:  # a failure is retried by the next run
+                self.cache.put(k, results[k])
+        return results

@@ -1,0 +1,57 @@
+"""One benchmark run end to end: plan, run (resuming from the cache), summarise, write the page."""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from lerobot_anydexrt.bench import report
+from lerobot_anydexrt.bench.cache import ResultCache, TaskKey
+from lerobot_anydexrt.bench.runner import Runner, plan
+from lerobot_anydexrt.bench.sizes import BenchSize
+from lerobot_anydexrt.bench.summary import summarise
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    page: Path
+    summary: dict[str, Any]
+    results: dict[TaskKey, dict[str, Any]]
+
+    @property
+    def failed(self) -> list[dict[str, Any]]:
+        return [r for r in self.results.values() if "error" in r]
+
+
+def run_study(
+    size: BenchSize,
+    hands: list[str],
+    methods: list[str],
+    out: Path,
+    cache_root: Path,
+    command: str,
+    real_data: str | Path | None = None,
+    progress: bool = True,
+) -> StudyResult:
+    """Run every task of `size` for `hands` x `methods` not yet in `cache_root`, then write `out/benchmarks.md`."""
+    cache = ResultCache(cache_root)
+    runner = Runner(size, cache, real_data, progress=progress)
+    tasks = plan(hands, methods, size, real=real_data is not None)
+    info = report.run_info(command, hands, methods, runner.tests, None if real_data is None else str(real_data))
+    cached = sum(cache.get(t.key) is not None for t in tasks)
+    start = time.perf_counter()
+    results = runner.run(tasks)
+    info |= {
+        "wall_seconds": time.perf_counter() - start,
+        "tasks": len(tasks),
+        "tasks_run": len(tasks) - cached,
+        "tasks_cached": cached,
+        "task_seconds": sum(r.get("wall_seconds", 0.0) for r in results.values()),
+    }
+    info["load"].append(os.getloadavg()[0])
+    summary = summarise(results, hands, methods, size)
+    page = report.write(summary, results, info, size, out, {h: runner.hand(h) for h in hands})
+    return StudyResult(page, summary, results)

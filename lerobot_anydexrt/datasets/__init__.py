@@ -1,0 +1,1 @@
+"""Working with recorded LeRobotDatasets: re-retargeting their hand actions from the raw glove stream."""

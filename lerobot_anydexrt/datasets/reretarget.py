@@ -1,0 +1,203 @@
+"""Re-retargeting a recorded LeRobotDataset: new hand actions from its saved raw glove stream.
+
+Every episode recorded with this plugin keeps the operator's raw fingertips (`glove.*` slots of
+`observation.state`, echoed one frame late by the robot: `robots/.../features.py`). Replaying that stream
+through the `anydexrt_manus` teleoperator's own pipeline (retargeter, then the safety pipeline: engage
+gate, smoothing, clamps, velocity limits) gives the hand actions the session would have produced for
+another robot hand or a newer calibration. The teleoperator itself does the work, fed by a replay glove
+on a clock stepped at the dataset's frame times, so nothing of its pipeline is re-implemented here.
+
+What is kept and what is rewritten:
+- the `action` hand slots are rewritten (renamed to the new hand's joints when the hand changes); the arm
+  slots, every other feature, the episodes, tasks and timestamps are copied;
+- the episodes are replayed in order as one continuous session, as `lerobot-record` ran them (the
+  retargeter's continuity and the safety state carry over). The input of each episode's last action was
+  never recorded (the echo comes a frame late), so that action holds the previous input (with the
+  default smoothing the difference halves every frame into the next episode);
+- with another hand, the `observation.state` hand slots hold the new hand's command of the previous frame
+  (what a position-controlled hand that tracks its command would report; the first frame: its neutral
+  pose), since no measurement of that hand exists.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
+
+if TYPE_CHECKING:
+    from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import SafetyConfig
+
+ACTION, STATE = "action", "observation.state"
+# Seconds past each frame time at which the replay reads the glove, so float rounding never hides a tick.
+_TICK_EPS_S = 1e-6
+
+
+@dataclass(frozen=True)
+class ReretargetResult:
+    root: Path
+    hand: str
+    episodes: int
+    frames: int
+
+
+def _names(info: dict[str, Any], feature: str, root: Path) -> list[str]:
+    names = info.get("features", {}).get(feature, {}).get("names")
+    if not isinstance(names, list) or not names:
+        raise AnyDexRTError(f"Dataset {root} has no named `{feature}` feature; it was not recorded with the anydexrt_manus teleoperator.")
+    return names
+
+
+def _read_info(root: Path) -> dict[str, Any]:
+    path = root / "meta" / "info.json"
+    if not path.is_file():
+        raise AnyDexRTError(f"{root} is not a LeRobotDataset (no meta/info.json); pass the dataset's root folder.")
+    info = json.loads(path.read_text())
+    state = _names(info, STATE, root)
+    missing = [k for k in keys.glove_keys() if k not in state]
+    if missing:
+        raise AnyDexRTError(f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); only datasets recorded with --teleop.type=anydexrt_manus can be re-retargeted.")
+    action = _names(info, ACTION, root)
+    if [k for k in action if not k.startswith("hand.")] != keys.arm_action_keys():
+        raise AnyDexRTError(f"The actions of {root} are not arm TCP + hand joints of the anydexrt_flexiv_wuji robot; cannot rewrite them.")
+    return info
+
+
+def glove_inputs(state: np.ndarray, names: list[str], episode_index: np.ndarray, episodes: list[int]) -> list[np.ndarray]:
+    """Per episode, the fingertips (N_e, 5, 3) that produced each action.
+
+    The echo in frame t is the input of action t - 1, so action t's input is in frame t + 1; the last
+    action's input was never recorded and repeats the previous one.
+    """
+    columns = [names.index(k) for k in keys.glove_keys()]
+    out = []
+    for episode in episodes:
+        rows = state[episode_index == episode][:, columns].astype(np.float64).reshape(-1, 5, 3)
+        if len(rows) < 2:
+            raise AnyDexRTError(f"Episode {episode} has fewer than two frames, so none of its glove inputs was recorded.")
+        out.append(np.concatenate([rows[1:], rows[-1:]]))
+    return out
+
+
+def replay_hand_actions(
+    inputs: np.ndarray,
+    fps: float,
+    hand: str,
+    artifact: Path | None,
+    teleop_id: str | None,
+    safety: SafetyConfig | None = None,
+    progress: bool = True,
+) -> np.ndarray:
+    """Hand joint commands (N, D) of the teleoperator's pipeline fed `inputs` (N, 5, 3) at `fps`."""
+    from lerobot_anydexrt.calibration.sim import VirtualClock
+    from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
+    from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.replay import ReplayGlove
+
+    clock = VirtualClock()
+    config = AnyDexRTManusConfig(id=teleop_id, hand=hand, artifact=artifact, glove="sim", tracker="sim")
+    config.safety = safety or config.safety
+    teleop = AnyDexRTManus(config)
+    teleop.clock = clock
+    teleop.connect()
+    try:
+        teleop.glove.stop()
+        teleop.glove = ReplayGlove(inputs, fps, loop=False, clock=clock)
+        teleop.glove.start()
+        hand_keys = keys.hand_action_keys(teleop.hand)
+        out = np.empty((len(inputs), len(hand_keys)))
+        for k in tqdm(range(len(inputs)), desc=f"re-retarget to {teleop.hand.name}", unit="frame", disable=not progress):
+            clock.now = k / fps + _TICK_EPS_S
+            action = teleop.get_action()
+            out[k] = [action[key] for key in hand_keys]
+    finally:
+        teleop.disconnect()
+    return out
+
+
+def _features(src_features: dict[str, Any], old_hand: list[str], new_hand: list[str]) -> dict[str, Any]:
+    """The source's features with the hand slots of `action` (and, for a new hand, of the state) renamed."""
+    from lerobot.utils.constants import DEFAULT_FEATURES
+
+    out = {k: dict(v) for k, v in src_features.items() if k not in DEFAULT_FEATURES}
+    for feature in (ACTION, STATE):
+        names = [n for n in out[feature]["names"] if n not in old_hand]
+        at = out[feature]["names"].index(old_hand[0])
+        out[feature]["names"] = names[:at] + new_hand + names[at:]
+        out[feature]["shape"] = (len(out[feature]["names"]),)
+    return out
+
+
+def _replace(vector: np.ndarray, names: list[str], old_hand: list[str], values: np.ndarray) -> np.ndarray:
+    """`vector` with its `old_hand` slots replaced by `values` at the same position."""
+    at = names.index(old_hand[0])
+    keep = np.asarray([n not in old_hand for n in names])
+    rest = vector[keep]
+    return np.concatenate([rest[:at], values, rest[at:]]).astype(np.float32)
+
+
+def reretarget_dataset(
+    root: str | Path,
+    hand: str,
+    out: str | Path,
+    artifact: str | Path | None = None,
+    teleop_id: str | None = None,
+    repo_id: str | None = None,
+    safety: SafetyConfig | None = None,
+    progress: bool = True,
+) -> ReretargetResult:
+    """Write the dataset `root` with hand actions re-retargeted for `hand` as a new dataset at `out`.
+
+    `safety`: the teleoperator safety settings of the recording session (default: the teleoperator's).
+    """
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from lerobot_anydexrt.hands import load_hand
+
+    root, out = Path(root).expanduser(), Path(out).expanduser()
+    if out.exists():
+        raise AnyDexRTError(f"The output dataset {out} already exists; choose a new --out folder.")
+    info = _read_info(root)
+    src = LeRobotDataset(info.get("repo_id") or "local/source", root=root)
+    table = src.hf_dataset.with_format("numpy")
+    columns = {k: np.asarray(table[k]) for k in (ACTION, STATE, "episode_index", "task_index")}
+    episode_index = columns["episode_index"]
+    episodes = sorted(int(e) for e in np.unique(episode_index))
+    action_names, state_names = src.meta.features[ACTION]["names"], src.meta.features[STATE]["names"]
+    inputs = glove_inputs(columns[STATE], state_names, episode_index, episodes)
+    new_keys = keys.hand_action_keys(load_hand(hand))
+    q = replay_hand_actions(np.concatenate(inputs), float(src.fps), hand, Path(artifact) if artifact else None, teleop_id, safety, progress)
+
+    old_keys = [n for n in action_names if n.startswith("hand.")]
+    same_hand = old_keys == new_keys
+    features = _features(src.meta.features, old_keys, new_keys)
+    dst = LeRobotDataset.create(
+        repo_id or f"{src.repo_id}_{Path(hand).stem}", src.fps, features, root=out, robot_type=src.meta.robot_type, use_videos=bool(src.meta.video_keys)
+    )
+    tasks = {int(i): str(t) for t, i in zip(src.meta.tasks.index, src.meta.tasks["task_index"])}
+    copied = [k for k in features if k not in (ACTION, STATE)]
+    numeric = {k: np.asarray(table[k]) for k in copied if k not in src.meta.camera_keys}
+    row = 0
+    previous = load_hand(hand).neutral_q()
+    for episode, ep_inputs in zip(episodes, inputs):
+        rows = np.flatnonzero(episode_index == episode)
+        if len(rows) != len(ep_inputs):
+            raise AnyDexRTError(f"Episode {episode} of {root} has {len(rows)} frames but {len(ep_inputs)} glove inputs; the dataset is inconsistent.")
+        for i in rows:
+            item = src[int(i)] if src.meta.camera_keys else {}
+            frame = {k: item[k].numpy() if k in src.meta.camera_keys else numeric[k][i] for k in copied}
+            frame[ACTION] = _replace(columns[ACTION][i], action_names, old_keys, q[row])
+            state = columns[STATE][i]
+            frame[STATE] = state.astype(np.float32) if same_hand else _replace(state, state_names, old_keys, previous)
+            frame["task"] = tasks[int(columns["task_index"][i])]
+            dst.add_frame(frame)
+            previous, row = q[row], row + 1
+        dst.save_episode()
+    dst.finalize()
+    return ReretargetResult(out, hand, len(episodes), row)

@@ -1,0 +1,107 @@
+"""Per-finger normalisation of fingertip clouds into [-1, 1] without distortion (paper, appendix B).
+
+Each finger's cloud is centred on the middle of its bounding box and divided by half of its *largest*
+per-axis range, so the widest axis spans exactly [-1, 1] and the others keep their proportions. One
+scalar per finger keeps directions unchanged (the motion loss and LMC compare directions) and stays
+finite when a finger's samples have zero range on some axis (an Inspire finger moves in a plane): a
+per-axis scale would divide by zero there.
+
+Human and robot spaces get one `Normalizer` each; the mapper works between the two normalised spaces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+import numpy as np
+import torch
+
+from lerobot_anydexrt.errors import AnyDexRTError
+
+Array = TypeVar("Array", np.ndarray, torch.Tensor)
+
+# A finger whose cloud is smaller than this (metres) along every axis cannot be normalised.
+MIN_EXTENT_M = 1e-6
+
+
+@dataclass(frozen=True)
+class Normalizer:
+    """Centre (F, 3) and scale (F,) per finger; `normalize(x) = (x - centre) / scale` over (..., F, 3)."""
+
+    center: np.ndarray
+    scale: np.ndarray
+
+    def __post_init__(self) -> None:
+        center = np.asarray(self.center, dtype=np.float64)
+        scale = np.asarray(self.scale, dtype=np.float64)
+        if center.ndim != 2 or center.shape[1] != 3 or scale.shape != (center.shape[0],):
+            raise AnyDexRTError(
+                f"A normaliser needs centres of shape (F, 3) and scales of shape (F,), got {center.shape} and {scale.shape}."
+            )
+        if not (np.all(np.isfinite(center)) and np.all(np.isfinite(scale)) and np.all(scale > 0)):
+            raise AnyDexRTError("A normaliser needs finite centres and positive finite scales.")
+        object.__setattr__(self, "center", center)
+        object.__setattr__(self, "scale", scale)
+
+    @property
+    def n_fingers(self) -> int:
+        return self.center.shape[0]
+
+    @classmethod
+    def fit(cls, points: np.ndarray, names: tuple[str, ...] | None = None) -> Normalizer:
+        """Fit on a cloud (N, F, 3); `names` only improve the error for a degenerate finger."""
+        pts = np.asarray(points, dtype=np.float64)
+        if pts.ndim != 3 or pts.shape[-1] != 3 or pts.shape[0] == 0:
+            raise AnyDexRTError(f"Fingertip points must have shape (N, F, 3) with N > 0, got {pts.shape}.")
+        if not np.all(np.isfinite(pts)):
+            raise AnyDexRTError("Fingertip points contain NaN or infinite values; clean the data before training.")
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        extent = (hi - lo).max(axis=-1)
+        flat = np.flatnonzero(extent < MIN_EXTENT_M)
+        if flat.size:
+            which = names[flat[0]] if names is not None else f"number {flat[0]}"
+            raise AnyDexRTError(f"Finger {which} does not move in the data (all its fingertips coincide), so it cannot be normalised.")
+        return cls(center=(lo + hi) / 2.0, scale=extent / 2.0)
+
+    def _stats(self, like: Array) -> tuple[Array, Array]:
+        if isinstance(like, torch.Tensor):
+            return (
+                torch.as_tensor(self.center, dtype=like.dtype, device=like.device),
+                torch.as_tensor(self.scale, dtype=like.dtype, device=like.device)[:, None],
+            )
+        dtype = like.dtype if np.issubdtype(like.dtype, np.floating) else np.float64
+        return self.center.astype(dtype), self.scale[:, None].astype(dtype)
+
+    def _check(self, x: Array) -> None:
+        if x.shape[-2:] != (self.n_fingers, 3):
+            raise AnyDexRTError(f"Expected fingertips of shape (..., {self.n_fingers}, 3), got {tuple(x.shape)}.")
+
+    def normalize(self, x: Array) -> Array:
+        """Metres (..., F, 3) -> normalised (..., F, 3); numpy in, numpy out; torch in, torch out."""
+        x = x if isinstance(x, torch.Tensor) else np.asarray(x)
+        self._check(x)
+        center, scale = self._stats(x)
+        return (x - center) / scale
+
+    def denormalize(self, y: Array) -> Array:
+        """Normalised (..., F, 3) -> metres (..., F, 3)."""
+        y = y if isinstance(y, torch.Tensor) else np.asarray(y)
+        self._check(y)
+        center, scale = self._stats(y)
+        return y * scale + center
+
+    def subset(self, fingers: slice | list[int]) -> Normalizer:
+        """The normaliser of some fingers (e.g. the first F human fingers for an F-finger robot)."""
+        return Normalizer(center=self.center[fingers], scale=self.scale[fingers])
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain lists for the JSON manifest."""
+        return {"center": self.center.tolist(), "scale": self.scale.tolist()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Normalizer:
+        try:
+            return cls(center=np.asarray(data["center"], dtype=np.float64), scale=np.asarray(data["scale"], dtype=np.float64))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise AnyDexRTError(f"Normalisation statistics are malformed ({exc}); re-train the retargeter.") from exc

@@ -1,0 +1,157 @@
+"""Robot pinch templates: configurations with the thumb tip touching another fingertip, per thumb-finger pair.
+
+Why templates: glove data often misses the contact of a pinch (the paper's Fig. "sensor failure"), so a
+mapped pinch lands a centimetre or more apart. When the contact classifier f_c says a pair pinches
+(score > 0.5), the runtime replaces that pair's joints by the template whose thumb and finger tips are
+nearest to the mapped ones (paper, appendix "Inference").
+
+How they are generated, from the solver's own per-finger tables: every finger sample is paired with its
+nearest thumb sample; the closest pairs, one per `voxel_m` cell of their midpoint (so templates cover the
+whole reachable pinch region rather than one spot), seed a few damped Gauss-Newton steps that close the
+gap on the pair's own joints, clipped to the range of the sample table (human-like: no hyperextension).
+Templates whose final gap exceeds `accept_m` are dropped; a pair that cannot touch (an Inspire thumb
+and ring finger) keeps its closest approaches instead (gap within `accept_m` of the smallest one), which
+is the tightest pinch that hand can make. A pair with no thumb sample within 4 cm gets no template and
+never snaps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from lerobot_anydexrt.retarget.solver import FingerSolver
+
+_FD_STEP = 1e-4
+# Farthest apart (metres) a thumb and a finger sample may be to seed a template.
+_SEED_RADIUS_M = 0.04
+
+
+@dataclass(frozen=True)
+class PairTemplates:
+    """Templates of one thumb-finger pair: joints (T, Jt + Jf) on `joints`, tips (T, 6) = thumb tip, finger tip."""
+
+    finger: int
+    joints: np.ndarray
+    q: np.ndarray
+    tips: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_tree", cKDTree(self.tips) if len(self.tips) else None)
+
+    def nearest_q(self, keys: np.ndarray) -> np.ndarray:
+        """Joint values (n, Jt + Jf) of the templates nearest to keys (n, 6) = (mapped thumb, mapped finger)."""
+        _, rows = self._tree.query(keys)
+        return self.q[rows]
+
+
+def _close_gaps(solver: FingerSolver, q: np.ndarray, finger: np.ndarray, movable: np.ndarray, steps: int) -> np.ndarray:
+    """Damped Gauss-Newton minimising |thumb tip - finger tip|^2, all pairs at once.
+
+    q (N, D) seeds, finger (N,) the pair's finger per row, movable (N, D) the joints each row may change.
+    Finite differences over all D joints keep it one FK call per step (a pytorch-kinematics call costs
+    far more in overhead than in rows); joints a row may not move get a zero Jacobian column, which the
+    damping turns into a zero step.
+    """
+    n, d = q.shape
+    probe = np.concatenate([np.zeros((1, d)), np.eye(d) * _FD_STEP])  # (D + 1, D)
+    rows = np.arange(n)
+    for _ in range(steps):
+        tips = np.asarray(solver.hand.fingertips((q[:, None] + probe).reshape(-1, d)), dtype=np.float64)
+        tips = tips.reshape(n, d + 1, -1, 3)
+        gap = tips[:, :, 0] - tips[rows, :, finger]  # (N, D + 1, 3)
+        jac = ((gap[:, 1:] - gap[:, :1]) / _FD_STEP) * movable[..., None]  # (N, D, 3)
+        lhs = jac @ jac.transpose(0, 2, 1) + 1e-5 * np.eye(d)
+        q = np.clip(q - np.linalg.solve(lhs, jac @ gap[:, 0, :, None])[..., 0], solver.q_low, solver.q_high)
+    return q
+
+
+def _seeds(solver: FingerSolver, finger: int, n_seeds: int, voxel_m: float) -> np.ndarray:
+    """Configurations (n, D) pairing close thumb and finger samples, one per voxel of their midpoint."""
+    thumb_rows, thumb_tips = solver.finger_table(0)
+    finger_rows, finger_tips = solver.finger_table(finger)
+    dist, nearest = cKDTree(thumb_tips).query(finger_tips, distance_upper_bound=_SEED_RADIUS_M)
+    close = np.flatnonzero(np.isfinite(dist))
+    close = close[np.argsort(dist[close], kind="stable")]
+    middle = (finger_tips[close] + thumb_tips[nearest[close]]) / 2
+    _, first = np.unique(np.floor(middle / voxel_m).astype(np.int64), axis=0, return_index=True)
+    chosen = close[np.sort(first)][:n_seeds]
+    rows = np.tile(np.array([solver.finger_table(f)[0][0] for f in range(solver.n_fingers)]), (len(chosen), 1))
+    rows[:, 0] = thumb_rows[nearest[chosen]]
+    rows[:, finger] = finger_rows[chosen]
+    return solver.table_index_q(rows)
+
+
+@dataclass(frozen=True)
+class PinchTemplates:
+    """Templates for every thumb-finger pair of a hand, in finger order (pair p is thumb with finger p + 1)."""
+
+    pairs: tuple[PairTemplates, ...]
+
+    @classmethod
+    def build(
+        cls, solver: FingerSolver, n_seeds: int = 128, voxel_m: float = 0.005, accept_m: float = 0.002, steps: int = 8
+    ) -> PinchTemplates:
+        """Templates for every pair from the solver's tables (seconds: one FK call per refinement step)."""
+        joints = [np.concatenate([solver.own[0], solver.own[f]]) for f in range(1, solver.n_fingers)]
+        seeds = [_seeds(solver, f, n_seeds, voxel_m) for f in range(1, solver.n_fingers)]
+        finger = np.concatenate([np.full(len(s), f) for f, s in enumerate(seeds, start=1)])
+        movable = np.zeros((len(finger), solver.neutral.shape[0]))
+        for f, cols in enumerate(joints, start=1):
+            movable[np.ix_(finger == f, cols)] = 1.0
+        q = np.concatenate(seeds)
+        if len(q):
+            q = _close_gaps(solver, q, finger, movable, steps)
+        tips = np.asarray(solver.hand.fingertips(q), dtype=np.float64) if len(q) else np.zeros((0, solver.n_fingers, 3))
+        gap = np.linalg.norm(tips[:, 0] - tips[np.arange(len(q)), finger], axis=-1)
+        pairs = []
+        for f, cols in enumerate(joints, start=1):
+            mine = finger == f
+            closest = gap[mine].min() if mine.any() else np.inf
+            keep = mine & (gap <= max(accept_m, closest + accept_m))
+            pairs.append(PairTemplates(f, cols, q[keep][:, cols], np.concatenate([tips[keep, 0], tips[keep, f]], axis=-1)))
+        return cls(tuple(pairs))
+
+    def snap(self, q: np.ndarray, mapped: np.ndarray, scores: np.ndarray, threshold: float = 0.5) -> np.ndarray:
+        """q (N, D) with each row's most confident pinching pair (score > threshold) set to its nearest template.
+
+        mapped (N, F, 3) are the mapper's targets, scores (N, F - 1) the classifier's. One pair per row: the
+        thumb can follow only one template, so the highest score wins.
+        """
+        q = q.copy()
+        best = scores.argmax(-1)
+        for p, pair in enumerate(self.pairs):
+            rows = np.flatnonzero((best == p) & (scores[:, p] > threshold))
+            if rows.size == 0 or len(pair.q) == 0:
+                continue
+            keys = np.concatenate([mapped[rows, 0], mapped[rows, pair.finger]], axis=-1)
+            q[np.ix_(rows, pair.joints)] = pair.nearest_q(keys)
+        return q
+
+    def counts(self) -> list[int]:
+        return [len(p.q) for p in self.pairs]
+
+    def to_tensors(self) -> dict[str, np.ndarray]:
+        """Arrays for the artifact's safetensors file."""
+        out: dict[str, np.ndarray] = {}
+        for pair in self.pairs:
+            out[f"pinch.{pair.finger}.joints"] = pair.joints.astype(np.int64)
+            out[f"pinch.{pair.finger}.q"] = pair.q
+            out[f"pinch.{pair.finger}.tips"] = pair.tips
+        return out
+
+    @classmethod
+    def from_tensors(cls, tensors: dict[str, np.ndarray], n_fingers: int) -> PinchTemplates:
+        return cls(
+            tuple(
+                PairTemplates(
+                    f,
+                    np.asarray(tensors[f"pinch.{f}.joints"], dtype=int),
+                    np.asarray(tensors[f"pinch.{f}.q"], dtype=np.float64),
+                    np.asarray(tensors[f"pinch.{f}.tips"], dtype=np.float64),
+                )
+                for f in range(1, n_fingers)
+            )
+        )

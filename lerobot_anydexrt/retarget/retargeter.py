@@ -1,0 +1,252 @@
+"""The runtime `Retargeter`: human fingertips -> robot joints, f_m then f_c then f_s, fast and stateful.
+
+Per frame (`retarget`): map the human tips with the per-finger MLPs and score the thumb-finger pairs with
+the contact classifier in one numpy pass (`numpy_mlp.FrameNet`), search each finger's table (one stacked
+kd-tree query; continuity from the last configuration when the solver is configured for it), and when a
+pair pinches (score > 0.5) snap that pair to its nearest robot pinch template. `retarget_batch` is the same
+pipeline over N frames with explicit warm starts, the retargeter protocol the metrics score.
+
+Garbage in never becomes a command: a wrong shape, NaN or inf raises `AnyDexRTError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from lerobot_anydexrt.errors import AnyDexRTError, ArtifactError
+from lerobot_anydexrt.frames import FINGERS
+from lerobot_anydexrt.retarget import artifact, numpy_mlp
+from lerobot_anydexrt.retarget.normalization import Normalizer
+from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
+from lerobot_anydexrt.retarget.solver import FingerSolver, SolverConfig
+
+if TYPE_CHECKING:
+    from lerobot_anydexrt.hands.model import HandModel
+
+CONTACT_THRESHOLD = 0.5
+
+
+@dataclass(frozen=True)
+class TableRef:
+    """Which cached sample table the solver searches (rebuilt from the hand on load, never stored)."""
+
+    sampler: str = "human_like"
+    n: int = 100_000
+    seed: int = 0
+
+
+def _hand_reference(hand: HandModel) -> str:
+    """What `load_hand` needs to find this hand again: its built-in name, or its spec file."""
+    from lerobot_anydexrt.hands import builtin_hands
+
+    source = hand.spec.source
+    return hand.name if hand.name in builtin_hands() or source is None else str(source)
+
+
+def _check_frame(x: Any) -> np.ndarray:
+    """One frame (5, 3), checked with the fewest calls (the hot path): NaN and inf survive a sum."""
+    array = np.asarray(x, dtype=np.float64)
+    if array.shape != (len(FINGERS), 3):
+        raise AnyDexRTError(f"Human fingertips must have shape (5, 3) (thumb..pinky, metres), got {array.shape}.")
+    if not math.isfinite(array.sum()):
+        raise AnyDexRTError("Human fingertips contain NaN or infinite values; no command is produced from them.")
+    return array
+
+
+def _check_fingertips(x: Any, lead: str) -> np.ndarray:
+    array = np.asarray(x, dtype=np.float64)
+    if array.shape[-2:] != (len(FINGERS), 3) or (lead == "batch" and array.ndim != 3):
+        want = "(N, 5, 3)" if lead == "batch" else "(..., 5, 3)"
+        raise AnyDexRTError(f"Human fingertips must have shape {want} (thumb..pinky, metres), got {array.shape}.")
+    if not np.isfinite(array).all():
+        raise AnyDexRTError("Human fingertips contain NaN or infinite values; no command is produced from them.")
+    return array
+
+
+class Retargeter:
+    """A trained AnyDexRT retargeter for one hand. Build with `load(dir)` or `from_trained(trained, hand)`."""
+
+    def __init__(
+        self,
+        hand: HandModel,
+        tensors: dict[str, np.ndarray],
+        human_norm: Normalizer,
+        robot_norm: Normalizer,
+        solver: FingerSolver,
+        templates: PinchTemplates,
+        table: TableRef,
+        info: dict[str, Any],
+    ):
+        self.hand = hand
+        self.tensors = tensors
+        self.human_norm = human_norm
+        self.robot_norm = robot_norm
+        self.solver = solver
+        self.templates = templates
+        self.table = table
+        self.info = info
+        self.mapper = numpy_mlp.layers_from_state(tensors, "mapper.net.")
+        self.classifier = numpy_mlp.layers_from_state(tensors, "classifier.net.")
+        # Pinch snapping on/off (the classifier ablation); impossible without a classifier.
+        self.use_contact = bool(self.classifier)
+        self.n_fingers = len(hand.fingers)
+        if not self.mapper or self.mapper[0][0].shape[0] != self.n_fingers:
+            raise ArtifactError(f"The retargeter's weights do not fit hand {hand.name!r} with {self.n_fingers} fingers; re-train it.")
+        self._h_center, self._h_scale = human_norm.center, human_norm.scale[:, None]
+        self._r_center, self._r_scale = robot_norm.center, robot_norm.scale[:, None]
+        self._last: np.ndarray | None = None
+        # Single-frame path: mapper and classifier in one float32 stack, normalisation folded in.
+        self._frame_net = numpy_mlp.FrameNet(self.mapper, self.classifier, human_norm, robot_norm)
+
+    # --- construction -----------------------------------------------------------------------------
+    @classmethod
+    def _assemble(cls, hand, tensors, human_norm, robot_norm, solver_config, table, templates, info) -> Retargeter:
+        from lerobot_anydexrt.hands.tables import sample_table, table_key
+
+        samples = sample_table(hand, sampler=table.sampler, n=table.n, seed=table.seed)
+        solver = FingerSolver(hand, samples.q, samples.tips, solver_config)
+        if templates is None:
+            templates = PinchTemplates.build(solver)
+        return cls(hand, tensors, human_norm, robot_norm, solver, templates, table, {**info, "table_key": table_key(hand, table.sampler, table.n, table.seed)})
+
+    @classmethod
+    def from_trained(
+        cls,
+        trained: Any,
+        hand: HandModel,
+        table: TableRef | None = None,
+        solver_config: SolverConfig | None = None,
+        templates: PinchTemplates | None = None,
+    ) -> Retargeter:
+        """Runtime from a `training.TrainedRetargeter` (mapper, classifier, normalisers, history, config).
+
+        `templates`: pinch templates already built for this hand and table (they depend on nothing the
+        training learns), to skip their ~20 s build when training one hand repeatedly.
+        """
+        if trained.hand_name != hand.name or tuple(trained.fingers) != tuple(hand.fingers):
+            raise AnyDexRTError(f"This training result is for hand {trained.hand_name!r}, not {hand.name!r}.")
+        nets = {"mapper": trained.mapper} | ({"classifier": trained.contact} if trained.contact is not None else {})
+        tensors = {f"{name}.{k}": v.detach().cpu().double().numpy() for name, net in nets.items() for k, v in net.state_dict().items()}
+        info = {
+            "training": {
+                "config": trained.config.to_dict(),
+                "seed": trained.config.seed,
+                "losses_per_epoch": trained.history,
+                "train_seconds": trained.train_seconds,
+            }
+        }
+        table = table or TableRef(sampler=trained.config.robot_sampler, n=trained.config.robot_table_size)
+        return cls._assemble(hand, tensors, trained.human_norm, trained.robot_norm, solver_config or SolverConfig(), table, templates, info)
+
+    @classmethod
+    def load(cls, directory: str | Path, hand: HandModel | None = None) -> Retargeter:
+        """Load an artifact directory; `hand` overrides the hand the manifest names (e.g. a moved spec file)."""
+        from lerobot_anydexrt.hands import load_hand
+
+        tensors, manifest = artifact.load_artifact(directory)
+        hand = hand or load_hand(manifest["hand"]["spec"])
+        artifact.check_hand(manifest, hand.name, hand.urdf_hash, directory)
+        try:
+            human_norm = Normalizer.from_dict(manifest["normalization"]["human"])
+            robot_norm = Normalizer.from_dict(manifest["normalization"]["robot"])
+            solver = manifest["solver"]
+            table = TableRef(**solver["table"])
+            config = SolverConfig.from_dict(solver["config"])
+        except (AnyDexRTError, KeyError, TypeError) as exc:
+            raise ArtifactError(f"The manifest of {directory} is malformed ({exc}); re-run `anydexrt train`.") from None
+        pinch_keys = [f"pinch.{f}.{part}" for f in range(1, len(hand.fingers)) for part in ("joints", "q", "tips")]
+        artifact.require(tensors, ["mapper.net.w0", *pinch_keys], directory)
+        templates = PinchTemplates.from_tensors(tensors, len(hand.fingers))
+        weights = {k: v for k, v in tensors.items() if not k.startswith("pinch.")}
+        info = {k: manifest[k] for k in ("training", "versions") if k in manifest}
+        out = cls._assemble(hand, weights, human_norm, robot_norm, config, table, templates, info)
+        if out.info["table_key"] != solver["table_key"]:
+            raise ArtifactError(
+                f"The solver table of {directory} ({table.sampler}, n={table.n}, seed={table.seed}) no longer matches "
+                "what this package samples for the hand; re-train the retargeter."
+            )
+        return out
+
+    def save(self, directory: str | Path) -> Path:
+        """Write the artifact directory (weights.safetensors + manifest.json)."""
+        import torch
+
+        import lerobot_anydexrt
+
+        manifest = {
+            "hand": {"name": self.hand.name, "spec": _hand_reference(self.hand), "urdf_hash": self.hand.urdf_hash, "fingers": list(self.hand.fingers), "joint_names": self.joint_names},
+            "normalization": {"human": self.human_norm.to_dict(), "robot": self.robot_norm.to_dict()},
+            "solver": {"table": asdict(self.table), "table_key": self.info["table_key"], "config": self.solver.config.to_dict(), "pinch_templates": self.templates.counts()},
+            "versions": {"lerobot_anydexrt": lerobot_anydexrt.__version__, "torch": torch.__version__, "numpy": np.__version__},
+            **{k: v for k, v in self.info.items() if k == "training"},
+        }
+        return artifact.save_artifact(directory, {**self.tensors, **self.templates.to_tensors()}, manifest)
+
+    # --- the pipeline -----------------------------------------------------------------------------
+    @property
+    def joint_names(self) -> list[str]:
+        return list(self.hand.joint_names)
+
+    def reset(self) -> None:
+        """Forget the last configuration (the next frame is solved without continuity)."""
+        self._last = None
+
+    def _map(self, x: np.ndarray) -> np.ndarray:
+        """Checked human tips (B, 5, 3) -> mapped robot tips (B, F, 3)."""
+        z = (x[:, : self.n_fingers] - self._h_center) / self._h_scale
+        y = numpy_mlp.forward(self.mapper, z.transpose(1, 0, 2)).transpose(1, 0, 2)
+        return y * self._r_scale + self._r_center
+
+    def _contact(self, x: np.ndarray) -> np.ndarray:
+        """Checked human tips (B, 5, 3) -> pinch probability per thumb-finger pair (B, F - 1)."""
+        z = (x[:, : self.n_fingers] - self._h_center) / self._h_scale
+        pairs = np.concatenate([np.broadcast_to(z[:, :1], z[:, 1:].shape), z[:, 1:]], axis=-1)  # (B, P, 6)
+        logits = numpy_mlp.forward(self.classifier, pairs.transpose(1, 0, 2))[..., 0].T
+        return 1.0 / (1.0 + np.exp(-logits))
+
+    def map_fingertips(self, x: Any) -> np.ndarray:
+        """f_m only: human tips (..., 5, 3) -> mapped robot fingertip targets (..., F, 3)."""
+        array = _check_fingertips(x, "any")
+        flat = array.reshape(-1, len(FINGERS), 3)
+        return self._map(flat).reshape(*array.shape[:-2], self.n_fingers, 3)
+
+    def contact(self, x: Any) -> np.ndarray:
+        """f_c only: human tips (..., 5, 3) -> pinch probability of each thumb-finger pair (..., F - 1)."""
+        if not self.classifier:
+            raise AnyDexRTError("This retargeter was trained without contact data, so it has no contact classifier.")
+        array = _check_fingertips(x, "any")
+        flat = array.reshape(-1, len(FINGERS), 3)
+        return self._contact(flat).reshape(*array.shape[:-2], self.n_fingers - 1)
+
+    def retarget(self, fingertips: Any) -> np.ndarray:
+        """One frame: human tips (5, 3) -> joints (D,), continuing from the last frame's configuration.
+
+        The hot path (`docs/bench-latency.md`): one `FrameNet` call, one stacked kd-tree query, and the
+        pinch snap only on frames where some pair's logit is positive (score > 0.5).
+        """
+        out = self._frame_net(_check_frame(fingertips))
+        mapped = out[: self.n_fingers]
+        q = self.solver.solve_one(mapped, self._last)
+        if self.use_contact:
+            logits = out[self.n_fingers :, 0]
+            if logits.max() > 0.0:
+                scores = 1.0 / (1.0 + np.exp(-logits.astype(np.float64)))
+                q = self.templates.snap(q[None], mapped[None], scores[None], CONTACT_THRESHOLD)[0]
+        self._last = q
+        return q.copy()
+
+    def retarget_batch(self, x: Any, q_init: np.ndarray | None = None) -> np.ndarray:
+        """N independent frames (N, 5, 3) -> joints (N, D); row i continues from q_init[i] when given."""
+        array = _check_fingertips(x, "batch")
+        mapped = self._map(array)
+        q = self.solver.solve(mapped, q_init)
+        if self.use_contact:
+            q = self.templates.snap(q, mapped, self._contact(array), CONTACT_THRESHOLD)
+        return q
+
+    __call__ = retarget_batch

@@ -1,0 +1,228 @@
+"""Solver f_s: robot joints from retargeted fingertips by nearest-neighbour search, one search per finger.
+
+Why per finger: a single search over all fingertips concatenated (15-D) misses targets by 16-23 mm and
+returns the same sample for small motions (see `../shared/notes/method-findings.md`). Each finger's tip
+depends only on that finger's own joints, so each finger searches its own table: the fingertips of a
+human-like sample table (`hands.tables.sample_table`) paired with the values of that finger's joints.
+
+How it is fast: every finger's table is stacked into ONE `cKDTree`, each finger shifted by a large
+offset along x (`FINGER_OFFSET_M`), so a single query of F shifted targets answers all fingers at once
+(the cost of five separate queries is their Python overhead). A low-DoF finger (Inspire) puts 100k
+samples on a curve, which makes kd-tree queries from off the curve 100-200x slower; each finger's table
+is therefore deduplicated on a voxel grid of its tips (`dedup_m`), keeping one sample per voxel.
+
+Joints shared between fingers (Shadow's two wrist joints move every fingertip) follow one rule: a joint
+that appears in the joint group of more than one finger is held at the hand's neutral value, and every
+finger's table is recomputed with it there, so the per-finger answers compose into one configuration
+that reproduces each finger's tip exactly. Human fingertips are wrist-relative, so there is nothing for
+a shared wrist joint to follow; a hand whose shared joint matters for reach loses that reach.
+
+Continuity (optional, off by default): the paper seeds the search with the last configuration. Adding a
+joint-space term to the search distance lowered motion consistency in a probe, so the option here looks
+at the `candidates` nearest samples of each finger and, among those whose tip is within `continuity_m`
+of the nearest one, takes the one closest in joint space to the previous solution (or to `q_init`).
+Measured on Wuji with a held-out operator (`benchmarks/bench_retargeter.py`, docs/retargeter.md) it
+halves joint jumps between frames but lowers end-to-end LMC by ~7 points and frame-to-frame LMC by ~12
+(it answers small motions with the same sample more often), so the default is the plain nearest
+neighbour (`continuity_m = 0`), which is also one kd-tree query of k = 1.
+
+Optional damped least-squares IK iterations on each finger's own joints (`ik_iters`, off by default)
+refine the sample towards the target; clipped to the range the sample table covers, so a human-like
+table's "no hyperextension" survives the refinement.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from lerobot_anydexrt.errors import AnyDexRTError
+
+# Shift between stacked finger tables; fingertip workspaces are < 0.5 m, so no query can cross fingers.
+FINGER_OFFSET_M = 1000.0
+# Step of the finite differences the optional IK uses for its Jacobian (radians).
+_FD_STEP = 1e-4
+
+
+class SolverHand(Protocol):
+    """What the solver needs of a hand model (`HandModel` satisfies it)."""
+
+    fingers: tuple[str, ...]
+    joint_names: list[str]
+    finger_joints: dict[str, np.ndarray]
+
+    def fingertips(self, q: np.ndarray) -> np.ndarray: ...
+
+    def neutral_q(self) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """Search settings (stored in the artifact manifest)."""
+
+    candidates: int = 8
+    continuity_m: float = 0.0
+    dedup_m: float = 2.5e-4
+    ik_iters: int = 0
+    ik_damping: float = 1e-4
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SolverConfig:
+        return cls(**data)
+
+
+def shared_joints(hand: SolverHand) -> np.ndarray:
+    """Indices of actuated joints in the joint group of more than one finger (held at neutral)."""
+    counts = np.zeros(len(hand.joint_names), dtype=int)
+    for finger in hand.fingers:
+        counts[np.asarray(hand.finger_joints[finger], dtype=int)] += 1
+    return np.flatnonzero(counts > 1)
+
+
+def own_joints(hand: SolverHand) -> list[np.ndarray]:
+    """Per finger, the indices of the joints the solver sets for it (its group minus shared joints)."""
+    shared = set(shared_joints(hand).tolist())
+    return [
+        np.array([j for j in np.asarray(hand.finger_joints[f], dtype=int) if j not in shared], dtype=int)
+        for f in hand.fingers
+    ]
+
+
+def _dedup(tips: np.ndarray, resolution: float) -> np.ndarray:
+    """Row indices keeping one sample per voxel of `resolution` metres (first occurrence, sorted)."""
+    keys = np.floor(tips / resolution).astype(np.int64)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    return np.sort(first)
+
+
+class FingerSolver:
+    """Per-finger nearest-neighbour search over a sample table, batched and single-frame.
+
+    `table_q (M, D)` are joint samples of `hand` (a `SampleTable.q`); `table_tips (M, F, 3)` their tips.
+    """
+
+    def __init__(self, hand: SolverHand, table_q: np.ndarray, table_tips: np.ndarray, config: SolverConfig | None = None):
+        self.hand = hand
+        self.config = config or SolverConfig()
+        q = np.asarray(table_q, dtype=np.float64)
+        tips = np.asarray(table_tips, dtype=np.float64)
+        n_fingers, n_joints = len(hand.fingers), len(hand.joint_names)
+        if q.ndim != 2 or q.shape[1] != n_joints or tips.shape != (len(q), n_fingers, 3) or len(q) == 0:
+            raise AnyDexRTError(
+                f"The solver table must hold (M, {n_joints}) joints and (M, {n_fingers}, 3) tips for hand "
+                f"{getattr(hand, 'name', '?')}, got {q.shape} and {tips.shape}."
+            )
+        self.neutral = np.asarray(hand.neutral_q(), dtype=np.float64).copy()
+        self.shared = shared_joints(hand)
+        if self.shared.size and np.ptp(q[:, self.shared], axis=0).max() > 0:
+            q = q.copy()
+            q[:, self.shared] = self.neutral[self.shared]
+            tips = np.asarray(hand.fingertips(q), dtype=np.float64)
+        self.q_low, self.q_high = q.min(axis=0), q.max(axis=0)
+        self.own = own_joints(hand)
+        width = max(1, max(len(j) for j in self.own))
+
+        stacked_tips, stacked_q, counts = [], [], []
+        for f, joints in enumerate(self.own):
+            keep = _dedup(tips[:, f], self.config.dedup_m)
+            padded = np.zeros((len(keep), width))
+            padded[:, : len(joints)] = q[keep][:, joints]
+            stacked_tips.append(tips[keep, f] + self._offset(f))
+            stacked_q.append(padded)
+            counts.append(len(keep))
+        self.finger_sizes = np.array(counts)
+        self.table_tips = np.concatenate(stacked_tips)  # (M', 3), fingers shifted
+        self.table_joints = np.concatenate(stacked_q)  # (M', width), each finger's own joints, zero-padded
+        self.tree = cKDTree(self.table_tips)
+        continuity = self.config.continuity_m > 0
+        self.k = int(max(1, min(self.config.candidates, self.finger_sizes.min()))) if continuity else 1
+        # Scatter map: the actuated joint each (finger, slot) of a padded row sets; padding slots write to
+        # a scratch column D, so a configuration is one gather and one scatter into a (D + 1) row.
+        self._slot_mask = np.zeros((n_fingers, width), dtype=bool)
+        self._slot_joint = np.full((n_fingers, width), n_joints)
+        for f, joints in enumerate(self.own):
+            self._slot_mask[f, : len(joints)] = True
+            self._slot_joint[f, : len(joints)] = joints
+        self._neutral_ext = np.append(self.neutral, 0.0)
+        self._offsets = np.stack([self._offset(f) for f in range(n_fingers)])  # (F, 3)
+
+    @staticmethod
+    def _offset(finger: int) -> np.ndarray:
+        return np.array([finger * FINGER_OFFSET_M, 0.0, 0.0])
+
+    @property
+    def n_fingers(self) -> int:
+        return len(self.own)
+
+    def finger_table(self, finger: int) -> tuple[np.ndarray, np.ndarray]:
+        """Stacked rows (M_f,) of one finger's deduplicated table and their tips (M_f, 3), unshifted."""
+        start = int(self.finger_sizes[:finger].sum())
+        rows = np.arange(start, start + int(self.finger_sizes[finger]))
+        return rows, self.table_tips[rows] - self._offsets[finger]
+
+    def table_index_q(self, rows: np.ndarray) -> np.ndarray:
+        """Full configurations (..., D) from stacked table rows (..., F), one row per finger."""
+        out = np.empty(rows.shape[:-1] + self._neutral_ext.shape)
+        out[...] = self._neutral_ext
+        out[..., self._slot_joint] = self.table_joints[rows]
+        return out[..., :-1]
+
+    def nearest_rows(self, tips: np.ndarray, q_prev: np.ndarray | None = None) -> np.ndarray:
+        """Stacked table rows (N, F) for targets (N, F, 3), with the continuity rule when q_prev (N, D) is given."""
+        dist, rows = self.tree.query(tips + self._offsets, k=self.k)
+        if self.k == 1 or q_prev is None:
+            return rows if self.k == 1 else rows[..., 0]
+        prev = np.zeros(q_prev.shape[:-1] + self._slot_mask.shape)
+        prev[..., self._slot_mask] = q_prev[..., self._slot_joint[self._slot_mask]]  # padding slots stay 0
+        jump = ((self.table_joints[rows] - prev[..., None, :]) ** 2).sum(-1)  # (N, F, k)
+        allowed = dist <= dist[..., :1] + self.config.continuity_m
+        pick = np.where(allowed, jump, np.inf).argmin(-1)
+        return np.take_along_axis(rows, pick[..., None], -1)[..., 0]
+
+    def solve(self, tips: np.ndarray, q_init: np.ndarray | None = None) -> np.ndarray:
+        """Joints (N, D) for targets (N, F, 3); `q_init` (N, D) is the previous solution of each row."""
+        tips = np.asarray(tips, dtype=np.float64)
+        if tips.ndim != 3 or tips.shape[1:] != (self.n_fingers, 3):
+            raise AnyDexRTError(f"Solver targets must have shape (N, {self.n_fingers}, 3), got {tips.shape}.")
+        if q_init is not None:
+            q_init = np.asarray(q_init, dtype=np.float64)
+            if q_init.shape != (len(tips), len(self.neutral)):
+                raise AnyDexRTError(f"q_init must have shape ({len(tips)}, {len(self.neutral)}), got {q_init.shape}.")
+        q = self.table_index_q(self.nearest_rows(tips, q_init))
+        if self.config.ik_iters > 0:
+            q = self.refine(q, tips)
+        return q
+
+    def solve_one(self, tips: np.ndarray, q_prev: np.ndarray | None) -> np.ndarray:
+        """Single frame: targets (F, 3) -> joints (D,); the runtime's hot path (no checks, no copies beyond need)."""
+        if self.k == 1:
+            q = self.table_index_q(self.tree.query(tips + self._offsets)[1])
+        else:
+            q = self.table_index_q(self.nearest_rows(tips[None], None if q_prev is None else q_prev[None]))[0]
+        return self.refine(q[None], tips[None])[0] if self.config.ik_iters > 0 else q
+
+    def refine(self, q: np.ndarray, tips: np.ndarray) -> np.ndarray:
+        """`ik_iters` damped least-squares steps per finger on its own joints, towards targets (N, F, 3)."""
+        n, d = q.shape
+        eye = np.eye(d) * _FD_STEP
+        lam = self.config.ik_damping
+        for _ in range(self.config.ik_iters):
+            probes = np.concatenate([q[:, None], q[:, None] + eye], axis=1).reshape(-1, d)
+            fk = np.asarray(self.hand.fingertips(probes), dtype=np.float64).reshape(n, d + 1, self.n_fingers, 3)
+            jac = (fk[:, 1:] - fk[:, :1]) / _FD_STEP  # (N, D, F, 3)
+            residual = tips - fk[:, 0]  # (N, F, 3)
+            for f, joints in enumerate(self.own):
+                if len(joints) == 0:
+                    continue
+                jf = jac[:, joints, f, :].transpose(0, 2, 1)  # (N, 3, J)
+                lhs = jf.transpose(0, 2, 1) @ jf + lam * np.eye(len(joints))
+                step = np.linalg.solve(lhs, (jf.transpose(0, 2, 1) @ residual[:, f, :, None]))[..., 0]
+                q[:, joints] += step
+            q = np.clip(q, self.q_low, self.q_high)
+        return q

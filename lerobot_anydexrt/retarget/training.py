@@ -1,0 +1,388 @@
+"""Training of the fingertip mapper f_m and the contact classifier f_c (paper §3, appendix B).
+
+Length is counted in resampled human points, not passes over a recording: each epoch draws
+`points_per_epoch` human fingertips per finger (each finger independently, with replacement) in batches
+of `batch_size`. "20 epochs" over a few thousand glove frames would be ~40 Adam steps and leaves the
+map collapsed (`notes/method-findings.md`); a fixed number of points per epoch makes the schedule the
+same whatever the recording's length.
+
+Each step evaluates the mapper once on [samples, perturbed samples, anchors] of all fingers (one batched
+call), finds the nearest robot sample of every mapped point with one cKDTree query per finger, and sums
+the enabled loss terms without weights. The contact classifier takes one BCE step on its own data beside
+every mapper step (the two networks are independent, as the paper notes).
+
+Determinism: all randomness comes from one seeded `torch.Generator` (batches, partners, perturbations)
+and one for initialisation; nothing reads global RNG state.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field, fields
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.retarget import losses
+from lerobot_anydexrt.retarget.mlp import ContactClassifier, FingertipMapper
+from lerobot_anydexrt.retarget.normalization import Normalizer
+
+if TYPE_CHECKING:
+    from lerobot_anydexrt.hands.model import HandModel
+    from lerobot_anydexrt.human.anchors import AnchorSet
+    from lerobot_anydexrt.human.data import HumanData
+
+# Loss terms of the mapper that `TrainConfig.ablate` can switch off (the paper's Table 3).
+LOSS_TERMS: tuple[str, ...] = ("chamfer", "distance", "motion", "anchor")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that decides a training run; stored in the artifact manifest."""
+
+    epochs: int = 20
+    # Resampled human points per finger per epoch; steps per epoch = ceil(points / batch).
+    points_per_epoch: int = 20_480
+    batch_size: int = 2048
+    # Not the paper's 1e-4: in the 30 s budget (200 steps) a constant 1e-4 left Wuji's anchors 24 mm off
+    # and the map shrunk (mapper LMC 74 on a held-out operator), while 1e-3 decayed to 5e-5 converges to
+    # ~2 mm anchor error (LMC 80-92); 1e-4 needs ~600 steps, 3x the time (`notes/method-findings.md`).
+    lr: float = 1e-3
+    # Cosine decay of the learning rate to lr * lr_final_ratio over the run (1.0: constant).
+    lr_final_ratio: float = 0.05
+    seed: int = 0
+    device: str = "cpu"
+    ablate: tuple[str, ...] = ()
+    full_chamfer: bool = False
+    anchor_batch: int = 32
+    # Rows per all-pairs group of the distance loss (group - 1 random partners per sample).
+    distance_group: int = 64
+    # Length range (metres) of the random perturbation of each sample for the motion loss.
+    motion_step_m: tuple[float, float] = (0.001, 0.01)
+    robot_sampler: str = "human_like"
+    robot_table_size: int = 100_000
+    contact_batch: int = 512
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ablate", tuple(self.ablate))
+        object.__setattr__(self, "motion_step_m", tuple(float(v) for v in self.motion_step_m))
+        unknown = sorted(set(self.ablate) - set(LOSS_TERMS))
+        if unknown:
+            raise AnyDexRTError(f"Unknown loss term(s) to ablate: {', '.join(unknown)}; choose from {', '.join(LOSS_TERMS)}.")
+        for name in ("epochs", "points_per_epoch", "batch_size", "anchor_batch", "distance_group", "robot_table_size", "contact_batch"):
+            if int(getattr(self, name)) < 1:
+                raise AnyDexRTError(f"Training setting {name} must be a positive integer, got {getattr(self, name)}.")
+        if self.distance_group < 2:
+            raise AnyDexRTError(f"distance_group must be at least 2 rows, got {self.distance_group}.")
+        if not self.lr > 0 or not 0 < self.lr_final_ratio <= 1:
+            raise AnyDexRTError(f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and {self.lr_final_ratio}.")
+        lo, hi = self.motion_step_m
+        if not 0 < lo <= hi:
+            raise AnyDexRTError(f"motion_step_m must be (min, max) with 0 < min <= max metres, got {self.motion_step_m}.")
+        if set(self.ablate) == set(LOSS_TERMS):
+            raise AnyDexRTError("Every loss term is ablated, so there is nothing to train; keep at least one.")
+        if self.full_chamfer and "chamfer" in self.ablate:
+            raise AnyDexRTError("full_chamfer replaces the partial Chamfer term, so it cannot be combined with ablating 'chamfer'.")
+
+    @property
+    def steps_per_epoch(self) -> int:
+        return math.ceil(self.points_per_epoch / self.batch_size)
+
+    @property
+    def total_steps(self) -> int:
+        return self.epochs * self.steps_per_epoch
+
+    def uses(self, term: str) -> bool:
+        return term not in self.ablate
+
+    def to_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        data["ablate"] = list(self.ablate)
+        data["motion_step_m"] = list(self.motion_step_m)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise AnyDexRTError(f"Unknown training setting(s): {', '.join(unknown)}.")
+        return cls(**data)
+
+
+@dataclass(frozen=True)
+class TrainingData:
+    """Arrays the trainer consumes, in metres, finger order of the robot (F fingers).
+
+    human_tips (N, F, 3) and human_frames (N, F, 3, 3): the operator's fingertips and local frames;
+    robot_tips (M, F, 3) and robot_frames (M, F, 3, 3): the robot sample table; human_anchors[f] and
+    robot_anchors[f] (K_f, 3): paired anchors of finger f (may be empty when the term is ablated);
+    contact_tips (Nc, >= F, 3) with contact_labels (Nc, F - 1) in {0, 1}, or both None.
+    """
+
+    fingers: tuple[str, ...]
+    human_tips: np.ndarray
+    human_frames: np.ndarray
+    robot_tips: np.ndarray
+    robot_frames: np.ndarray
+    human_anchors: list[np.ndarray]
+    robot_anchors: list[np.ndarray]
+    contact_tips: np.ndarray | None = None
+    contact_labels: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n_f = len(self.fingers)
+        if self.human_tips.ndim != 3 or self.human_tips.shape[1:] != (n_f, 3) or self.human_frames.shape != (*self.human_tips.shape, 3):
+            raise AnyDexRTError(
+                f"Human training data must be fingertips (N, {n_f}, 3) with frames (N, {n_f}, 3, 3), "
+                f"got {self.human_tips.shape} and {self.human_frames.shape}."
+            )
+        if self.robot_tips.ndim != 3 or self.robot_tips.shape[1:] != (n_f, 3) or self.robot_frames.shape != (*self.robot_tips.shape, 3):
+            raise AnyDexRTError(f"Robot samples must be (M, {n_f}, 3) with frames, got {self.robot_tips.shape} and {self.robot_frames.shape}.")
+        if len(self.human_anchors) != n_f or len(self.robot_anchors) != n_f:
+            raise AnyDexRTError(f"Anchors are needed for each of the {n_f} robot fingers.")
+        for finger, h, r in zip(self.fingers, self.human_anchors, self.robot_anchors):
+            if np.shape(h) != np.shape(r) or (len(h) and np.shape(h)[1:] != (3,)):
+                raise AnyDexRTError(f"Human and robot anchors of the {finger} must pair up as (K, 3) arrays, got {np.shape(h)} and {np.shape(r)}.")
+        if (self.contact_tips is None) != (self.contact_labels is None):
+            raise AnyDexRTError("Contact training data needs both fingertips and labels.")
+        if self.contact_tips is not None:
+            n_c = len(self.contact_tips)
+            if self.contact_tips.ndim != 3 or self.contact_tips.shape[1] < n_f or self.contact_labels.shape != (n_c, n_f - 1):
+                raise AnyDexRTError(
+                    f"Contact data must be fingertips (N, >= {n_f}, 3) with labels (N, {n_f - 1}), "
+                    f"got {self.contact_tips.shape} and {self.contact_labels.shape}."
+                )
+            labels = np.asarray(self.contact_labels)
+            if not np.all((labels == 0) | (labels == 1)):
+                raise AnyDexRTError("Contact labels must be 0 (no pinch) or 1 (pinch).")
+
+
+@dataclass
+class TrainedRetargeter:
+    """The learned parts of a retargeter: f_m, f_c and the two normalisers, with how they were trained."""
+
+    hand_name: str
+    fingers: tuple[str, ...]
+    mapper: FingertipMapper
+    contact: ContactClassifier | None
+    human_norm: Normalizer
+    robot_norm: Normalizer
+    config: TrainConfig
+    history: list[dict[str, float]] = field(default_factory=list)
+    train_seconds: float = 0.0
+
+    def map_fingertips(self, x: np.ndarray) -> np.ndarray:
+        """Human fingertips (..., 5 or F, 3) in metres -> mapped robot fingertips (..., F, 3) in metres (f_m only)."""
+        n_f = len(self.fingers)
+        pts = np.asarray(x, dtype=np.float32)[..., :n_f, :]
+        with torch.no_grad():
+            y = self.mapper(torch.as_tensor(self.human_norm.normalize(pts)).to(self._device()))
+        return self.robot_norm.denormalize(y.cpu().numpy().astype(np.float64))
+
+    def contact_probability(self, x: np.ndarray) -> np.ndarray:
+        """Pinch probability per thumb-finger pair (..., F - 1) for human fingertips (..., 5 or F, 3)."""
+        if self.contact is None:
+            raise AnyDexRTError("This retargeter was trained without contact data, so it has no contact classifier.")
+        pts = np.asarray(x, dtype=np.float32)[..., : len(self.fingers), :]
+        with torch.no_grad():
+            p = self.contact(torch.as_tensor(self.human_norm.normalize(pts)).to(self._device()))
+        return p.cpu().numpy()
+
+    def _device(self) -> torch.device:
+        return next(self.mapper.parameters()).device
+
+
+def _as_tensor(a: np.ndarray, device: torch.device) -> torch.Tensor:
+    return torch.as_tensor(np.ascontiguousarray(a), dtype=torch.float32, device=device)
+
+
+def _normalised_anchors(anchors: list[np.ndarray], norm: Normalizer, device: torch.device) -> list[torch.Tensor]:
+    """Per-finger anchors normalised with that finger's statistics."""
+    return [_as_tensor(norm.subset([f]).normalize(np.asarray(a, np.float64).reshape(-1, 1, 3))[:, 0], device) for f, a in enumerate(anchors)]
+
+
+class _Trainer:
+    """One training run: holds the tensors and draws each step's batch."""
+
+    def __init__(self, data: TrainingData, config: TrainConfig) -> None:
+        self.config = config
+        self.device = torch.device(config.device)
+        if self.device.type == "cuda" and not torch.cuda.is_available():
+            raise AnyDexRTError("Training on 'cuda' was requested but no CUDA GPU is available; use device 'cpu'.")
+        self.n_f = len(data.fingers)
+        if data.contact_tips is not None and self.n_f < 2:
+            raise AnyDexRTError("A contact classifier needs a thumb and at least one other finger.")
+        self.human_norm = Normalizer.fit(data.human_tips, data.fingers)
+        self.robot_norm = Normalizer.fit(data.robot_tips, data.fingers)
+        # Finger-major human samples (F, N, 3) and frames (F, N, 3, 3).
+        self.x = _as_tensor(self.human_norm.normalize(data.human_tips).transpose(1, 0, 2), self.device)
+        self.frames = _as_tensor(data.human_frames.transpose(1, 0, 2, 3), self.device)
+        self.index = losses.RobotIndex(self.robot_norm.normalize(data.robot_tips), data.robot_frames).to(self.device)
+        self.step_scale = _as_tensor(1.0 / self.human_norm.scale, self.device)[:, None, None]
+        self.use_anchor = config.uses("anchor") and all(len(a) for a in data.human_anchors)
+        if config.uses("anchor") and not self.use_anchor:
+            raise AnyDexRTError("The anchor loss needs at least one anchor per finger; give anchors or ablate 'anchor'.")
+        self.h_anchor = _normalised_anchors(data.human_anchors, self.human_norm, self.device) if self.use_anchor else []
+        self.r_anchor = _normalised_anchors(data.robot_anchors, self.robot_norm, self.device) if self.use_anchor else []
+        self.has_contact = data.contact_tips is not None
+        if self.has_contact:
+            tips = np.asarray(data.contact_tips, np.float64)[:, : self.n_f]
+            self.c_x = _as_tensor(self.human_norm.normalize(tips), self.device)
+            self.c_y = _as_tensor(data.contact_labels, self.device)
+        self.gen = torch.Generator().manual_seed(config.seed)
+
+    def _randint(self, high: int, shape: tuple[int, ...]) -> torch.Tensor:
+        return torch.randint(high, shape, generator=self.gen).to(self.device)
+
+    def _rand(self, *shape: int) -> torch.Tensor:
+        return torch.rand(*shape, generator=self.gen).to(self.device)
+
+    def _randn(self, *shape: int) -> torch.Tensor:
+        return torch.randn(*shape, generator=self.gen).to(self.device)
+
+    def mapper_losses(self, mapper: FingertipMapper) -> dict[str, torch.Tensor]:
+        cfg, n_f, b = self.config, self.n_f, self.config.batch_size
+        fingers = torch.arange(n_f, device=self.device)[:, None]
+        rows = self._randint(self.x.shape[1], (n_f, b))
+        x, frames_h = self.x[fingers, rows], self.frames[fingers, rows]
+        parts = [x]
+        if cfg.uses("motion"):
+            lo, hi = cfg.motion_step_m
+            length = (lo + (hi - lo) * self._rand(n_f, b, 1)) * self.step_scale
+            dx = torch.nn.functional.normalize(self._randn(n_f, b, 3), dim=-1) * length
+            parts.append(x + dx)
+        if self.use_anchor:
+            picks = [self._randint(len(a), (cfg.anchor_batch,)) for a in self.h_anchor]
+            parts.append(torch.stack([a[i] for a, i in zip(self.h_anchor, picks)]))
+        out = mapper.forward_fingers(torch.cat(parts, dim=1))
+        y = out[:, :b]
+        terms: dict[str, torch.Tensor] = {}
+        need_nearest = cfg.uses("chamfer") or cfg.uses("motion")
+        nearest, frames_r = self.index.nearest(y) if need_nearest else (None, None)
+        if cfg.uses("chamfer"):
+            terms["chamfer"] = losses.partial_chamfer(y, nearest)
+            if cfg.full_chamfer:
+                robot = torch.stack([p[self._randint(len(p), (b,))] for p in self.index.points])
+                terms["chamfer"] = terms["chamfer"] + losses.reverse_chamfer(y, robot)
+        if cfg.uses("distance"):
+            terms["distance"] = losses.distance_preservation(x, y, cfg.distance_group)
+        if cfg.uses("motion"):
+            terms["motion"] = losses.local_motion(dx, out[:, b : 2 * b] - y, frames_h, frames_r)
+        if self.use_anchor:
+            robot_anchor = torch.stack([a[i] for a, i in zip(self.r_anchor, picks)])
+            terms["anchor"] = losses.anchor_alignment(out[:, -cfg.anchor_batch :], robot_anchor)
+        return terms
+
+    def contact_loss(self, classifier: ContactClassifier) -> torch.Tensor:
+        rows = self._randint(len(self.c_x), (min(self.config.contact_batch, len(self.c_x)),))
+        return losses.contact_bce(classifier.logits(self.c_x[rows]), self.c_y[rows])
+
+
+def _schedule(config: TrainConfig) -> Any:
+    """Cosine decay from lr to lr * lr_final_ratio over the run, as a LambdaLR factor."""
+    total, floor = max(config.total_steps - 1, 1), config.lr_final_ratio
+    return lambda step: floor + (1.0 - floor) * 0.5 * (1.0 + math.cos(math.pi * min(step, total) / total))
+
+
+def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> TrainedRetargeter:
+    """Train f_m (and f_c when contact data is given) on prepared arrays; see `train` for the usual entry."""
+    start = time.perf_counter()
+    trainer = _Trainer(data, config)
+    init = torch.Generator().manual_seed(config.seed + 1)
+    mapper = FingertipMapper(trainer.n_f, init).to(trainer.device)
+    classifier = ContactClassifier(trainer.n_f - 1, init).to(trainer.device) if trainer.has_contact else None
+    models = [mapper] + ([classifier] if classifier is not None else [])
+    optimizers = [torch.optim.Adam(m.parameters(), lr=config.lr) for m in models]
+    schedulers = [torch.optim.lr_scheduler.LambdaLR(o, _schedule(config)) for o in optimizers]
+    history: list[dict[str, float]] = []
+    bar = tqdm(total=config.total_steps, desc=f"train {hand_name}", unit="step", disable=not config.progress)
+    for epoch in range(config.epochs):
+        sums: dict[str, float] = {}
+        for _ in range(config.steps_per_epoch):
+            terms = trainer.mapper_losses(mapper)
+            total = torch.stack(list(terms.values())).sum()
+            optimizers[0].zero_grad(set_to_none=True)
+            total.backward()
+            optimizers[0].step()
+            logged = {k: float(v.detach()) for k, v in terms.items()} | {"total": float(total.detach())}
+            if classifier is not None:
+                bce = trainer.contact_loss(classifier)
+                optimizers[1].zero_grad(set_to_none=True)
+                bce.backward()
+                optimizers[1].step()
+                logged["contact"] = float(bce.detach())
+            for s in schedulers:
+                s.step()
+            for k, v in logged.items():
+                sums[k] = sums.get(k, 0.0) + v
+            bar.update(1)
+            bar.set_postfix({k: f"{v:.3g}" for k, v in logged.items()}, refresh=False)
+        history.append({"epoch": epoch + 1, **{k: v / config.steps_per_epoch for k, v in sums.items()}})
+    bar.close()
+    for m in models:
+        m.eval()
+    return TrainedRetargeter(
+        hand_name=hand_name,
+        fingers=tuple(data.fingers),
+        mapper=mapper,
+        contact=classifier,
+        human_norm=trainer.human_norm,
+        robot_norm=trainer.robot_norm,
+        config=config,
+        history=history,
+        train_seconds=time.perf_counter() - start,
+    )
+
+
+def train(
+    hand: HandModel,
+    human: HumanData,
+    anchors: AnchorSet | None,
+    config: TrainConfig | None = None,
+    contact_data: HumanData | None = None,
+) -> TrainedRetargeter:
+    """Train a retargeter for `hand` on a human recording, with the operator's anchors.
+
+    The robot samples are the hand's cached `config.robot_sampler` table; the robot anchors come from the
+    hand model (`robot_anchors`), paired with the interpolated human anchors by t. `anchors` may be None
+    only when the anchor term is ablated. Contact data: `contact_data` (labelled pinch / non-pinch
+    poses), else the recording itself when its labels hold both classes for every thumb-finger pair,
+    else the simulated operator's labelled glove poses carried into its space.
+    """
+    from lerobot_anydexrt.hands.tables import sample_table
+    from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
+    from lerobot_anydexrt.retarget.simulated_guidance import simulated_contact_data
+
+    config = config or TrainConfig()
+    n_f = len(hand.fingers)
+    table = sample_table(hand, sampler=config.robot_sampler, n=config.robot_table_size)
+    if anchors is None:
+        if config.uses("anchor"):
+            raise AnyDexRTError("Training with the anchor loss needs anchors; record them, use the simulated operator's, or ablate 'anchor'.")
+        human_anchors = robot_anchors = [np.zeros((0, 3))] * n_f
+    else:
+        human_anchors, robot_anchors = anchor_pairs(hand, anchors)
+    if contact_data is None:
+        labels = None if human.labels is None else np.asarray(human.labels)[:, : n_f - 1]
+        both_classes = labels is not None and bool(labels.any(axis=0).all() and (~labels.astype(bool)).any(axis=0).all())
+        contact_data = human if both_classes else simulated_contact_data(human, seed=config.seed)
+    if contact_data.labels is None:
+        raise AnyDexRTError("The contact data has no pinch labels; give labelled pinch / non-pinch poses.")
+    data = TrainingData(
+        fingers=tuple(hand.fingers),
+        human_tips=np.asarray(human.fingertips, np.float64)[:, :n_f],
+        human_frames=np.asarray(human.frames)[:, :n_f],
+        robot_tips=table.tips,
+        robot_frames=table.frames,
+        human_anchors=human_anchors,
+        robot_anchors=robot_anchors,
+        contact_tips=np.asarray(contact_data.fingertips, np.float64),
+        contact_labels=np.asarray(contact_data.labels, np.float32)[:, : n_f - 1],
+    )
+    return fit(data, config, hand.name)

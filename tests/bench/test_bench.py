@@ -1,0 +1,103 @@
+"""`anydexrt bench`: the task plan, the cache, the summary arithmetic, and one tiny end-to-end run.
+
+The end-to-end run is `--quick`'s code path at an even smaller size (one hand, a few frames and steps,
+two seeds so seed statistics exist) and checks what the page and the JSON promise, and that a second run
+resumes entirely from the cache.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from lerobot_anydexrt.bench.cache import ResultCache, TaskKey
+from lerobot_anydexrt.bench.runner import ABLATION, plan
+from lerobot_anydexrt.bench.sizes import FULL, QUICK
+from lerobot_anydexrt.bench.summary import stability_mm
+from lerobot_anydexrt.cli import main
+
+METHODS = ["anydexrt", "geort", "optimization-vector", "dexpilot"]
+TINY = replace(
+    QUICK, name="tiny", seeds=2, train_frames=400, contact_poses=200, held_out=1, eval_frames=6, n_dirs=1, pinch_frames=10,
+    latency_frames=10, anydexrt_steps=4, geort_steps=3, geort_batch=64, geort_fk_steps=5, geort_fk_samples=20_000,
+    rotations=(90.0,), ablation_seeds=0, stability_frames=6, cloud_frames=10,
+)  # fmt: skip
+
+
+def test_plan_covers_every_table_and_puts_table1_first():
+    tasks = plan(["wuji", "allegro"], METHODS, QUICK, real=True)
+    keys = [t.key for t in tasks]
+    table1 = [k for k in keys if k.variant == "default"]
+    # stochastic methods get every seed, deterministic ones one run
+    assert len(table1) == 2 * (2 * QUICK.seeds + 2)
+    assert keys[: len(table1)] == table1
+    assert {k.variant for k in keys if k.variant.startswith("ablate") or k.variant == "full-chamfer"} == set(ABLATION)
+    rotations = [k for k in keys if k.variant.startswith("rot-")]
+    assert len(rotations) == len(QUICK.rotations) * len(QUICK.rotation_axes) * len(METHODS)
+    assert all(k.hand == "wuji" and k.seed == 0 for k in rotations)
+    assert {k.hand for k in keys if k.variant == "real"} == set(QUICK.real_hands)
+    # Wuji extras need Wuji; without it only Table 1 is planned
+    assert {t.key.variant for t in plan(["allegro"], METHODS, QUICK, real=False)} == {"default"}
+
+
+def test_sizes_have_distinct_fingerprints_but_seed_count_does_not_matter():
+    assert FULL.fingerprint() != QUICK.fingerprint()
+    assert QUICK.with_seeds(7).fingerprint() == QUICK.fingerprint()
+
+
+def test_cache_round_trip_and_missing(tmp_path):
+    cache = ResultCache(tmp_path)
+    key = TaskKey("wuji", "geort", "default", 3)
+    assert cache.get(key) is None
+    cache.put(key, {"lmc": 1.5})
+    assert cache.get(key) == {"lmc": 1.5}
+    cache.path(key).write_text("{truncated")
+    assert cache.get(key) is None
+
+
+def test_stability_is_the_seed_spread_of_positions():
+    base = np.zeros((4, 5, 3))
+    shifted = base.copy()
+    shifted[..., 0] += 0.002  # every tip 2 mm apart along x between the two seeds
+    assert stability_mm([{"positions": base.tolist()}, {"positions": shifted.tolist()}]) == pytest.approx(2 / np.sqrt(2))
+    assert stability_mm([{"positions": base.tolist()}]) is None  # one seed has no spread
+
+
+def test_cli_rejects_an_unknown_hand(capsys):
+    assert main(["bench", "--quick", "--hands", "no-such-hand"]) == 2
+    assert "no-such-hand" in capsys.readouterr().err
+
+
+def test_tiny_study_writes_the_page_and_resumes_from_the_cache(tmp_path):
+    from lerobot_anydexrt.bench.study import run_study
+
+    out, cache = tmp_path / "docs", tmp_path / "cache"
+    first = run_study(TINY, ["wuji"], METHODS, out, cache, "anydexrt bench --tiny", progress=False)
+    assert not first.failed, first.failed
+    page = first.page.read_text()
+    assert "This is a `tiny` run" in page and "`anydexrt bench --tiny`" in page
+    for section in ("Table 1", "Table 2", "Calibration sensitivity", "Stability over seeds", "Coverage and pinch", "published ordering"):
+        assert section in page
+    for figure in ("bench-calibration.png", "bench-stability.png", "bench-clouds-wuji.png"):
+        assert (out / "figures" / figure).stat().st_size > 1000
+        assert f"figures/{figure}" in page
+
+    data = json.loads((out / "benchmarks.json").read_text())
+    t1 = data["summary"]["table1"]["wuji"]
+    assert t1["anydexrt"]["seeds"] == 2 and t1["anydexrt"]["lmc"]["std"] is not None
+    assert t1["optimization-vector"]["seeds"] == 1 and t1["optimization-vector"]["lmc"]["std"] is None
+    assert t1["optimization-vector"]["mapper_lmc"]["mean"] is None  # no mapper: not reported at that level
+    assert -100 <= t1["anydexrt"]["mapper_lmc"]["mean"] <= 100
+    assert t1["geort"]["stability_mm"] > 0
+    speed = data["summary"]["table2"]
+    assert speed["geort"]["n_hyperparameters"] == 4 and speed["anydexrt"]["hz_median"] > 0
+    curve = data["summary"]["calibration"]["y"]["dexpilot"]["end_to_end"]
+    assert set(curve) == {"0.0", "90.0"} and None not in curve.values()
+
+    again = run_study(TINY, ["wuji"], METHODS, out, cache, "anydexrt bench --tiny", progress=False)
+    rerun = json.loads((out / "benchmarks.json").read_text())["run"]
+    assert rerun["tasks_run"] == 0 and rerun["tasks_cached"] == len(first.results)
+    assert again.summary["table1"] == first.summary["table1"]

@@ -1,0 +1,99 @@
+"""Re-retargeting a recorded dataset: same hand and artifact reproduce the recorded actions; another hand renames."""
+
+import json
+
+import numpy as np
+import pytest
+
+from lerobot_anydexrt.calibration import store
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
+
+from .conftest import EPISODES, REPO, SAFETY
+
+# Frames after an episode's last action within which the smoothing transient of the held input decays
+# (smoothing_alpha 0.5 halves it every frame).
+SETTLE_FRAMES = 15
+
+
+def _table(root):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset(REPO, root=root)
+    table = ds.hf_dataset.with_format("numpy")
+    return ds, {k: np.asarray(table[k]) for k in table.column_names}
+
+
+def test_same_hand_and_artifact_reproduce_the_recorded_actions(recorded, tmp_path):
+    from lerobot_anydexrt.datasets.reretarget import reretarget_dataset
+    from lerobot_anydexrt.hands import load_hand
+    from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import SafetyConfig
+
+    root, folder = recorded
+    out = tmp_path / "same"
+    result = reretarget_dataset(root, "wuji", out, artifact=store.artifact_dir(folder, "wuji"), safety=SafetyConfig(**SAFETY), progress=False)
+    assert (result.episodes, result.frames) == (len(EPISODES), sum(EPISODES))
+    src, a = _table(root)
+    dst, b = _table(out)
+    assert dst.meta.features == src.meta.features
+    for column in ("timestamp", "frame_index", "episode_index", "task_index", "observation.state"):
+        np.testing.assert_array_equal(a[column], b[column])
+    assert list(dst.meta.tasks.index) == list(src.meta.tasks.index)
+    hand_cols = [src.meta.features["action"]["names"].index(n) for n in keys.hand_action_keys(load_hand("wuji"))]
+    recorded_q, replayed_q = a["action"][:, hand_cols], b["action"][:, hand_cols]
+    assert np.ptp(recorded_q, axis=0).max() > 0.05  # the hand moved
+    assert len(np.unique(recorded_q.round(4), axis=0)) > 10  # engage, velocity-limited motion, smoothing
+    # Exact everywhere but each episode's last action (its input was never recorded, the replay holds the
+    # previous one) and the smoothing transient that this leaves at the start of the next episode.
+    ends = np.cumsum(EPISODES) - 1
+    settle = np.concatenate([np.arange(e, e + SETTLE_FRAMES) for e in ends])
+    exact = np.setdiff1d(np.arange(sum(EPISODES)), settle)
+    np.testing.assert_allclose(replayed_q[exact], recorded_q[exact], atol=1e-5)
+    error = np.abs(replayed_q - recorded_q).max(axis=1)
+    for end in ends[:-1]:
+        assert np.all(np.diff(error[end : end + SETTLE_FRAMES]) <= 1e-6)  # the transient only decays
+    np.testing.assert_array_equal(a["action"][:, :7], b["action"][:, :7])  # arm actions copied
+
+
+def test_refuses_datasets_without_glove_stream_and_existing_output(recorded, tmp_path):
+    from lerobot_anydexrt.datasets.reretarget import reretarget_dataset
+    from lerobot_anydexrt.errors import AnyDexRTError
+
+    root, _ = recorded
+    with pytest.raises(AnyDexRTError, match="already exists"):
+        reretarget_dataset(root, "wuji", root)
+    with pytest.raises(AnyDexRTError, match="not a LeRobotDataset"):
+        reretarget_dataset(tmp_path, "wuji", tmp_path / "out")
+    info = json.loads((root / "meta" / "info.json").read_text())
+    names = info["features"]["observation.state"]["names"]
+    info["features"]["observation.state"]["names"] = [n for n in names if not n.startswith("glove.")]
+    other = tmp_path / "plain"
+    (other / "meta").mkdir(parents=True)
+    (other / "meta" / "info.json").write_text(json.dumps(info))
+    with pytest.raises(AnyDexRTError, match="no raw glove stream"):
+        reretarget_dataset(other, "wuji", tmp_path / "out")
+
+
+def test_reretarget_to_another_hand_renames_hand_slots(recorded, allegro_artifact, tmp_path, capsys):
+    from lerobot_anydexrt.cli import main
+    from lerobot_anydexrt.hands import load_hand
+
+    root, _ = recorded
+    out = tmp_path / "allegro"
+    assert main(["reretarget", "--dataset", str(root), "--hand", "allegro", "--artifact", str(allegro_artifact), "--out", str(out)]) == 0
+    assert f"re-retargeted 2 episodes ({sum(EPISODES)} frames) to allegro: {out}" in capsys.readouterr().out
+    src, a = _table(root)
+    dst, b = _table(out)
+    allegro = load_hand("allegro")
+    assert dst.meta.features["action"]["names"] == keys.action_keys(allegro)
+    state_names = dst.meta.features["observation.state"]["names"]
+    assert state_names == keys.observation_keys(allegro)
+    assert (dst.num_episodes, dst.num_frames) == (src.num_episodes, src.num_frames)
+    np.testing.assert_array_equal(a["timestamp"], b["timestamp"])
+    hand_q = b["action"][:, 7:]
+    assert np.all(np.isfinite(hand_q)) and np.all(hand_q >= allegro.lower - 1e-6) and np.all(hand_q <= allegro.upper + 1e-6)
+    # The state's hand slots hold the new hand's previous command; the glove echo is copied unchanged.
+    hand_state = b["observation.state"][:, [state_names.index(k) for k in keys.hand_action_keys(allegro)]]
+    np.testing.assert_allclose(hand_state[1:], hand_q[:-1], atol=1e-6)
+    glove = [state_names.index(k) for k in keys.glove_keys()]
+    src_glove = [src.meta.features["observation.state"]["names"].index(k) for k in keys.glove_keys()]
+    np.testing.assert_array_equal(b["observation.state"][:, glove], a["observation.state"][:, src_glove])

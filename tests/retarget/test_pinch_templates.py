@@ -1,0 +1,57 @@
+"""Robot pinch templates: generated thumb-finger contacts, and snapping only for confident pairs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
+from lerobot_anydexrt.retarget.solver import FingerSolver
+
+
+@pytest.fixture(scope="module")
+def setup():
+    from lerobot_anydexrt.hands import load_hand
+    from lerobot_anydexrt.hands.tables import sample_table
+
+    hand = load_hand("wuji")
+    table = sample_table(hand, n=20_000, seed=0)
+    solver = FingerSolver(hand, table.q, table.tips)
+    return hand, solver, PinchTemplates.build(solver, n_seeds=32)
+
+
+def test_every_pair_gets_touching_templates(setup):
+    hand, solver, templates = setup
+    assert len(templates.pairs) == len(hand.fingers) - 1
+    for pair in templates.pairs:
+        assert len(pair.q) > 0
+        q = np.repeat(solver.neutral[None], len(pair.q), axis=0)
+        q[:, pair.joints] = pair.q
+        tips = hand.fingertips(q)
+        assert np.linalg.norm(tips[:, 0] - tips[:, pair.finger], axis=-1).max() <= 2e-3 + 1e-6
+        np.testing.assert_allclose(np.concatenate([tips[:, 0], tips[:, pair.finger]], -1), pair.tips, atol=1e-9)
+
+
+def test_snap_closes_the_confident_pair_only(setup):
+    hand, solver, templates = setup
+    pair = templates.pairs[0]  # thumb-index
+    mapped = pair.tips[:1].reshape(1, 2, 3).mean(1, keepdims=True) + np.zeros((1, len(hand.fingers), 3))
+    mapped[0, 2:] = hand.fingertips(solver.neutral)[2:]
+    q = solver.solve(mapped)
+    low = np.full((1, len(hand.fingers) - 1), 0.1)
+    np.testing.assert_array_equal(templates.snap(q, mapped, low), q)
+    high = low.copy()
+    high[0, 0] = 0.9
+    snapped = templates.snap(q, mapped, high)
+    tips = hand.fingertips(snapped[0])
+    assert np.linalg.norm(tips[0] - tips[1]) <= 2e-3 + 1e-6
+    untouched = np.setdiff1d(np.arange(hand.dof), pair.joints)
+    np.testing.assert_array_equal(snapped[0, untouched], q[0, untouched])
+
+
+def test_templates_round_trip_through_tensors(setup):
+    hand, _, templates = setup
+    again = PinchTemplates.from_tensors(templates.to_tensors(), len(hand.fingers))
+    for a, b in zip(templates.pairs, again.pairs):
+        np.testing.assert_array_equal(a.q, b.q)
+        np.testing.assert_array_equal(a.joints, b.joints)

@@ -1,0 +1,106 @@
+"""The runtime `Retargeter`: pipeline shapes, numpy mapper == torch mapper, statefulness, pinch snapping
+switch, and no command from garbage input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+
+@pytest.fixture(scope="module")
+def pair():
+    return untrained_retargeter()
+
+
+def test_shapes_of_every_entry_point(pair):
+    r, _ = pair
+    x = human_frames(7)
+    n_f, d = len(r.hand.fingers), r.hand.dof
+    assert r.map_fingertips(x).shape == (7, n_f, 3)
+    assert r.map_fingertips(x.reshape(7, 1, 5, 3)).shape == (7, 1, n_f, 3)
+    assert r.contact(x).shape == (7, n_f - 1)
+    assert r.retarget_batch(x).shape == (7, d)
+    assert r.retarget(x[0]).shape == (d,)
+    assert r.joint_names == list(r.hand.joint_names)
+
+
+def test_numpy_runtime_matches_the_torch_networks(pair):
+    r, trained = pair
+    x = human_frames(50)
+    np.testing.assert_allclose(r.map_fingertips(x), trained.map_fingertips(x), atol=1e-5)
+    np.testing.assert_allclose(r.contact(x), trained.contact_probability(x), atol=1e-5)
+
+
+def test_retarget_is_stateful_and_reset_forgets(pair):
+    r, _ = pair
+    x = human_frames(30, seed=1)
+    r.reset()
+    first = r.retarget(x[0])
+    np.testing.assert_array_equal(first, r.retarget_batch(x[:1])[0])
+    stream = [r.retarget(f) for f in x[1:]]
+    r.reset()
+    again = [r.retarget(f) for f in x]
+    np.testing.assert_array_equal(np.stack(stream), np.stack(again[1:]))
+    # each stateful frame is the batch solution warm-started from the previous frame
+    warm = r.retarget_batch(x[1:2], q_init=first[None])[0]
+    np.testing.assert_array_equal(stream[0], warm)
+
+
+def test_contact_switch_changes_only_pinching_frames(pair):
+    r, _ = pair
+    x = human_frames(200, seed=2)
+    scores = r.contact(x)
+    with_contact = r.retarget_batch(x)
+    r.use_contact = False
+    try:
+        without = r.retarget_batch(x)
+    finally:
+        r.use_contact = True
+    quiet = scores.max(-1) <= 0.5
+    np.testing.assert_array_equal(with_contact[quiet], without[quiet])
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [np.full((5, 3), np.nan), np.full((5, 3), np.inf), np.zeros((4, 3)), np.zeros(15), np.zeros((1, 5, 3))],
+)
+def test_garbage_input_raises_and_keeps_state(pair, bad):
+    r, _ = pair
+    r.reset()
+    good = human_frames(1)[0]
+    before = r.retarget(good)
+    with pytest.raises(AnyDexRTError):
+        r.retarget(bad)
+    np.testing.assert_array_equal(r.retarget(good), r.retarget_batch(good[None], q_init=before[None])[0])
+
+
+def test_batch_input_checks(pair):
+    r, _ = pair
+    with pytest.raises(AnyDexRTError, match="NaN"):
+        r.retarget_batch(np.full((2, 5, 3), np.nan))
+    with pytest.raises(AnyDexRTError, match=r"\(N, 5, 3\)"):
+        r.retarget_batch(np.zeros((5, 3)))
+
+
+def test_without_a_classifier_contact_is_refused():
+    r, _ = untrained_retargeter(with_contact=False)
+    assert r.use_contact is False
+    with pytest.raises(AnyDexRTError, match="contact"):
+        r.contact(human_frames(2))
+    assert r.retarget(human_frames(1)[0]).shape == (r.hand.dof,)
+
+
+def test_the_single_frame_float32_net_matches_the_batched_path(pair):
+    from lerobot_anydexrt.retarget.numpy_mlp import FrameNet
+
+    r, _ = pair
+    net = FrameNet(r.mapper, r.classifier, r.human_norm, r.robot_norm)
+    x = human_frames(20, seed=3)
+    out = np.stack([net(frame).copy() for frame in x])  # (N, F + P, 3)
+    n_f = len(r.hand.fingers)
+    np.testing.assert_allclose(out[:, :n_f], r.map_fingertips(x), atol=1e-5)
+    scores = 1.0 / (1.0 + np.exp(-out[:, n_f:, 0].astype(np.float64)))
+    np.testing.assert_allclose(scores, r.contact(x), atol=1e-4)

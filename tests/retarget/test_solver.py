@@ -1,0 +1,144 @@
+"""The nearest-neighbour solver on real hand tables: accuracy, per-finger independence, shared joints,
+continuity, deduplication of low-DoF fingers, optional IK, and clear errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.retarget.solver import FingerSolver, SolverConfig, shared_joints
+
+
+@pytest.fixture(scope="module")
+def wuji():
+    from lerobot_anydexrt.hands import load_hand
+    from lerobot_anydexrt.hands.tables import sample_table
+
+    hand = load_hand("wuji")
+    return hand, sample_table(hand, n=20_000, seed=0), sample_table(hand, n=200, seed=1)
+
+
+@pytest.fixture(scope="module")
+def solver(wuji):
+    hand, table, _ = wuji
+    return FingerSolver(hand, table.q, table.tips)
+
+
+def test_hits_forward_kinematics_targets_within_millimetres(wuji, solver):
+    hand, _, targets = wuji
+    q = solver.solve(targets.tips)
+    err = np.linalg.norm(hand.fingertips(q) - targets.tips, axis=-1)
+    assert q.shape == (len(targets.q), hand.dof)
+    assert np.median(err) < 3e-3
+    assert np.all(q >= hand.lower - 1e-9) and np.all(q <= hand.upper + 1e-9)
+
+
+def test_single_frame_matches_batch(wuji, solver):
+    _, _, targets = wuji
+    batch = solver.solve(targets.tips[:5])
+    one = np.stack([solver.solve_one(t, None) for t in targets.tips[:5]])
+    np.testing.assert_array_equal(batch, one)
+
+
+def test_moving_one_finger_changes_only_its_joints(wuji, solver):
+    hand, _, targets = wuji
+    base = targets.tips[:1].copy()
+    moved = base.copy()
+    moved[0, 2] += [0.0, 0.0, -0.01]  # the middle fingertip only
+    q0, q1 = solver.solve(base)[0], solver.solve(moved)[0]
+    middle = hand.finger_joints["middle"]
+    others = np.setdiff1d(np.arange(hand.dof), middle)
+    assert not np.allclose(q0[middle], q1[middle])
+    np.testing.assert_array_equal(q0[others], q1[others])
+
+
+def test_continuity_prefers_the_previous_configuration(wuji):
+    hand, table, targets = wuji
+    solver = FingerSolver(hand, table.q, table.tips, SolverConfig(continuity_m=1e-3))
+    rng = np.random.default_rng(0)
+    q_prev = solver.solve(targets.tips)
+    nudged = targets.tips + rng.normal(scale=2e-4, size=targets.tips.shape)
+    plain = solver.solve(nudged)
+    kept = solver.solve(nudged, q_init=q_prev)
+    assert np.abs(kept - q_prev).sum() < np.abs(plain - q_prev).sum()
+    err_plain = np.linalg.norm(hand.fingertips(plain) - nudged, axis=-1)
+    err_kept = np.linalg.norm(hand.fingertips(kept) - nudged, axis=-1)
+    assert np.all(err_kept <= err_plain + solver.config.continuity_m + 1e-9)
+
+
+def test_by_default_the_nearest_sample_wins_whatever_the_warm_start(wuji, solver):
+    hand, _, targets = wuji
+    assert solver.config.continuity_m == 0.0 and solver.k == 1
+    q = solver.solve(targets.tips)
+    np.testing.assert_array_equal(q, solver.solve(targets.tips, q_init=np.zeros((len(targets.q), hand.dof))))
+    brute = np.empty((3, solver.n_fingers), dtype=int)  # exhaustive nearest sample of each finger
+    for f in range(solver.n_fingers):
+        rows, tips = solver.finger_table(f)
+        brute[:, f] = rows[np.linalg.norm(tips[None] - targets.tips[:3, f, None], axis=-1).argmin(-1)]
+    np.testing.assert_array_equal(q[:3], solver.table_index_q(brute))
+
+
+def test_single_frame_with_continuity_matches_batch(wuji):
+    hand, table, targets = wuji
+    solver = FingerSolver(hand, table.q, table.tips, SolverConfig(continuity_m=1e-3))
+    prev = solver.solve(targets.tips[5:10])
+    batch = solver.solve(targets.tips[:5], q_init=prev)
+    one = np.stack([solver.solve_one(t, p) for t, p in zip(targets.tips[:5], prev)])
+    np.testing.assert_array_equal(batch, one)
+
+
+def test_ik_iterations_refine_towards_the_target(wuji):
+    hand, table, targets = wuji
+    refined = FingerSolver(hand, table.q, table.tips, SolverConfig(ik_iters=3))
+    err = np.linalg.norm(hand.fingertips(refined.solve(targets.tips[:20])) - targets.tips[:20], axis=-1)
+    assert np.median(err) < 2e-4
+
+
+def test_low_dof_fingers_are_deduplicated():
+    from lerobot_anydexrt.hands import load_hand
+    from lerobot_anydexrt.hands.tables import sample_table
+
+    hand = load_hand("inspire")
+    table = sample_table(hand, n=20_000, seed=0)
+    solver = FingerSolver(hand, table.q, table.tips)
+    assert solver.finger_sizes[1:].max() < 2_000  # a 1-DoF finger: a curve of a few hundred voxels
+    err = np.linalg.norm(hand.fingertips(solver.solve(table.tips[:50])) - table.tips[:50], axis=-1)
+    assert err[:, 1:].max() < 1e-3
+
+
+class _LinearHand:
+    """Two fingers on three joints; joint 0 moves both (a palm joint): tips are linear in q."""
+
+    fingers = ("thumb", "index")
+    joint_names = ["palm", "thumb_flex", "index_flex"]
+    finger_joints = {"thumb": np.array([0, 1]), "index": np.array([0, 2])}
+    gain = np.array([[[1.0, 0, 0], [0, 1.0, 0], [0, 0, 0]], [[1.0, 0, 0], [0, 0, 1.0], [0, 0, 0]]])  # (F, 3 xyz, D)
+
+    def fingertips(self, q):
+        return np.einsum("fxd,...d->...fx", self.gain, q)
+
+    def neutral_q(self):
+        return np.zeros(3)
+
+
+def test_a_joint_shared_by_fingers_is_held_at_neutral():
+    hand = _LinearHand()
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-0.1, 0.1, size=(5_000, 3))
+    solver = FingerSolver(hand, q, hand.fingertips(q))
+    assert shared_joints(hand).tolist() == [0]
+    target = np.array([[[0.0, 0.05, 0.0], [0.0, -0.03, 0.0]]])
+    solved = solver.solve(target)[0]
+    assert solved[0] == 0.0
+    np.testing.assert_allclose(hand.fingertips(solved), target[0], atol=2e-3)
+
+
+def test_bad_targets_raise_clear_errors(solver, wuji):
+    hand = wuji[0]
+    with pytest.raises(AnyDexRTError, match="shape"):
+        solver.solve(np.zeros((3, 4, 3)))
+    with pytest.raises(AnyDexRTError, match="q_init"):
+        solver.solve(np.zeros((2, len(hand.fingers), 3)), q_init=np.zeros((1, hand.dof)))
+    with pytest.raises(AnyDexRTError, match="table"):
+        FingerSolver(hand, np.zeros((10, 3)), np.zeros((10, 5, 3)))

@@ -1,0 +1,92 @@
+"""`train` on a real hand with simulated-operator data, at a tiny size (mechanics, not quality)."""
+
+import numpy as np
+import pytest
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.hands import load_hand
+from lerobot_anydexrt.human.anchors import human_anchors
+from lerobot_anydexrt.human.data import HumanData
+from lerobot_anydexrt.human.glove import SimulatedGlove
+from lerobot_anydexrt.human.operator import SimulatedOperator
+from lerobot_anydexrt.human.pinch import pinch_set
+from lerobot_anydexrt.retarget.simulated_guidance import (
+    approximate_human_anchors,
+    simulated_contact_data,
+    simulated_free_motion,
+    transfer,
+)
+from lerobot_anydexrt.retarget.training import TrainConfig, train
+
+TINY = dict(epochs=2, points_per_epoch=128, batch_size=128, anchor_batch=8, distance_group=16, contact_batch=32, robot_table_size=3000, progress=False)
+
+
+@pytest.fixture(scope="module")
+def session():
+    op = SimulatedOperator.create(2)
+    glove = SimulatedGlove(op, seed=0)
+    human = simulated_free_motion(op, glove, 300, np.random.default_rng(0))
+    anchors = human_anchors(op, np.random.default_rng(1), measure=lambda q: glove.measure(q).measured.keypoints)
+    q, _ = pinch_set(op, 40, np.random.default_rng(2))
+    return human, anchors, glove.measure(q).measured
+
+
+@pytest.mark.parametrize("hand_name", ["wuji", "allegro"])
+def test_train_gives_a_retargeter_for_the_hand(session, hand_name):
+    human, anchors, contact = session
+    hand = load_hand(hand_name)
+    trained = train(hand, human, anchors, TrainConfig(**TINY), contact_data=contact)
+    n_f = len(hand.fingers)
+    assert trained.hand_name == hand.name and trained.fingers == hand.fingers
+    assert trained.map_fingertips(human.fingertips[:4]).shape == (4, n_f, 3)
+    assert trained.contact_probability(human.fingertips[:4]).shape == (4, n_f - 1)
+    assert len(trained.history) == 2 and "contact" in trained.history[0] and "anchor" in trained.history[0]
+    assert trained.human_norm.n_fingers == trained.robot_norm.n_fingers == n_f
+
+
+def test_anchors_are_required_unless_ablated(session):
+    human, _, contact = session
+    hand = load_hand("wuji")
+    with pytest.raises(AnyDexRTError, match="anchors"):
+        train(hand, human, None, TrainConfig(**TINY), contact_data=contact)
+    trained = train(hand, human, None, TrainConfig(**TINY, ablate=("anchor",)), contact_data=contact)
+    assert "anchor" not in trained.history[0]
+    unlabelled = HumanData(fingertips=contact.fingertips, frames=contact.frames)
+    with pytest.raises(AnyDexRTError, match="labels"):
+        train(hand, human, None, TrainConfig(**TINY, ablate=("anchor",)), contact_data=unlabelled)
+
+
+def test_transfer_maps_one_cloud_onto_the_other():
+    rng = np.random.default_rng(0)
+    source = rng.uniform(-1, 1, (500, 5, 3)) * 0.02
+    target = source * 1.5 + 0.1
+    np.testing.assert_allclose(transfer(source[:10], source, target), target[:10], atol=1e-12)
+
+
+def test_simulated_guidance_lands_in_the_users_space(session):
+    human = session[0]
+    lo, hi = human.fingertips.min(0), human.fingertips.max(0)
+    margin = 0.25 * (hi - lo)
+    anchors = approximate_human_anchors(human, seed=0)
+    for kind in ("lateral", "bending"):
+        tips = anchors.tips(kind)  # (5, K0, 3): each digit's own tip
+        assert tips.shape == (5, 5, 3)
+        for f in range(5):
+            assert np.all(tips[f] > lo[f] - margin[f]) and np.all(tips[f] < hi[f] + margin[f])
+    contact = simulated_contact_data(human, n=60, seed=0)
+    assert contact.fingertips.shape == (60, 5, 3) and contact.labels.shape == (60, 4)
+    assert contact.labels.any() and not contact.labels.all()
+
+
+def test_contact_data_falls_back_to_the_simulated_operator(session, monkeypatch):
+    import lerobot_anydexrt.retarget.simulated_guidance as guidance
+
+    human, anchors, contact = session
+    calls = []
+    monkeypatch.setattr(guidance, "simulated_contact_data", lambda h, seed: calls.append(seed) or contact)
+    hand = load_hand("wuji")
+    no_pinch = HumanData(fingertips=human.fingertips, frames=human.frames, labels=np.zeros((len(human), 4), bool))
+    trained = train(hand, no_pinch, anchors, TrainConfig(**TINY, seed=3))
+    assert calls == [3] and trained.contact is not None  # one-class labels cannot train a classifier
+    train(hand, contact, anchors, TrainConfig(**TINY))  # a labelled recording with both classes is used as is
+    assert calls == [3]

@@ -1,0 +1,107 @@
+import numpy as np
+import pytest
+import torch
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.retarget.training import LOSS_TERMS, TrainConfig, TrainedRetargeter, TrainingData, fit
+
+FINGERS = ("thumb", "index", "middle")
+
+
+def _surface(a, b, scale, offset):
+    return np.stack([np.sin(a) * 0.05, b * 0.03, np.cos(a) * 0.05], -1) * scale + offset
+
+
+def _data(seed=0, n=400, m=3000, with_contact=True):
+    """Human fingertips on a curved patch; the robot's patch is the same shape, 1.4x larger and shifted."""
+    rng = np.random.default_rng(seed)
+    f = len(FINGERS)
+    human = _surface(rng.uniform(0, 1.5, (n, f)), rng.uniform(-1, 1, (n, f)), 1.0, 0.0)
+    robot = _surface(rng.uniform(0, 1.5, (m, f)), rng.uniform(-1, 1, (m, f)), 1.4, 0.02)
+    eye = lambda k: np.broadcast_to(np.eye(3), (k, f, 3, 3)).copy()  # noqa: E731
+    t = np.linspace(0, 1.5, 20)
+    h_anchor = [_surface(t, 0 * t, 1.0, 0.0) for _ in FINGERS]
+    r_anchor = [_surface(t, 0 * t, 1.4, 0.02) for _ in FINGERS]
+    contact = labels = None
+    if with_contact:
+        contact = rng.normal(size=(200, 5, 3)) * 0.03
+        labels = (np.linalg.norm(contact[:, 1:f] - contact[:, :1], axis=-1) < 0.04).astype(np.float32)
+    return TrainingData(FINGERS, human, eye(n), robot, eye(m), h_anchor, r_anchor, contact, labels)
+
+
+def _config(**kw):
+    base = dict(epochs=3, points_per_epoch=256, batch_size=128, anchor_batch=8, distance_group=16, contact_batch=64, progress=False)
+    return TrainConfig(**(base | kw))
+
+
+def test_history_shapes_and_losses_decrease():
+    data = _data()
+    result = fit(data, _config(epochs=6, lr=3e-3))
+    assert isinstance(result, TrainedRetargeter)
+    assert [h["epoch"] for h in result.history] == list(range(1, 7))
+    assert set(result.history[0]) == {"epoch", *LOSS_TERMS, "total", "contact"}
+    assert result.history[-1]["total"] < result.history[0]["total"]
+    assert result.history[-1]["contact"] < result.history[0]["contact"]
+    mapped = result.map_fingertips(data.human_tips[:7])
+    assert mapped.shape == (7, 3, 3)
+    assert result.contact_probability(np.zeros((4, 5, 3))).shape == (4, 2)
+
+
+def test_same_seed_same_model_other_seed_differs():
+    data = _data()
+    a, b, c = (fit(data, _config(seed=s)) for s in (5, 5, 6))
+    sa, sb, sc = a.mapper.state_dict(), b.mapper.state_dict(), c.mapper.state_dict()
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    assert all(torch.equal(x, y) for x, y in zip(a.contact.state_dict().values(), b.contact.state_dict().values()))
+    assert not torch.equal(sa["net.w0"], sc["net.w0"])
+    assert a.history == b.history
+
+
+@pytest.mark.parametrize("term", LOSS_TERMS)
+def test_ablation_removes_the_term(term):
+    result = fit(_data(with_contact=False), _config(epochs=1, ablate=(term,)))
+    assert term not in result.history[0] and "contact" not in result.history[0]
+    assert set(result.history[0]) == {"epoch", "total", *(t for t in LOSS_TERMS if t != term)}
+    assert result.contact is None
+
+
+def test_full_chamfer_adds_the_reverse_term():
+    data = _data(with_contact=False)
+    one_step = dict(epochs=1, points_per_epoch=128)
+    partial = fit(data, _config(**one_step)).history[0]["chamfer"]
+    full = fit(data, _config(**one_step, full_chamfer=True)).history[0]["chamfer"]
+    assert full > partial  # same first batch and initialisation; the robot -> human half adds to it
+
+
+def test_anchor_training_pulls_anchors_to_their_partners():
+    data = _data(with_contact=False)
+    result = fit(data, _config(epochs=15, lr=3e-3))
+    error = lambda r: np.mean([np.linalg.norm(r.map_fingertips(np.repeat(h[:, None], 3, 1))[:, f] - ra, axis=-1).mean()  # noqa: E731
+                               for f, (h, ra) in enumerate(zip(data.human_anchors, data.robot_anchors))])
+    untrained = fit(data, _config(epochs=1, lr=1e-9))
+    assert error(result) < 0.5 * error(untrained)
+
+
+def test_bad_settings_and_data_raise():
+    with pytest.raises(AnyDexRTError, match="Unknown loss term"):
+        TrainConfig(ablate=("dist",))
+    with pytest.raises(AnyDexRTError):
+        TrainConfig(ablate=LOSS_TERMS)
+    with pytest.raises(AnyDexRTError):
+        TrainConfig(full_chamfer=True, ablate=("chamfer",))
+    with pytest.raises(AnyDexRTError):
+        TrainConfig(batch_size=0)
+    with pytest.raises(AnyDexRTError):
+        TrainConfig.from_dict({"epochs": 2, "learning_rate": 1.0})
+    cfg = TrainConfig(ablate=("anchor",), seed=3)
+    assert TrainConfig.from_dict(cfg.to_dict()) == cfg
+    assert cfg.total_steps == cfg.epochs * cfg.steps_per_epoch
+    data = _data()
+    with pytest.raises(AnyDexRTError):
+        TrainingData(FINGERS, data.human_tips[:, :2], data.human_frames, data.robot_tips, data.robot_frames, data.human_anchors, data.robot_anchors)
+    with pytest.raises(AnyDexRTError):
+        TrainingData(FINGERS, data.human_tips, data.human_frames, data.robot_tips, data.robot_frames, data.human_anchors,
+                     data.robot_anchors, data.contact_tips, data.contact_labels * 2)
+    with pytest.raises(AnyDexRTError, match="anchor"):
+        fit(TrainingData(FINGERS, data.human_tips, data.human_frames, data.robot_tips, data.robot_frames,
+                         [np.zeros((0, 3))] * 3, [np.zeros((0, 3))] * 3), _config())
