@@ -11,6 +11,7 @@ import datetime
 import json
 import os
 import platform
+from dataclasses import asdict
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -244,13 +245,14 @@ def write(summary: dict[str, Any], results: Results, run: dict[str, Any], size: 
     for key, result in sorted(results.items()):
         if "clouds" in result and key.variant == DEFAULT:
             hand = hands_models[key.hand]
-            workspace = sample_table(hand).tips[:: max(1, len(sample_table(hand).tips) // 4000)]
+            tips = sample_table(hand).tips
+            workspace = tips[:: max(1, len(tips) // 4000)]
             figures.cloud_figure(hand, result["clouds"], workspace, fig_dir / f"bench-clouds-{key.hand}.png")
             names[key.hand] = f"figures/bench-clouds-{key.hand}.png"
     page = out / "benchmarks.md"
     page.write_text(markdown(summary, run, size, names), encoding="utf-8")
     raw = [{k: v for k, v in r.items() if k not in ("positions", "clouds")} for _, r in sorted(results.items())]
-    data = {"run": run, "size": {k: (list(v) if isinstance(v, tuple) else v) for k, v in size.__dict__.items()}, "summary": summary, "tasks": raw}
+    data = {"run": run, "size": asdict(size), "summary": summary, "tasks": raw}
     (out / "benchmarks.json").write_text(json.dumps(data, indent=1, default=_json_default), encoding="utf-8")
     return page
 
