@@ -25,6 +25,10 @@ import torch
 
 FINGERS: tuple[str, ...] = ("thumb", "index", "middle", "ring", "pinky")
 
+# Bumped whenever the frame rule below changes: cached robot tables keyed on it are rebuilt, so old
+# robot frames are never mixed with new human frames.
+FRAME_RULE_VERSION = 2
+
 # Below this bend angle between the last two segments, e3 blends towards the palm normal.
 STRAIGHT_BLEND_RAD = np.deg2rad(10.0)
 _EPS = 1e-9

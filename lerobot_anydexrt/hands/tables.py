@@ -25,6 +25,7 @@ from safetensors.numpy import save_file
 from tqdm import tqdm
 
 from lerobot_anydexrt import settings
+from lerobot_anydexrt.frames import FRAME_RULE_VERSION
 from lerobot_anydexrt.hands.model import HandModel
 from lerobot_anydexrt.hands.samplers import get_sampler, sample_joints
 
@@ -49,7 +50,7 @@ class SampleTable:
 
 def table_key(hand: HandModel, sampler: str, n: int, seed: int) -> str:
     """Hash of everything a table depends on."""
-    parts = {"format": TABLE_FORMAT, "urdf": hand.urdf_hash, "spec": hand.spec.fingerprint(), "sampler": sampler, "n": n, "seed": seed}
+    parts = {"format": TABLE_FORMAT, "frame_rule": FRAME_RULE_VERSION, "urdf": hand.urdf_hash, "spec": hand.spec.fingerprint(), "sampler": sampler, "n": n, "seed": seed}
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
 
 
