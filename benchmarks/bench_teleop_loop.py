@@ -32,7 +32,7 @@ def run(seconds: float, fps: float) -> dict[str, np.ndarray]:
     robot = AnyDexRTFlexivWuji(AnyDexRTFlexivWujiConfig(id="bench"))
     teleop.connect()  # loads (or first builds) the default retargeter, before any timing
     robot.connect()
-    period, compute, action_t, engaged = [], [], [], []
+    period, compute, obs_t, action_t, send_t, engaged = [], [], [], [], [], []
     try:
         interval = 1.0 / fps
         last = None
@@ -45,23 +45,39 @@ def run(seconds: float, fps: float) -> dict[str, np.ndarray]:
             robot.get_observation()
             t0 = time.perf_counter()
             action = teleop.get_action()
-            action_t.append(time.perf_counter() - t0)
+            t1 = time.perf_counter()
             robot.send_action(action)
+            t2 = time.perf_counter()
+            obs_t.append(t0 - start)
+            action_t.append(t1 - t0)
+            send_t.append(t2 - t1)
             engaged.append(teleop.state.value == "engaged")
             compute.append(time.perf_counter() - start)
             precise_sleep(max(interval - (time.perf_counter() - start), 0.0))
     finally:
         robot.disconnect()
         teleop.disconnect()
-    return {"period": np.array(period), "compute": np.array(compute), "get_action": np.array(action_t), "engaged": np.array(engaged)}
+    return {
+        "period": np.array(period),
+        "compute": np.array(compute),
+        "get_observation": np.array(obs_t),
+        "get_action": np.array(action_t),
+        "send_action": np.array(send_t),
+        "engaged": np.array(engaged),
+    }
 
 
 def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str, load: tuple[float, float]) -> str:
     ms = lambda a, q: f"{np.percentile(a, q) * 1e3:.2f}"  # noqa: E731
+    # What the sleep added beyond the target period (or beyond an overrunning step's work): OS wake-up latency.
+    overshoot = r["period"] - np.maximum(1.0 / fps, r["compute"][: len(r["period"])])
     rows = [
         ("loop period", r["period"]),
         ("loop work (obs + get_action + send_action)", r["compute"]),
-        ("get_action (retarget + safety)", r["get_action"]),
+        ("robot get_observation (mock arm + hand)", r["get_observation"]),
+        ("teleop get_action (sim glove + retarget + safety)", r["get_action"]),
+        ("robot send_action (limits + mock arm + hand)", r["send_action"]),
+        ("sleep overshoot (period - max(target, work))", overshoot),
     ]
     lines = [
         "# Teleop loop timing (100 Hz, retargeting in the loop)",
@@ -70,7 +86,8 @@ def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str, l
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} CPU cores visible, {platform.platform()}, Python {platform.python_version()}.",
         f"Date: {datetime.date.today().isoformat()}. Duration {seconds:.0f} s at a target of {fps:.0f} Hz "
-        f"({1e3 / fps:.1f} ms); {len(r['period'])} periods; engaged {100 * r['engaged'].mean():.0f} % of steps.",
+        f"({1e3 / fps:.1f} ms); {len(r['period'])} periods ({len(r['period']) / seconds:.1f} Hz achieved); "
+        f"engaged {100 * r['engaged'].mean():.0f} % of steps.",
         f"1-minute load average: {load[0]:.2f} before, {load[1]:.2f} after (other jobs shared the cores).",
         "",
         "Loop: mock robot observation, `AnyDexRTManus.get_action()` (sim glove, sim tracker, AnyDexRT retargeting "

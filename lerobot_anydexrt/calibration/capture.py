@@ -6,7 +6,10 @@ time and the interactive one in real time through the same code. A window is ref
 in one sentence, when a frame holds NaN / inf or is malformed, when the glove stops delivering new
 frames or repeats bit-identical values (a frozen glove: a living hand always trembles a little), or,
 for a pose capture, when a fingertip moves more than `max_motion_m` from its mean (the operator was not
-holding still).
+holding still). Motion is measured on a short moving average (`smooth_s`): a glove's per-frame noise and
+a hand's tremor are frame to frame (through the `manus` glove preset a perfectly held pose
+shows 6-10 mm raw peak fingertip motion in a 0.6 s window, 1.5-2.5 mm after a 0.1 s average; a finger
+sweep shows over 30 mm), while a pose that is not held drifts.
 """
 
 from __future__ import annotations
@@ -39,16 +42,24 @@ class CaptureSettings:
     """How long a capture lasts and what it tolerates."""
 
     window_s: float = 0.6
-    # A pose capture is "still" when no fingertip leaves its mean by more than this (metres).
+    # A pose capture is "still" when no fingertip, averaged over `smooth_s`, leaves its mean by more than
+    # this (metres).
     max_motion_m: float = 0.006
+    smooth_s: float = 0.1
     # Fewer distinct frames than this in a window means the glove is not streaming properly.
     min_frames: int = 8
     # No new frame for this long inside a window: the glove stopped (frozen or unplugged).
     max_gap_s: float = 0.25
 
     def __post_init__(self) -> None:
-        if not (self.window_s > 0 and self.max_motion_m > 0 and self.min_frames >= 2 and self.max_gap_s > 0):
-            raise CalibrationError("Capture settings need a positive window, motion tolerance and gap, and at least 2 frames.")
+        if not (self.window_s > 0 and self.max_motion_m > 0 and self.min_frames >= 2 and self.max_gap_s > 0 and 0 < self.smooth_s < self.window_s):
+            raise CalibrationError(
+                "Capture settings need a positive window, motion tolerance and gap, a smoothing time shorter than the window, and at least 2 frames."
+            )
+
+    def smooth_frames(self, n_frames: int) -> int:
+        """How many of the `n_frames` frames of a window the motion check averages over."""
+        return max(1, round(n_frames * self.smooth_s / self.window_s))
 
 
 @dataclass(frozen=True)
@@ -58,10 +69,14 @@ class Window:
     fingertips: np.ndarray
     keypoints: np.ndarray | None
 
-    @property
-    def motion_m(self) -> float:
-        """Largest distance of any fingertip from its mean over the window."""
-        return float(np.linalg.norm(self.fingertips - self.fingertips.mean(0), axis=-1).max())
+    def motion_m(self, smooth_frames: int = 1) -> float:
+        """Largest distance of any fingertip from its mean over the window, after a moving average over
+        `smooth_frames` frames (1: the raw frames)."""
+        tips = self.fingertips
+        k = min(smooth_frames, len(tips))
+        sums = np.cumsum(np.concatenate([np.zeros((1, *tips.shape[1:])), tips]), axis=0)
+        smooth = (sums[k:] - sums[:-k]) / k
+        return float(np.linalg.norm(smooth - smooth.mean(0), axis=-1).max())
 
     def mean_tips(self) -> np.ndarray:
         return self.fingertips.mean(0)
@@ -107,10 +122,11 @@ def read_window(source: GloveSource, duration_s: float, clock: Clock, sleep: Sle
 def capture_still(source: GloveSource, clock: Clock, sleep: Sleep, settings: CaptureSettings) -> Window:
     """A pose capture: one window in which the hand held still."""
     window = read_window(source, settings.window_s, clock, sleep, settings)
-    if window.motion_m > settings.max_motion_m:
+    motion = window.motion_m(settings.smooth_frames(len(window.fingertips)))
+    if motion > settings.max_motion_m:
         raise CaptureRejected(
             "moving",
-            f"A fingertip moved {window.motion_m * 1000:.0f} mm during the capture (at most {settings.max_motion_m * 1000:.0f} mm); "
+            f"A fingertip moved {motion * 1000:.0f} mm during the capture (at most {settings.max_motion_m * 1000:.0f} mm); "
             "hold the pose still and capture again.",
         )
     return window

@@ -32,18 +32,28 @@ class ExploreSettings:
     min_samples: int = 300
     target_voxels: int = 60
     max_seconds: float = 40.0
-    min_step_m: float = 0.001
+    # A frame is a new sample when the fingertip, low-passed per frame with `smooth_alpha`, moved at least
+    # `min_step_m` since the last sample: through the `manus` glove preset a held-still fingertip gave
+    # 284 "samples" in 3 s on raw frames with a 1 mm step, 10 with these settings, a sweep 438 in 10 s.
+    min_step_m: float = 0.002
+    smooth_alpha: float = 0.2
     voxel_m: float = 0.005
     # Chunk of glove time read between two progress updates.
     chunk_s: float = 0.25
 
     def __post_init__(self) -> None:
-        if self.min_samples < 10 or self.target_voxels < 1 or self.max_seconds <= 0 or self.voxel_m <= 0:
-            raise CaptureRejected("invalid", "Exploration needs at least 10 samples and 1 voxel per finger and a positive time limit.")
+        if self.min_samples < 10 or self.target_voxels < 1 or self.max_seconds <= 0 or self.voxel_m <= 0 or not 0 < self.smooth_alpha <= 1:
+            raise CaptureRejected(
+                "invalid", "Exploration needs at least 10 samples and 1 voxel per finger, a positive time limit and a smoothing factor in (0, 1]."
+            )
 
 
 class FingerProgress:
-    """Counts distinct samples and visited voxels of one fingertip as frames arrive."""
+    """Counts distinct samples and visited voxels of one fingertip as frames arrive.
+
+    Counting runs on the low-passed fingertip so that glove noise on a still finger is not mistaken for
+    exploration; the frames kept for training are the raw measured ones.
+    """
 
     def __init__(self, finger: int, settings: ExploreSettings) -> None:
         self.finger = finger
@@ -51,15 +61,18 @@ class FingerProgress:
         self.samples = 0
         self.voxels: set[tuple[int, int, int]] = set()
         self._last: np.ndarray | None = None
+        self._smooth: np.ndarray | None = None
 
     def add(self, tips: np.ndarray) -> np.ndarray:
         """Count frames (n, 5, 3); returns the mask of frames that were counted as new samples."""
         keep = np.zeros(len(tips), dtype=bool)
+        alpha = self.settings.smooth_alpha
         for i, tip in enumerate(tips[:, self.finger]):
-            if self._last is None or np.linalg.norm(tip - self._last) >= self.settings.min_step_m:
+            self._smooth = tip if self._smooth is None else self._smooth + alpha * (tip - self._smooth)
+            if self._last is None or np.linalg.norm(self._smooth - self._last) >= self.settings.min_step_m:
                 keep[i] = True
-                self._last = tip
-                self.voxels.add(tuple(np.floor(tip / self.settings.voxel_m).astype(int)))
+                self._last = self._smooth
+                self.voxels.add(tuple(np.floor(self._smooth / self.settings.voxel_m).astype(int)))
         self.samples += int(keep.sum())
         return keep
 

@@ -1,7 +1,7 @@
 """What `AnyDexRTManus.calibrate()` runs: pick the glove source and the prompter, then the guided flow.
 
-- `--teleop.glove=sim`: the simulated operator (the same person the `sim` glove simulates for that seed)
-  wears a `PosingGlove` and answers every prompt, headless, on a virtual clock;
+- `--teleop.glove=sim`: the simulated operator wearing the `sim` backend's glove session for that seed
+  and preset (`PosingGlove`, with that glove's errors) answers every prompt, headless, on a virtual clock;
 - `--teleop.glove=live`: the teleoperator's live glove and an interactive terminal;
 - `--teleop.glove=replay` plays a fixed recording, which cannot follow prompts: refused with a message.
 
@@ -18,13 +18,6 @@ from typing import Any
 from lerobot_anydexrt.calibration import store
 from lerobot_anydexrt.calibration.settings import CalibrationSettings
 from lerobot_anydexrt.errors import AnyDexRTError
-
-
-def _sim_operator(seed: int) -> Any:
-    """The person the `sim` glove backend simulates for `seed` (operator 0 of population `seed`)."""
-    from lerobot_anydexrt.human.operator import SimulatedOperator
-
-    return SimulatedOperator.create(0, population_seed=seed)
 
 
 def calibrate_from_lerobot(teleop: Any) -> Path:
@@ -55,13 +48,17 @@ def calibrate_teleoperator(teleop: Any) -> Path:
     }
     if config.glove == "sim":
         from lerobot_anydexrt.calibration.sim import PosingGlove, SimPrompter, VirtualClock
+        from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import sim_glove_session
 
         clock = VirtualClock()
-        operator = _sim_operator(config.seed)
-        glove = PosingGlove(operator, config.glove_rate, clock, seed=config.seed)
+        glove = PosingGlove(sim_glove_session(config.glove_preset, config.seed), config.glove_rate, clock, seed=config.seed)
         glove.start()
         prompter = SimPrompter(glove, clock, seed=config.seed)
-        meta["operator"] = {"sim_glove_seed": config.seed, "hand_scale": round(operator.scale, 4)}
+        meta["operator"] = {
+            "sim_glove_seed": config.seed,
+            "glove_preset": config.glove_preset,
+            "hand_scale": round(glove.operator.scale, 4),
+        }
         return run_calibration(glove, prompter, teleop.hand, config.hand, folder, settings, clock, clock.sleep, meta, render_targets=False)
     if config.glove == "replay":
         raise store.CalibrationError(

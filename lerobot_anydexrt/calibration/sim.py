@@ -2,7 +2,9 @@
 
 `PosingGlove` is a glove source whose hand does what it is told: move to a pose and hold it (with a
 physiological tremor, so frames are never bit-identical, as with a living hand), or sweep one digit
-through its range. `SimPrompter` reads each calibration step and makes the operator perform it the way
+through its range. It is measured by a glove session (`human.glove.SimulatedGlove`, the one the `sim`
+backend streams from): per-session bias, gain and skeleton errors, per-frame noise and dropped frames,
+so the headless calibration's captures and stillness checks see what a real glove would deliver. `SimPrompter` reads each calibration step and makes the operator perform it the way
 a person would: anchors imitated with a few degrees of error (`human.anchors`), pinches solved on the operator's own
 skeleton so the true fingertips touch (`human.pinch`), near misses 1.5-3 cm apart, open hands. Everything runs on a
 `VirtualClock`, so a full calibration takes seconds of computer time, and is a pure function of the seed.
@@ -18,9 +20,9 @@ import numpy as np
 from lerobot_anydexrt.calibration.prompter import Answer, CalibrationAborted, Step
 from lerobot_anydexrt.frames import FINGERS
 from lerobot_anydexrt.human.anchors import PERFORMANCE_ERROR_DEG
-from lerobot_anydexrt.human.operator import SimulatedOperator
+from lerobot_anydexrt.human.glove import SimulatedGlove
 from lerobot_anydexrt.human.pinch import far_poses, hard_negative_poses, pinch_poses
-from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import GloveModel
+from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import session_model
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.ticked import TickedGlove
 
 MOVE_S = 0.6  # time to reach a prompted pose
@@ -55,22 +57,19 @@ class _Segment:
 
 
 class PosingGlove(TickedGlove):
-    """A glove worn by `operator`, who moves as `perform` / `explore` say; frames at `rate` Hz."""
+    """The glove `session` worn by its operator, who moves as `perform` / `explore` say; frames at `rate` Hz.
 
-    def __init__(
-        self,
-        operator: SimulatedOperator,
-        rate: float,
-        clock: VirtualClock,
-        seed: int = 0,
-        glove_model: GloveModel | None = None,
-    ) -> None:
+    `sim_glove_session(preset, seed)` is the `sim` backend's glove; the `ideal` preset measures the true
+    keypoints (only for tests of the flow's own logic).
+    """
+
+    def __init__(self, session: SimulatedGlove, rate: float, clock: VirtualClock, seed: int = 0) -> None:
         super().__init__(rate, clock)
-        self.operator = operator
+        self.operator = session.operator
         self.seed = seed
-        sk = operator.skeleton
-        self.glove_model = glove_model or (lambda q, rng: sk.forward(q))
-        self._segments = [_Segment(clock(), sk.neutral_q(), sk.neutral_q())]
+        self.glove_model = session_model(session)
+        neutral = self.operator.skeleton.neutral_q()
+        self._segments = [_Segment(clock(), neutral, neutral)]
 
     def pose_at(self, t: float) -> np.ndarray:
         """The operator's true joint angles (5, 4) at clock time t (without tremor)."""

@@ -6,7 +6,8 @@ import pytest
 from lerobot_anydexrt.calibration.capture import CaptureRejected, CaptureSettings, capture_still
 from lerobot_anydexrt.calibration.explore import ExploreSettings, explore_finger
 from lerobot_anydexrt.calibration.sim import PosingGlove, VirtualClock
-from lerobot_anydexrt.human.operator import SimulatedOperator
+from lerobot_anydexrt.human.pinch import far_poses, pinch_poses
+from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import sim_glove_session
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.ticked import TickedGlove
 
 SETTINGS = CaptureSettings(window_s=0.3)
@@ -26,8 +27,8 @@ class FixedGlove(TickedGlove):
 @pytest.fixture
 def posed():
     clock = VirtualClock()
-    op = SimulatedOperator.create(0, population_seed=0)
-    glove = PosingGlove(op, 100.0, clock, seed=0)
+    glove = PosingGlove(sim_glove_session("manus", 0), 100.0, clock, seed=0)
+    op = glove.operator
     glove.start()
     glove.perform(op.skeleton.neutral_q())
     clock.sleep(1.0)
@@ -38,7 +39,20 @@ def test_still_pose_is_captured(posed):
     glove, clock, _ = posed
     window = capture_still(glove, clock, clock.sleep, SETTINGS)
     assert window.fingertips.shape[1:] == (5, 3) and len(window.fingertips) >= 25
-    assert window.keypoints is not None and 0 < window.motion_m < SETTINGS.max_motion_m
+    assert window.keypoints is not None and 0 < window.motion_m(SETTINGS.smooth_frames(len(window.fingertips))) < SETTINGS.max_motion_m
+
+
+def test_held_poses_through_a_manus_glove_are_captured_despite_its_frame_noise():
+    """The glove's per-frame noise alone moves raw fingertips by more than the tolerance; held poses must pass."""
+    clock = VirtualClock()
+    glove = PosingGlove(sim_glove_session("manus", 0), 100.0, clock, seed=0)
+    glove.start()
+    settings, rng, raw = CaptureSettings(), np.random.default_rng(0), []
+    for pose in [*pinch_poses(glove.operator, 5, rng), *far_poses(glove.operator, 5, rng)]:
+        glove.perform(pose)
+        clock.sleep(0.8)
+        raw.append(capture_still(glove, clock, clock.sleep, settings).motion_m())
+    assert max(raw) > settings.max_motion_m
 
 
 def test_moving_hand_is_refused(posed):
@@ -98,7 +112,7 @@ def test_flow_asks_again_after_a_nan_capture():
             return points * np.nan if tick < 120 else points
 
     clock = VirtualClock()
-    glove = GlitchyGlove(SimulatedOperator.create(0, population_seed=0), 100.0, clock)
+    glove = GlitchyGlove(sim_glove_session("manus", 0), 100.0, clock)
     glove.start()
     log = []
     prompter = SimPrompter(glove, clock, log=log.append)

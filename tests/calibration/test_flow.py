@@ -50,10 +50,10 @@ class _Scripted:
 def _session(teleop, script):
     from lerobot_anydexrt.calibration.flow import run_calibration
     from lerobot_anydexrt.calibration.sim import PosingGlove, SimPrompter, VirtualClock
-    from lerobot_anydexrt.human.operator import SimulatedOperator
+    from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import sim_glove_session
 
     clock = VirtualClock()
-    glove = PosingGlove(SimulatedOperator.create(0, population_seed=0), 100.0, clock)
+    glove = PosingGlove(sim_glove_session("manus", 0), 100.0, clock)
     glove.start()
     prompter = _Scripted(SimPrompter(glove, clock), script)
     folder = store.calibration_folder(teleop.calibration_dir, teleop.id)

@@ -104,7 +104,7 @@ def test_send_action_clamps_joints_and_limits_tcp_speed(robot, clock):
     assert sent["arm.tcp.z"] == pytest.approx(robot.config.workspace_min[2])
 
 
-def test_nan_and_inf_never_reach_the_devices(robot, clock):
+def test_nan_and_inf_never_reach_the_devices(robot, clock, caplog):
     clock.advance(0.1)
     good = robot.send_action(action(robot))
     bad = action(robot, tcp=[np.nan, 0.0, 0.35, 0.0, 0.0, 1.0, np.inf])
@@ -114,7 +114,11 @@ def test_nan_and_inf_never_reach_the_devices(robot, clock):
     assert all(np.isfinite(v) for v in sent.values())
     assert sent["arm.tcp.x"] == good["arm.tcp.x"] and sent["arm.tcp.qz"] == pytest.approx(good["arm.tcp.qz"])
     assert sent["hand.right_finger2_joint1.pos"] == good["hand.right_finger2_joint1.pos"]
-    assert robot.faults["action.nonfinite"] == 1
+    clock.advance(0.1)
+    robot.send_action(bad)
+    assert robot.faults.count("action.nonfinite") == 2
+    warnings = [r for r in caplog.records if "action.nonfinite" in r.getMessage()]
+    assert len(warnings) == 1 and "further ones are only counted" in warnings[0].getMessage()
 
 
 def test_missing_keys_are_refused_and_nothing_is_sent(robot, clock):
@@ -148,7 +152,7 @@ def test_glove_and_tracker_values_are_echoed_as_observations(robot):
     assert {k: obs[k] for k in echo} == pytest.approx(echo)
     robot.send_action(action(robot, **{"glove.thumb.x": np.nan}))
     assert robot.get_observation()["glove.thumb.x"] == pytest.approx(echo["glove.thumb.x"])
-    assert robot.faults["echo.nonfinite"] == 1
+    assert robot.faults.count("echo.nonfinite") == 1
 
 
 class FailingSend:
@@ -176,7 +180,7 @@ def test_a_device_fault_stops_the_arm_disables_the_hand_and_disconnects(robot):
     with pytest.raises(HardwareError, match="link lost"):
         robot.send_action(action(robot))
     assert robot.arm.closed == 1 and not robot.hand.enabled and not robot.is_connected
-    assert robot.faults["hardware"] == 1
+    assert robot.faults.count("hardware") == 1
     with pytest.raises(DeviceNotConnectedError):
         robot.send_action(action(robot))
     robot.disconnect()  # idempotent after the fault

@@ -1,5 +1,6 @@
 """Live UDP glove on 127.0.0.1: end to end with the shipped sender, and every datagram fault injected."""
 
+import logging
 import socket
 import subprocess
 import sys
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 
 from lerobot_anydexrt.errors import HardwareError
-from lerobot_anydexrt.teleoperators.anydexrt_manus.faults import FaultLog
+from lerobot_anydexrt.faults import FaultLog
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.live import LiveGlove, is_newer
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.protocol import encode
 
@@ -18,7 +19,7 @@ KP = np.random.default_rng(0).uniform(-0.05, 0.15, (21, 3))
 
 @pytest.fixture
 def glove():
-    g = LiveGlove(0, faults=FaultLog())
+    g = LiveGlove(0, faults=FaultLog(logging.getLogger("test"), "test"))
     g.start()
     yield g
     g.stop()

@@ -1,13 +1,14 @@
 """Safety pipeline: watchdog, engage gate, clutch, smoothing, clamps, velocity limit, non-finite guard."""
 
 import dataclasses
+import logging
 
 import numpy as np
 import pytest
 
+from lerobot_anydexrt.faults import FaultLog
 from lerobot_anydexrt.teleoperators.anydexrt_manus import poses
 from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import SafetyConfig
-from lerobot_anydexrt.teleoperators.anydexrt_manus.faults import FaultLog
 from lerobot_anydexrt.teleoperators.anydexrt_manus.safety import Clutch, SafetyPipeline, State
 
 D = 4
@@ -19,7 +20,7 @@ DT = 0.01
 
 def make(**overrides):
     cfg = dataclasses.replace(SafetyConfig(), **overrides)
-    return SafetyPipeline(cfg, LOWER, UPPER, np.zeros(D), HOME_TCP, FaultLog())
+    return SafetyPipeline(cfg, LOWER, UPPER, np.zeros(D), HOME_TCP, FaultLog(logging.getLogger("test"), "test"))
 
 
 def run(pipe, n, q, wrist=WRIST, t0=0.0, glove_age=0.0, tracker_age=0.0):

@@ -166,3 +166,20 @@ def test_a_foreign_calibration_json_does_not_break_the_constructor(tmp_path):
 def test_bad_settings_are_clear_errors(kwargs):
     with pytest.raises(TeleopConfigError, match="--teleop"):
         AnyDexRTManusConfig(**kwargs)
+
+
+def test_connect_for_calibration_loads_no_retargeter(monkeypatch):
+    """lerobot-calibrate connects with calibrate=False: no default may be trained before the session starts."""
+    loads = []
+    t = AnyDexRTManus(AnyDexRTManusConfig(id="calib_connect", glove="sim", tracker="none", safety=SafetyConfig(engage_delay_s=0.0)))
+    t.hand = StubHand()
+    monkeypatch.setattr(t, "load_retargeter", lambda: loads.append(1) or setattr(t, "retargeter", StubRetargeter()))
+    t.connect(calibrate=False)
+    try:
+        assert loads == [] and not t.is_calibrated and t.is_connected
+        t.glove = ScriptedGlove()
+        t.glove.put(TIPS, 1)
+        t.get_action()  # used without calibrating: the retargeter is loaded on first use
+        assert loads == [1] and t.retargeter.calls == 1
+    finally:
+        t.disconnect()

@@ -49,6 +49,17 @@ def test_sim_stream_performs_the_scripted_tasks(sim_pair):
     assert np.max(np.linalg.norm(np.diff(tips, axis=0), axis=-1)) < 0.01
 
 
+def test_sim_stream_starts_from_the_open_hand_and_later_cycles_wrap(sim_pair):
+    """The engage gate looks at the first half second: the operator must be open-handed, not mid-press."""
+    _, glove, _ = sim_pair
+    stream = glove.stream
+    open_q = stream.tasks[0].q
+    for t in (0.0, 0.25, 0.5, MOVE_S + 0.1):
+        np.testing.assert_allclose(stream.q_at(t), open_q)
+    # From the second cycle on, the reach starts where the previous cycle's last task ended.
+    np.testing.assert_allclose(stream.q_at(stream.period), stream.tasks[-1].q)
+
+
 def test_sim_glove_model_can_drop_frames():
     clock = FakeClock()
     glove = SimGlove(rate=100, seed=1, clock=clock, glove_model=lambda q, rng: None if rng.random() < 0.5 else np.zeros((21, 3)))

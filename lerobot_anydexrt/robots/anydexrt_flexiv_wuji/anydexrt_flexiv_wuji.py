@@ -22,8 +22,9 @@ are kept and returned by the next `get_observation()`, which is how they get rec
 from __future__ import annotations
 
 import logging
+import math
 import time
-from collections import Counter
+from itertools import chain
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from functools import cached_property
@@ -37,6 +38,7 @@ from lerobot.robots.robot import Robot
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
 
 from lerobot_anydexrt.errors import AnyDexRTError, HardwareError
+from lerobot_anydexrt.faults import FaultLog
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.arm import make_arm
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.config_anydexrt_flexiv_wuji import AnyDexRTFlexivWujiConfig
@@ -67,6 +69,9 @@ class AnyDexRTFlexivWuji(Robot):
         self.hand_model = load_hand(config.hand_kind)
         self._arm_keys = features.arm_action_keys()
         self._hand_keys = features.hand_action_keys(self.hand_model)
+        # Key lists built once: the 100 Hz loop only zips values into them.
+        self._state_keys = features.arm_joint_keys() + self._arm_keys + self._hand_keys
+        self._echo_keys = features.echo_keys()
         self._lower = np.asarray(self.hand_model.lower, dtype=float)
         self._upper = np.asarray(self.hand_model.upper, dtype=float)
         self._caps = relative_caps(config.max_relative_target, self._hand_keys)
@@ -77,10 +82,10 @@ class AnyDexRTFlexivWuji(Robot):
         self.cameras = make_cameras_from_configs(config.cameras)
         if config.sim_camera:
             self.cameras[SIM_CAMERA_KEY] = SimCamera(self._render_state, config.sim_camera_height, config.sim_camera_width)
-        self.faults: Counter[str] = Counter()
+        self.faults = FaultLog(logger, str(self))
         self._clock = time.monotonic
         self._connected = False
-        self._echo = dict.fromkeys(features.echo_keys(), 0.0)
+        self._echo = dict.fromkeys(self._echo_keys, 0.0)
         self._last_tcp = np.zeros(7)
         self._last_q = np.zeros(len(self._hand_keys))
         self._last_time = 0.0
@@ -177,7 +182,7 @@ class AnyDexRTFlexivWuji(Robot):
         try:
             yield
         except BaseException as exc:
-            self._fault("hardware" if isinstance(exc, HardwareError) else f"error.{type(exc).__name__}", str(exc))
+            self.faults.report("hardware" if isinstance(exc, HardwareError) else f"error.{type(exc).__name__}", str(exc))
             self._shutdown(disable_joints=True)
             raise
 
@@ -195,9 +200,7 @@ class AnyDexRTFlexivWuji(Robot):
                     images[key] = cam.read_latest()
                 if getattr(cam, "use_depth", False):
                     images[f"{key}_depth"] = cam.read_latest_depth()
-        values = np.concatenate([arm.q, arm.tcp, q])
-        keys = features.arm_joint_keys() + self._arm_keys + self._hand_keys
-        obs: dict[str, Any] = {key: float(v) for key, v in zip(keys, values, strict=True)}
+        obs: dict[str, Any] = dict(zip(self._state_keys, chain(arm.q.tolist(), arm.tcp.tolist(), q.tolist()), strict=True))
         obs.update(self._echo)
         obs.update(images)
         return obs
@@ -220,7 +223,7 @@ class AnyDexRTFlexivWuji(Robot):
         tcp_wanted, tcp_bad = hold_nonfinite(tcp_wanted, self._last_tcp)
         q_wanted, q_bad = hold_nonfinite(q_wanted, self._last_q)
         if tcp_bad or q_bad:
-            self._fault("action.nonfinite", "NaN/inf action values are replaced by the previous command")
+            self.faults.report("action.nonfinite", "NaN/inf action values are replaced by the previous command")
 
         now = self._clock()
         dt = min(max(0.0, now - self._last_time), self.config.max_step_dt_s)
@@ -239,35 +242,32 @@ class AnyDexRTFlexivWuji(Robot):
             self.arm.send(tcp)
             self.hand.send(q)
         self._last_tcp, self._last_q, self._last_time = tcp, q, now
-        sent = dict(zip(self._arm_keys, map(float, tcp), strict=True))
-        sent.update(zip(self._hand_keys, map(float, q), strict=True))
+        sent = dict(zip(self._arm_keys, tcp.tolist(), strict=True))
+        sent.update(zip(self._hand_keys, q.tolist(), strict=True))
         return sent
 
     def _values(self, action: Mapping[str, Any], keys: list[str]) -> np.ndarray:
-        missing = [key for key in keys if key not in action]
-        if missing:
+        try:
+            return np.array([float(action[key]) for key in keys])
+        except KeyError:
+            missing = [key for key in keys if key not in action]
             raise AnyDexRTError(
                 f"The action lacks {len(missing)} of the robot's keys (e.g. {missing[0]!r}); send every key of "
                 f"robot.action_features (hand_kind={self.config.hand_kind!r})."
-            )
-        try:
-            return np.array([float(action[key]) for key in keys])
+            ) from None
         except (TypeError, ValueError) as exc:
             raise AnyDexRTError(f"Action values must be numbers ({exc}); send one float per action key.") from exc
 
     def _keep_echo(self, action: Mapping[str, Any]) -> None:
         """Remember the operator data sent with the action; a non-finite value keeps the previous one."""
-        for key in self._echo.keys() & action.keys():
+        for key in self._echo_keys:
+            if key not in action:
+                continue
             try:
                 value = float(action[key])
             except (TypeError, ValueError):
-                value = float("nan")
-            if np.isfinite(value):
+                value = math.nan
+            if math.isfinite(value):
                 self._echo[key] = value
             else:
-                self._fault("echo.nonfinite", f"{key} is not a finite number; the previous value is recorded")
-
-    def _fault(self, kind: str, detail: str) -> None:
-        self.faults[kind] += 1
-        if self.faults[kind] == 1:
-            logger.warning("%s fault %s: %s (further ones are only counted)", self, kind, detail)
+                self.faults.report("echo.nonfinite", f"{key} is not a finite number; the previous value is recorded")

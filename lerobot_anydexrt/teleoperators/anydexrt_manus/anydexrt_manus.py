@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 import time
 from functools import cached_property
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -23,12 +24,12 @@ from lerobot.teleoperators.teleoperator import Teleoperator
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
 
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.faults import FaultLog
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
 
 from . import poses
-from .artifact import resolve_artifact
+from .artifact import load_retargeter
 from .config_anydexrt_manus import AnyDexRTManusConfig
-from .faults import FaultLog
 from .glove import GloveSource, frame_fault, make_glove
 from .safety import SafetyPipeline, State
 from .tracker import Mounting, TrackerSource, make_tracker
@@ -46,7 +47,7 @@ class AnyDexRTManus(Teleoperator):
         super().__init__(config)
         self.config = config
         self.clock = time.monotonic
-        self.faults = FaultLog()
+        self.faults = FaultLog(logger, "teleop")
         self.mounting = Mounting(
             poses.from_xyz_rpy(config.mounting.tracker_to_wrist_xyz, config.mounting.tracker_to_wrist_rpy_deg),
             poses.split(poses.from_xyz_rpy([0, 0, 0], config.mounting.world_to_base_rpy_deg))[1],
@@ -98,16 +99,20 @@ class AnyDexRTManus(Teleoperator):
 
     def load_retargeter(self) -> None:
         """Load this id's retargeter (building the simulated-operator default when there is none)."""
-        from lerobot_anydexrt.retarget import Retargeter
-
-        self.retargeter = Retargeter.load(resolve_artifact(self.config, self.calibration_dir, self.id), hand=self.hand)
+        self.retargeter = load_retargeter(self.config, self.calibration_dir, self.id, self.hand)
 
     def configure(self) -> None:
         """Nothing to configure on the glove side; kept for the LeRobot interface."""
 
     @check_if_already_connected
     def connect(self, calibrate: bool = True) -> None:
-        if not self.is_calibrated:
+        """Start glove and tracker; load the retargeter unless connecting for calibration.
+
+        `lerobot-calibrate` connects with `calibrate=False` and then runs `calibrate()`, which makes the
+        retargeter itself: loading one first would train the simulated-operator default on a fresh machine
+        before the operator sees the first prompt. Without it, `get_action()` loads it on first use.
+        """
+        if calibrate and not self.is_calibrated:
             self.load_retargeter()
         glove = make_glove(self.config, self.faults, self.clock)
         tracker = make_tracker(self.config, self.faults, self.clock)
@@ -119,7 +124,8 @@ class AnyDexRTManus(Teleoperator):
             tracker.stop()
             raise
         self.glove, self.tracker = glove, tracker
-        self.retargeter.reset()
+        if self.retargeter is not None:
+            self.retargeter.reset()
         self.safety = SafetyPipeline(
             self.config.safety,
             self.hand.lower,
@@ -139,6 +145,8 @@ class AnyDexRTManus(Teleoperator):
     @check_if_not_connected
     def get_action(self) -> dict[str, float]:
         assert self.glove is not None and self.tracker is not None and self.safety is not None
+        if self.retargeter is None:  # connected with calibrate=False
+            self.load_retargeter()
         hand_target = self._glove_target()
         sample = self.tracker.latest()
         wrist = None
@@ -146,8 +154,8 @@ class AnyDexRTManus(Teleoperator):
             self._raw_tracker = sample.pose
             wrist = self.mounting.wrist_in_base(sample.pose)
         cmd = self.safety.step(self.clock(), hand_target, wrist, self.glove.age(), self.tracker.age())
-        values = np.concatenate([cmd.tcp, cmd.hand_q, self._raw_tips.reshape(-1), self._raw_tracker])
-        return dict(zip(self.action_features, values.tolist(), strict=True))
+        values = chain(cmd.tcp.tolist(), cmd.hand_q.tolist(), self._raw_tips.ravel().tolist(), self._raw_tracker.tolist())
+        return dict(zip(self.action_features, values, strict=True))
 
     def _glove_target(self) -> np.ndarray | None:
         """Retarget the newest glove frame once; None when there is no trusted frame."""

@@ -8,20 +8,24 @@ trained once from the simulated operator and cached, so the defaults run with no
 from __future__ import annotations
 
 import logging
+import shutil
+import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from lerobot_anydexrt.calibration import store
 from lerobot_anydexrt.errors import ArtifactError
 from lerobot_anydexrt.settings import cache_dir
 
 if TYPE_CHECKING:
+    from lerobot_anydexrt.hands import HandModel
     from lerobot_anydexrt.human.anchors import AnchorSet
     from lerobot_anydexrt.human.data import HumanData
+    from lerobot_anydexrt.retarget import Retargeter
 
     from .config_anydexrt_manus import AnyDexRTManusConfig
 
 logger = logging.getLogger("lerobot_anydexrt.teleop")
-MANIFEST = "manifest.json"
 # The default is built inside the first `lerobot-record` / `-teleoperate` run, so it trains on a short
 # schedule: 100 Adam steps of 1024 points per finger (half the steps and batch of `TrainConfig`'s
 # 200 x 2048): 33 s of training measured on 2 cores at load 6.5 (plus ~20 s for the solver's pinch
@@ -32,11 +36,6 @@ DEFAULT_FREE_POSES = 6000
 DEFAULT_CONTACT_POSES = 1000
 
 
-def calibration_artifact_dir(calibration_dir: Path, teleop_id: str | None, hand: str) -> Path:
-    """Where the calibration of `teleop_id` keeps the retargeter for `hand`."""
-    return Path(calibration_dir) / f"{teleop_id or 'default'}.anydexrt" / Path(hand).stem
-
-
 def default_artifact_dir(hand: str, glove_preset: str, seed: int) -> Path:
     """Cache directory of the simulated-operator default for this hand, glove preset and seed."""
     return cache_dir() / "teleop-default" / f"{Path(hand).stem}-{glove_preset}-seed{seed}"
@@ -44,16 +43,20 @@ def default_artifact_dir(hand: str, glove_preset: str, seed: int) -> Path:
 
 def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None) -> Path:
     """The artifact directory to load; builds and caches the simulated-operator default when needed."""
+    from lerobot_anydexrt.retarget.artifact import MANIFEST_FILE
+
     if config.artifact is not None:
         path = Path(config.artifact).expanduser()
-        if not (path / MANIFEST).is_file():
-            raise ArtifactError(f"No retargeter artifact at {path} (no {MANIFEST}); train one with `anydexrt train` or drop --teleop.artifact.")
+        if not (path / MANIFEST_FILE).is_file():
+            raise ArtifactError(
+                f"No retargeter artifact at {path} (no {MANIFEST_FILE}); train one with `anydexrt train` or drop --teleop.artifact."
+            )
         return path
-    calibrated = calibration_artifact_dir(calibration_dir, teleop_id, config.hand)
-    if (calibrated / MANIFEST).is_file():
+    calibrated = store.artifact_dir(store.calibration_folder(calibration_dir, teleop_id), config.hand)
+    if (calibrated / MANIFEST_FILE).is_file():
         return calibrated
     default = default_artifact_dir(config.hand, config.glove_preset, config.seed)
-    if not (default / MANIFEST).is_file():
+    if not (default / MANIFEST_FILE).is_file():
         logger.warning(
             "No calibration for teleop id %r: training a retargeter for %s from the simulated operator (once, cached in %s). "
             "Run lerobot-calibrate for your own hand.",
@@ -61,6 +64,26 @@ def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_
         )
         build_default_artifact(config.hand, config.glove_preset, config.seed, default)
     return default
+
+
+def load_retargeter(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None, hand: HandModel) -> Retargeter:
+    """The retargeter `resolve_artifact` picks, loaded for `hand`.
+
+    A cached simulated-operator default that no longer loads (written by an older version of the
+    package, or for a changed hand model) is rebuilt once; a user's own artifact or calibration never is:
+    its error reaches the user.
+    """
+    from lerobot_anydexrt.retarget import Retargeter
+
+    path = resolve_artifact(config, calibration_dir, teleop_id)
+    try:
+        return Retargeter.load(path, hand=hand)
+    except ArtifactError as exc:
+        if path != default_artifact_dir(config.hand, config.glove_preset, config.seed):
+            raise
+        logger.warning("The cached default retargeter in %s no longer loads (%s); rebuilding it.", path, exc)
+        shutil.rmtree(path, ignore_errors=True)
+        return Retargeter.load(resolve_artifact(config, calibration_dir, teleop_id), hand=hand)
 
 
 def build_default_artifact(hand_name: str, glove_preset: str, seed: int, out: Path) -> Path:
@@ -71,11 +94,9 @@ def build_default_artifact(hand_name: str, glove_preset: str, seed: int, out: Pa
     Written to a sibling temp directory first and renamed, so a crash or a second process never leaves
     a half-written artifact in the cache.
     """
-    import shutil
-    import tempfile
-
     from lerobot_anydexrt.hands import load_hand
     from lerobot_anydexrt.retarget import Retargeter
+    from lerobot_anydexrt.retarget.artifact import MANIFEST_FILE
     from lerobot_anydexrt.retarget.training import TrainConfig, train
 
     hand = load_hand(hand_name)
@@ -87,7 +108,7 @@ def build_default_artifact(hand_name: str, glove_preset: str, seed: int, out: Pa
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
     try:
         Retargeter.from_trained(trained, hand).save(tmp)
-        if (out / MANIFEST).is_file():  # another process finished first
+        if (out / MANIFEST_FILE).is_file():  # another process finished first
             return out
         shutil.rmtree(out, ignore_errors=True)
         tmp.rename(out)

@@ -114,8 +114,8 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
         ws_min, ws_max = self.safety.workspace_min, self.safety.workspace_max
         if len(ws_min) != 3 or len(ws_max) != 3 or any(lo >= hi for lo, hi in zip(ws_min, ws_max)):
             raise TeleopConfigError("--teleop.safety.workspace_min/max need 3 values each, min below max on every axis")
-        if len(self.home_tcp) != 7:
-            raise TeleopConfigError("--teleop.home_tcp needs 7 values: x, y, z, qw, qx, qy, qz")
+        if len(self.home_tcp) != 7 or sum(v * v for v in self.home_tcp[3:]) < 1e-12:
+            raise TeleopConfigError("--teleop.home_tcp needs 7 values: x, y, z, qw, qx, qy, qz (a non-zero quaternion)")
         if not 0 < self.safety.smoothing_alpha <= 1:
             raise TeleopConfigError("--teleop.safety.smoothing_alpha must be in (0, 1]")
         if not 0 < self.safety.hold_after_s <= self.safety.stop_after_s:

@@ -1,7 +1,9 @@
-"""Pose helpers: 7-vectors `x, y, z, qw, qx, qy, qz` (the Flexiv and dataset order) <-> SciPy rotations.
+"""Pose helpers of the teleoperator: 7-vectors `x, y, z, qw, qx, qy, qz` (the Flexiv and dataset order).
 
-SciPy orders quaternions x-y-z-w; every conversion goes through these two functions so the w-first
-convention of the action keys is handled in exactly one place.
+The arithmetic itself lives in the robot's `pose` module (one w-first convention, one set of quaternion
+formulas for both devices); this module adds what the teleoperator's configuration needs. `split` /
+`join` convert to and from SciPy rotations for set-up-time work; the per-step paths (safety pipeline,
+mounting, sim tracker) use the float quaternion functions, which are 10x cheaper.
 """
 
 from __future__ import annotations
@@ -9,22 +11,21 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.pose import join as join_quat
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.pose import quat, quat_apply, quat_mul, to_rotation, with_rotation
+
 IDENTITY_POSE = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 
 
 def split(pose: np.ndarray) -> tuple[np.ndarray, Rotation]:
     """(position (3,), rotation) of a w-first pose 7-vector."""
     pose = np.asarray(pose, dtype=np.float64)
-    return pose[:3].copy(), Rotation.from_quat(pose[[4, 5, 6, 3]])
+    return pose[:3].copy(), to_rotation(pose)
 
 
 def join(position: np.ndarray, rotation: Rotation) -> np.ndarray:
     """A w-first pose 7-vector with qw >= 0 (one sign per orientation keeps recorded data continuous)."""
-    x, y, z, w = rotation.as_quat()
-    quat = np.array([w, x, y, z])
-    if quat[0] < 0:
-        quat = -quat
-    return np.concatenate([np.asarray(position, dtype=np.float64), quat])
+    return with_rotation(position, rotation)
 
 
 def from_xyz_rpy(xyz: list[float], rpy_deg: list[float]) -> np.ndarray:
@@ -34,6 +35,5 @@ def from_xyz_rpy(xyz: list[float], rpy_deg: list[float]) -> np.ndarray:
 
 def compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a * b: the pose b expressed in a's parent frame."""
-    pa, ra = split(a)
-    pb, rb = split(b)
-    return join(pa + ra.apply(pb), ra * rb)
+    qa = quat(a)
+    return join_quat(a[:3] + quat_apply(qa, b[:3]), quat_mul(qa, quat(b)))

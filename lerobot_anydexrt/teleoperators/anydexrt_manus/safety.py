@@ -14,11 +14,11 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from . import poses
+from lerobot_anydexrt.faults import FaultLog
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.pose import join, normalized, quat, quat_from_rotvec, quat_inv, quat_mul, quat_to_rotvec
+
 from .config_anydexrt_manus import SafetyConfig
-from .faults import FaultLog
 
 logger = logging.getLogger("lerobot_anydexrt.teleop")
 
@@ -43,18 +43,17 @@ class Clutch:
 
     def __init__(self, scale: float) -> None:
         self.scale = scale
-        self._wrist0: tuple[np.ndarray, Rotation] | None = None
-        self._tcp0: tuple[np.ndarray, Rotation] | None = None
+        self._wrist0: np.ndarray | None = None
+        self._tcp0: np.ndarray | None = None
 
     def anchor(self, wrist: np.ndarray, tcp: np.ndarray) -> None:
-        self._wrist0, self._tcp0 = poses.split(wrist), poses.split(tcp)
+        self._wrist0, self._tcp0 = np.array(wrist, dtype=float), np.array(tcp, dtype=float)
 
     def target(self, wrist: np.ndarray) -> np.ndarray:
         assert self._wrist0 is not None and self._tcp0 is not None, "anchor() first"
-        p, r = poses.split(wrist)
-        (p0, r0), (t0, q0) = self._wrist0, self._tcp0
-        delta = r * r0.inv()
-        return poses.join(t0 + self.scale * (p - p0), delta * q0)
+        w0, t0 = self._wrist0, self._tcp0
+        delta = quat_mul(quat(wrist), quat_inv(quat(w0)))
+        return join(t0[:3] + self.scale * (wrist[:3] - w0[:3]), quat_mul(delta, quat(t0)))
 
 
 class SafetyPipeline:
@@ -77,7 +76,9 @@ class SafetyPipeline:
         self._ws_min = np.asarray(cfg.workspace_min, float)
         self._ws_max = np.asarray(cfg.workspace_max, float)
         home_q = np.clip(np.asarray(home_q, float), self.lower, self.upper)
-        self._cmd = Command(home_q, poses.join(*poses.split(home_tcp)))
+        home = normalized(np.asarray(home_tcp, float))
+        assert home is not None, "home_tcp needs a non-zero quaternion"
+        self._cmd = Command(home_q, home)
         self._smooth = self._cmd
         self._fresh_since: float | None = None
         self._last_time: float | None = None
@@ -154,28 +155,30 @@ class SafetyPipeline:
         a = cfg.smoothing_alpha
         # smoothing (exponential, on the raw targets)
         q = self._smooth.hand_q + a * (np.asarray(hand_target, float) - self._smooth.hand_q)
-        p_t, r_t = poses.split(self.clutch.target(wrist))
-        p_s, r_s = poses.split(self._smooth.tcp)
-        p = p_s + a * (p_t - p_s)
-        r = r_s * Rotation.from_rotvec(a * (r_s.inv() * r_t).as_rotvec())
-        self._smooth = Command(q, poses.join(p, r))
+        target = self.clutch.target(wrist)
+        p_s, r_s = self._smooth.tcp[:3], quat(self._smooth.tcp)
+        p = p_s + a * (target[:3] - p_s)
+        rx, ry, rz = quat_to_rotvec(quat_mul(quat_inv(r_s), quat(target)))
+        r = quat_mul(r_s, quat_from_rotvec((a * rx, a * ry, a * rz)))
+        self._smooth = Command(q, join(p, r))
         # clamps
         q = np.clip(q, self.lower, self.upper)
         p = np.clip(p, self._ws_min, self._ws_max)
         # per-step velocity limit against the last command actually sent
         dt = cfg.max_step_s if self._last_time is None else min(max(now - self._last_time, 0.0), cfg.max_step_s)
         q_prev = self._cmd.hand_q
-        p_prev, r_prev = poses.split(self._cmd.tcp)
+        p_prev, r_prev = self._cmd.tcp[:3], quat(self._cmd.tcp)
         q = q_prev + np.clip(q - q_prev, -cfg.max_joint_vel * dt, cfg.max_joint_vel * dt)
         step = p - p_prev
-        dist, max_dist = float(np.linalg.norm(step)), cfg.max_linear_vel * dt
+        dist, max_dist = math.sqrt(float(step @ step)), cfg.max_linear_vel * dt
         if dist > max_dist:
             p = p_prev + step * (max_dist / dist)
-        rotvec = (r_prev.inv() * r).as_rotvec()
-        angle, max_angle = float(np.linalg.norm(rotvec)), cfg.max_angular_vel * dt
+        rx, ry, rz = quat_to_rotvec(quat_mul(quat_inv(r_prev), r))
+        angle, max_angle = math.sqrt(rx * rx + ry * ry + rz * rz), cfg.max_angular_vel * dt
         if angle > max_angle and angle > 0:
-            r = r_prev * Rotation.from_rotvec(rotvec * (max_angle / angle))
+            k = max_angle / angle
+            r = quat_mul(r_prev, quat_from_rotvec((rx * k, ry * k, rz * k)))
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(p)) and math.isfinite(angle)):
             self.faults.report("safety.nonfinite", "non-finite command suppressed")
             return self._cmd
-        return Command(q, poses.join(p, r))
+        return Command(q, join(p, r))

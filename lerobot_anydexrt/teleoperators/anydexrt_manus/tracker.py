@@ -8,22 +8,27 @@ rotation are fixed settings; relative ("clutch") motion is applied later by the 
 from __future__ import annotations
 
 import abc
+import logging
 import math
 import time
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lerobot_anydexrt.errors import HardwareError
+from lerobot_anydexrt.faults import FaultLog
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.pose import join, quat, quat_apply, quat_from_rotvec, quat_mul
 
 from . import poses
-from .faults import FaultLog
 from .glove.base import Clock
 
 if TYPE_CHECKING:
     from .config_anydexrt_manus import AnyDexRTManusConfig
+
+logger = logging.getLogger("lerobot_anydexrt.teleop")
 
 
 @dataclass(frozen=True)
@@ -74,19 +79,23 @@ class SimTracker(TrackerSource):
         self._amps = np.array([0.04, 0.04, 0.03, *np.deg2rad([8.0, 8.0, 8.0])])
         self._centre = np.array([0.0, 1.0, 0.3])  # SteamVR standing universe: +y up, metres
         self._t0: float | None = None
+        self._last: TrackerSample | None = None
 
     def start(self) -> None:
         self._t0 = self.clock()
+        self._last = None
 
     def pose_at(self, t: float) -> np.ndarray:
         w = self._amps * np.sin(2 * np.pi * self._freqs * t + self._phases)
-        return poses.join(self._centre + w[:3], Rotation.from_rotvec(w[3:]))
+        return join(self._centre + w[:3], quat_from_rotvec(w[3:].tolist()))
 
     def latest(self) -> TrackerSample | None:
         if self._t0 is None:
             return None
         tick = math.floor((self.clock() - self._t0) * self.rate) / self.rate
-        return TrackerSample(self._t0 + tick, self.pose_at(tick))
+        if self._last is None or self._last.host_time != self._t0 + tick:  # a loop polls twice per tick
+            self._last = TrackerSample(self._t0 + tick, self.pose_at(tick))
+        return self._last
 
 
 class OpenVRTracker(TrackerSource):
@@ -95,7 +104,7 @@ class OpenVRTracker(TrackerSource):
     def __init__(self, serial: str = "", faults: FaultLog | None = None, clock: Clock = time.monotonic) -> None:
         super().__init__(clock)
         self.serial = serial
-        self.faults = faults or FaultLog()
+        self.faults = faults or FaultLog(logger, "openvr tracker")
         self._vr = None
         self._system = None
         self._index: int | None = None
@@ -152,11 +161,16 @@ class Mounting:
     tracker_to_wrist: np.ndarray
     world_to_base: Rotation
 
+    @cached_property
+    def _world_to_base(self) -> tuple[float, float, float, float]:
+        x, y, z, w = self.world_to_base.as_quat()
+        return (w, x, y, z)
+
     def wrist_in_base(self, tracker_pose: np.ndarray) -> np.ndarray:
         """The wrist pose with its orientation and position axes expressed in robot-base axes."""
         wrist = poses.compose(tracker_pose, self.tracker_to_wrist)
-        p, r = poses.split(wrist)
-        return poses.join(self.world_to_base.apply(p), self.world_to_base * r)
+        q = self._world_to_base
+        return join(quat_apply(q, wrist[:3]), quat_mul(q, quat(wrist)))
 
 
 def make_tracker(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> TrackerSource:

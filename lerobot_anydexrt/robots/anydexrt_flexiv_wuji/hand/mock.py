@@ -7,6 +7,7 @@ mock episodes have realistic lag between action and observation. Disabled joints
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -62,6 +63,6 @@ class MockHand:
         if not self._enabled:
             raise HardwareError("The mock hand is disabled; connect the robot again.")
         now = self._clock()
-        alpha = 1.0 - np.exp(-max(0.0, now - self._time) / self._tau)
+        alpha = 1.0 - math.exp(-max(0.0, now - self._time) / self._tau)
         self._time = now
         self._q = self._q + alpha * (self._target - self._q)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ..faults import FaultLog
+from lerobot_anydexrt.faults import FaultLog
+
 from .base import Clock, GloveSource
 from .frame import GloveFrame, frame_fault
 

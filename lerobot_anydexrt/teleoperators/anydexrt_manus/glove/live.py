@@ -8,18 +8,20 @@ Transports: UDP (built in) or a ZMQ SUB socket (optional `pyzmq`, for GeoRT / Bi
 
 from __future__ import annotations
 
+import logging
 import socket
 import threading
 import time
 from collections.abc import Callable
 
 from lerobot_anydexrt.errors import HardwareError
+from lerobot_anydexrt.faults import FaultLog
 
-from ..faults import FaultLog
 from .base import Clock, GloveSource
 from .frame import GloveFrame, frame_fault
 from .protocol import DECODERS, MAX_DATAGRAM, DatagramError, Payload
 
+logger = logging.getLogger("lerobot_anydexrt.teleop")
 _SEQ_MOD = 1 << 32
 _POLL_S = 0.05
 
@@ -48,7 +50,7 @@ class LiveGlove(GloveSource):
         if transport not in ("udp", "zmq"):
             raise HardwareError(f"Unknown live glove transport {transport!r}; use udp or zmq.")
         self.host, self.port, self.fmt, self.transport = host, port, fmt, transport
-        self.faults = faults or FaultLog()
+        self.faults = faults or FaultLog(logger, "live glove")
         self._decode: Callable[[bytes], Payload] = DECODERS[fmt]
         self._lock = threading.Lock()
         self._latest: GloveFrame | None = None

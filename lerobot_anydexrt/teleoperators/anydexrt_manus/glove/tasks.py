@@ -70,10 +70,14 @@ class TaskStream:
         return self.tasks[int((t % self.period) // (MOVE_S + HOLD_S))]
 
     def q_at(self, t: float) -> np.ndarray:
+        first_cycle = t < self.period
         t = t % self.period
         i = int(t // (MOVE_S + HOLD_S))
         local = t - i * (MOVE_S + HOLD_S)
-        start, goal = self.tasks[i - 1].q, self.tasks[i].q
+        # The operator puts the glove on with an open hand: the very first task starts from it, not from
+        # the last task of a previous cycle (which would show the engage gate a pressed finger).
+        start = self.tasks[0].q if first_cycle and i == 0 else self.tasks[i - 1].q
+        goal = self.tasks[i].q
         s = min(local / MOVE_S, 1.0)
         blend = s**3 * (10 - 15 * s + 6 * s**2)  # minimum jerk
         return start + blend * (goal - start)
