@@ -8,11 +8,19 @@ A fingertip's local frame is built from geometry only, identically for human key
 forward kinematics, so that its axes mean the same on both sides (raw URDF tip frames are arbitrary):
 
 - e1: distal direction, last joint -> tip;
-- e3: the palmar (bending) side: the part of (last joint -> previous joint) orthogonal to e1 points to
-  where the finger curls (negated when the finger is bent backwards); near a straight finger it blends
-  into the palm normal's orthogonal part, so the frame rotates with the hand instead of falling back to
-  a fixed sensor axis;
+- e3: the bending side, from the digit's plane of flexion over its last three segments (base joint ->
+  previous joint -> last joint -> tip; finger: MCP, PIP, DIP, tip; thumb: CMC, MP, IP, tip): the plane
+  normal n = s0 x s1 + s1 x s2 of consecutive segments is the flexion axis with the sign of the net
+  flexion, and e3 = unit(n x e1) points where the digit curls. The sign is intrinsic to the digit, never
+  read off the palm normal: a palm-normal side test flips e3 by 180 degrees wherever a digit curls past
+  90 degrees and across half of the thumb's poses (the thumb bends toward the fingers, ~105 degrees
+  from the palm normal; measured: 12 % of nearest Wuji thumb samples had e3 flipped). Only when the
+  last joints are nearly straight (net bend below PLANE_BLEND_RAD) does e3 blend into the palm
+  normal's orthogonal part, so the frame rotates with the hand instead of falling back to a fixed
+  sensor axis;
 - e2 = e3 x e1.
+
+Both sides (human keypoints, robot FK) pass the same four points, so the rule is identical on both.
 
 Frames are returned as rotation matrices whose *columns* are (e1, e2, e3) in the hand frame, so a
 vector v in the hand frame has local coordinates R^T v.
@@ -27,10 +35,13 @@ FINGERS: tuple[str, ...] = ("thumb", "index", "middle", "ring", "pinky")
 
 # Bumped whenever the frame rule below changes: cached robot tables keyed on it are rebuilt, so old
 # robot frames are never mixed with new human frames.
-FRAME_RULE_VERSION = 2
+FRAME_RULE_VERSION = 3
 
-# Below this bend angle between the last two segments, e3 blends towards the palm normal.
-STRAIGHT_BLEND_RAD = np.deg2rad(10.0)
+# Below this mean bend of the last two joints, e3 blends towards the palm normal. 30 rather than 10 degrees:
+# glove jitter (0.5 mm on a 17-28 mm distal segment) swings the bend direction of a nearly straight digit,
+# and the palm normal (from wrist and knuckles) is far steadier (glove-noise ceiling of the human frames,
+# thumb 84 -> 93, `docs/bench-training.md`).
+PLANE_BLEND_RAD = np.deg2rad(30.0)
 _EPS = 1e-9
 
 
@@ -43,35 +54,34 @@ def _unit(v: torch.Tensor) -> torch.Tensor:
 
 
 def local_frames_torch(
-    tip: torch.Tensor, last_joint: torch.Tensor, prev_joint: torch.Tensor, palm_normal: torch.Tensor
+    tip: torch.Tensor, last_joint: torch.Tensor, prev_joint: torch.Tensor, base_joint: torch.Tensor, palm_normal: torch.Tensor
 ) -> torch.Tensor:
-    """Local frames (..., 3, 3) from tip, last and previous joint positions and the palm normal (..., 3).
+    """Local frames (..., 3, 3) from the digit's tip, last, previous and base joint positions and the palm
+    normal (..., 3): e3 from the flexion plane of the last three segments (module doc).
 
     Differentiable and batched over any leading dimensions (the inputs broadcast).
     """
-    e1 = _unit(tip - last_joint)
-    back = prev_joint - last_joint
-    bend = _orthogonal_part(back, e1)
-    bend_norm = torch.linalg.norm(bend, dim=-1, keepdim=True)
-    back_norm = torch.linalg.norm(back, dim=-1, keepdim=True).clamp_min(_EPS)
-    # sin of the bend angle; full weight on the bending direction above STRAIGHT_BLEND_RAD.
-    weight = (bend_norm / back_norm / np.sin(STRAIGHT_BLEND_RAD)).clamp(0.0, 1.0)
+    s0, s1, s2 = prev_joint - base_joint, last_joint - prev_joint, tip - last_joint
+    e1 = _unit(s2)
+    n = torch.linalg.cross(s0, s1) + torch.linalg.cross(s1, s2)
+    bend = torch.linalg.cross(n, e1.expand_as(n))
+    norm = lambda v: torch.linalg.norm(v, dim=-1, keepdim=True)  # noqa: E731
+    scale = (norm(s0) * norm(s1) + norm(s1) * norm(s2)).clamp_min(_EPS)
+    # |bend| / scale is about the mean sine of the two bends; full weight above PLANE_BLEND_RAD.
+    weight = (norm(bend) / scale / np.sin(PLANE_BLEND_RAD)).clamp(0.0, 1.0)
     palm = _unit(_orthogonal_part(palm_normal.expand_as(e1), e1))
-    # A finger bent backwards (hyperextended) still has its palmar side opposite the bend.
-    side = torch.where((bend * palm).sum(-1, keepdim=True) < 0.0, -1.0, 1.0)
-    e3 = _unit(weight * side * _unit(bend) + (1.0 - weight) * palm)
+    e3 = _unit(weight * _unit(bend) + (1.0 - weight) * palm)
     e3 = _unit(_orthogonal_part(e3, e1))
     e2 = torch.linalg.cross(e3, e1)
     return torch.stack([e1, e2, e3], dim=-1)
 
 
-def local_frames(tip, last_joint, prev_joint, palm_normal):
+def local_frames(tip, last_joint, prev_joint, base_joint, palm_normal):
     """Same as `local_frames_torch`, accepting numpy arrays (returns numpy) or tensors (returns tensors)."""
     if isinstance(tip, torch.Tensor):
-        return local_frames_torch(tip, last_joint, prev_joint, palm_normal)
+        return local_frames_torch(tip, last_joint, prev_joint, base_joint, palm_normal)
     as_t = lambda a: torch.as_tensor(np.asarray(a, dtype=np.float64))  # noqa: E731
-    out = local_frames_torch(as_t(tip), as_t(last_joint), as_t(prev_joint), as_t(palm_normal))
-    return out.numpy()
+    return local_frames_torch(as_t(tip), as_t(last_joint), as_t(prev_joint), as_t(base_joint), as_t(palm_normal)).numpy()
 
 
 def palm_normal_from_keypoints(keypoints: np.ndarray) -> np.ndarray:
@@ -81,13 +91,13 @@ def palm_normal_from_keypoints(keypoints: np.ndarray) -> np.ndarray:
     return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), _EPS)
 
 
-# MediaPipe indices per finger: (tip, last joint, previous joint).
-MEDIAPIPE_FRAME_POINTS: dict[str, tuple[int, int, int]] = {
-    "thumb": (4, 3, 2),
-    "index": (8, 7, 6),
-    "middle": (12, 11, 10),
-    "ring": (16, 15, 14),
-    "pinky": (20, 19, 18),
+# MediaPipe indices per finger: (tip, last joint, previous joint, base joint).
+MEDIAPIPE_FRAME_POINTS: dict[str, tuple[int, int, int, int]] = {
+    "thumb": (4, 3, 2, 1),
+    "index": (8, 7, 6, 5),
+    "middle": (12, 11, 10, 9),
+    "ring": (16, 15, 14, 13),
+    "pinky": (20, 19, 18, 17),
 }
 MEDIAPIPE_TIPS: tuple[int, ...] = (4, 8, 12, 16, 20)
 
@@ -95,6 +105,7 @@ MEDIAPIPE_TIPS: tuple[int, ...] = (4, 8, 12, 16, 20)
 def frames_from_keypoints(keypoints: np.ndarray) -> np.ndarray:
     """Human fingertip local frames (..., 5, 3, 3) from MediaPipe keypoints (..., 21, 3)."""
     kp = np.asarray(keypoints, dtype=np.float64)
-    idx = np.array([MEDIAPIPE_FRAME_POINTS[f] for f in FINGERS])  # (5, 3)
+    idx = np.array([MEDIAPIPE_FRAME_POINTS[f] for f in FINGERS])  # (5, 4)
     normal = palm_normal_from_keypoints(kp)[..., None, :]
-    return local_frames(kp[..., idx[:, 0], :], kp[..., idx[:, 1], :], kp[..., idx[:, 2], :], normal)
+    points = [kp[..., idx[:, j], :] for j in range(4)]
+    return local_frames(*points, normal)

@@ -45,8 +45,8 @@ class _Compiled:
     chain: pk.Chain
     mimic_matrix: torch.Tensor  # (n_chain_joints, D): chain joint values = q @ M^T + b
     mimic_offset: torch.Tensor  # (n_chain_joints,)
-    point_frames: torch.Tensor  # (3F,) chain frame indices: tips, last joints, previous joints
-    joint_axes: torch.Tensor  # (2F, 3) axes of the last and previous joints in their frames (0: use the origin)
+    point_frames: torch.Tensor  # (4F,) chain frame indices: tips, last joints, previous joints, base joints
+    joint_axes: torch.Tensor  # (3F, 3) axes of the last, previous and base joints in their frames (0: use the origin)
     tip_offset: torch.Tensor  # (F, 3) in the tip link frame
     base_rotation: torch.Tensor  # (3, 3) URDF root axes -> shared convention
     palm_normal: torch.Tensor  # (3,)
@@ -90,7 +90,9 @@ class HandModel:
             self._mimic_offset[row] = mimic[name].offset
         # Which joints each fingertip frame is built from: (last joint, previous distinct joint or root).
         self.frame_joints: dict[str, tuple[str, str]]
-        self._point_frames, self._joint_axes, self.frame_joints = self._frame_points(chain, paths)
+        # ... and the joint before the previous one (the four-point frame rule of `frames.py`).
+        self.frame_base_joints: dict[str, str]
+        self._point_frames, self._joint_axes, self.frame_joints, self.frame_base_joints = self._frame_points(chain, paths)
         self._compiled_cache: dict[tuple[torch.dtype, torch.device], _Compiled] = {(chain.dtype, torch.device("cpu")): self._compile(chain)}
         # Flexion / abduction joints and DIP coupling per finger (needs the kinematics above).
         self.roles: dict[str, FingerRoles] = finger_roles(self)
@@ -127,8 +129,11 @@ class HandModel:
                 raise self._fail(f"fixed_joints.{name} = {value} lies outside the joint's limits [{lo}, {hi}]; pick a value inside.")
         return dict(self.spec.fixed_joints)
 
-    def _frame_points(self, chain: pk.Chain, paths: dict[str, list[UrdfJoint]]) -> tuple[np.ndarray, np.ndarray, dict[str, tuple[str, str]]]:
-        """Chain frames (3F,) of each finger's tip, last joint and previous distinct joint, the axes (2F, 3) of the two joints, and their names."""
+    def _frame_points(
+        self, chain: pk.Chain, paths: dict[str, list[UrdfJoint]]
+    ) -> tuple[np.ndarray, np.ndarray, dict[str, tuple[str, str]], dict[str, str]]:
+        """Chain frames (4F,) of each finger's tip, last joint, previous distinct joint and the distinct joint
+        before that (base), the axes (3F, 3) of the three joints, and their names."""
         with torch.no_grad():
             th = torch.as_tensor(self._mimic_matrix @ self.neutral_q() + self._mimic_offset, dtype=chain.dtype)
             transforms = chain.forward_kinematics_tensor(th[None])[:, 0].double()
@@ -141,7 +146,7 @@ class HandModel:
             f, axis, _ = candidate
             return _on_axis(toward, position[f], rotation[f] @ torch.tensor(axis, dtype=torch.float64))
 
-        tips, lasts, prevs, names = [], [], [], {}
+        tips, lasts, prevs, bases, names, base_names = [], [], [], [], {}, {}
         for finger, path in paths.items():
             finger_spec = self.spec.fingers[finger]
             tip = frame[finger_spec.tip_link]
@@ -154,13 +159,23 @@ class HandModel:
                     f"'{movable[-1][2]}'; choose a tip link at the fingertip or set tip_offset."
                 )
             candidates = [*reversed(movable[:-1]), root]
-            prev = next((c for c in candidates if torch.linalg.norm(point(c, last_point) - last_point) >= MIN_SEGMENT_M), root)
+            k = next((i for i, c in enumerate(candidates) if torch.linalg.norm(point(c, last_point) - last_point) >= MIN_SEGMENT_M), len(candidates) - 1)
+            prev = candidates[k]
+            prev_point = point(prev, last_point)
+            # The root link is no joint of the flexion chain (Ability's palm origin sits 10 cm away, off the
+            # finger's plane): without a third distinct joint the base is the previous joint itself, a zero
+            # segment that leaves the frame to the last two segments.
+            joints = [c for c in candidates[k + 1 : -1] if torch.linalg.norm(point(c, prev_point) - prev_point) >= MIN_SEGMENT_M]
+            base = joints[0] if joints else prev
             tips.append(tip)
             lasts.append(movable[-1])
             prevs.append(prev)
+            bases.append(base)
             names[finger] = (movable[-1][2], prev[2])
-        frames = tips + [c[0] for c in lasts + prevs]
-        return np.array(frames, dtype=np.int64), np.array([c[1] for c in lasts + prevs], dtype=np.float64), names
+            base_names[finger] = base[2]
+        frames = tips + [c[0] for c in lasts + prevs + bases]
+        axes = np.array([c[1] for c in lasts + prevs + bases], dtype=np.float64)
+        return np.array(frames, dtype=np.int64), axes, names, base_names
 
     def _compile(self, chain: pk.Chain) -> _Compiled:
         as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=chain.dtype, device=chain.device)  # noqa: E731
@@ -229,26 +244,27 @@ class HandModel:
         compiled = self._compiled(q.dtype, q.device)
         flat = q.reshape(-1, self.dof)
         if flat.shape[0] == 0:
-            points = flat.new_zeros((3, 0, len(self.fingers), 3))
+            points = flat.new_zeros((4, 0, len(self.fingers), 3))
         else:
             points = torch.cat([self._points(compiled, chunk) for chunk in flat.split(FK_CHUNK)], dim=1)
-        tips, last, prev = points
-        frames = local_frames_torch(tips, last, prev, compiled.palm_normal)
+        tips, last, prev, base = points
+        frames = local_frames_torch(tips, last, prev, base, compiled.palm_normal)
         lead = q.shape[:-1]
         return tips.reshape(*lead, len(self.fingers), 3), frames.reshape(*lead, len(self.fingers), 3, 3)
 
     def _points(self, c: _Compiled, q: torch.Tensor) -> torch.Tensor:
-        """(3, B, F, 3): tips, last joints and previous joints of q (B, D) in the shared frame."""
+        """(4, B, F, 3): tips, last, previous and base joints of q (B, D) in the shared frame."""
         th = q @ c.mimic_matrix.T + c.mimic_offset
         transforms = c.chain.forward_kinematics_tensor(th)[c.point_frames]  # (3F, B, 4, 4)
         rotation, position = transforms[..., :3, :3], transforms[..., :3, 3]
         n = len(self.fingers)
         tips = position[:n] + (rotation[:n] @ c.tip_offset[:, None, :, None]).squeeze(-1)
-        axes = (rotation[n:] @ c.joint_axes[:, None, :, None]).squeeze(-1)  # (2F, B, 3)
+        axes = (rotation[n:] @ c.joint_axes[:, None, :, None]).squeeze(-1)  # (3F, B, 3)
         last = _on_axis(tips, position[n : 2 * n], axes[:n])
-        prev = _on_axis(last, position[2 * n :], axes[n:])
-        points = torch.cat([tips, last, prev]) @ c.base_rotation.T  # (3F, B, 3)
-        return points.reshape(3, n, -1, 3).transpose(1, 2)
+        prev = _on_axis(last, position[2 * n : 3 * n], axes[n : 2 * n])
+        base = _on_axis(prev, position[3 * n :], axes[2 * n :])
+        points = torch.cat([tips, last, prev, base]) @ c.base_rotation.T  # (4F, B, 3)
+        return points.reshape(4, n, -1, 3).transpose(1, 2)
 
     def __repr__(self) -> str:
         return f"HandModel({self.name!r}, dof={self.dof}, fingers={self.fingers})"

@@ -118,11 +118,14 @@ def anchor_pairs(hand: AnchorHand, anchors: AnchorSet) -> tuple[list[np.ndarray]
     """Paired anchors per robot finger: human tips (K, 3) and robot tips (K, 3), lateral then bending.
 
     The human side is interpolated (P2: K = 50 lateral, 100 bending); each interpolated anchor's t picks
-    its robot partner on the same finger's trajectory of the same type (P3).
+    its robot partner on the same finger's trajectory of the same type (P3). The robot bends with the
+    anchor set's own lambda (`meta["bending_lambda"]`, what the operator was asked to perform), else
+    DEFAULT_LAMBDA.
     """
+    lam = float(anchors.meta.get("bending_lambda", DEFAULT_LAMBDA))
     dense = anchors.interpolated()
     human, robot = [], []
     for f, finger in enumerate(hand.fingers):
         human.append(np.concatenate([dense.tips(kind)[f] for kind in ANCHOR_KINDS]))
-        robot.append(np.concatenate([robot_anchor_tips(hand, finger, kind, dense.t[kind][f]) for kind in ANCHOR_KINDS]))
+        robot.append(np.concatenate([robot_anchor_tips(hand, finger, kind, dense.t[kind][f], lam) for kind in ANCHOR_KINDS]))
     return human, robot

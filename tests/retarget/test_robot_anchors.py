@@ -76,6 +76,23 @@ def test_lateral_runs_toward_the_thumb_and_pairs_with_human_anchors(wuji):
             assert h[70, 0] > h[50, 0] and r[70, 0] > r[50, 0]
 
 
+def test_anchor_pairs_use_the_anchor_sets_bending_lambda(wuji):
+    from lerobot_anydexrt.human.anchors import AnchorSet, human_anchors
+    from lerobot_anydexrt.human.operator import SimulatedOperator
+
+    anchors = human_anchors(SimulatedOperator.create(0), np.random.default_rng(0))
+    f = wuji.fingers.index("index")
+    for lam in (1.5, 3.0):
+        tagged = AnchorSet(anchors.hand_tips, anchors.t, {**anchors.meta, "bending_lambda": lam})
+        _, robot = anchor_pairs(wuji, tagged)
+        t = tagged.interpolated().t[BENDING][f]
+        np.testing.assert_allclose(robot[f][-len(t) :], robot_anchor_tips(wuji, "index", BENDING, t, lam=lam))
+    untagged = AnchorSet(anchors.hand_tips, anchors.t, {k: v for k, v in anchors.meta.items() if k != "bending_lambda"})
+    _, robot = anchor_pairs(wuji, untagged)
+    t = untagged.interpolated().t[BENDING][f]
+    np.testing.assert_allclose(robot[f][-len(t) :], robot_anchor_tips(wuji, "index", BENDING, t))
+
+
 def test_one_dof_finger_bends(wuji):
     inspire = load_hand("inspire")
     tips = robot_anchor_tips(inspire, "index", BENDING, np.linspace(0, 1, 10))
