@@ -3,6 +3,8 @@
 One file per (hand, method, variant, seed) under a folder named by the run size's fingerprint: a result
 is reused only by a run of the same size, and deleting a file re-runs exactly that task. Files are
 written to a temporary name and renamed, so a run killed mid-write leaves no half file behind.
+Keys do not track the package's code: after changing a method, a metric or the data protocol, delete the
+cache folder (`anydexrt bench` prints it) so stale results are not reused.
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ from lerobot_anydexrt.bench import figures
 from lerobot_anydexrt.bench.methods import METHODS
 from lerobot_anydexrt.bench.protocol import TRAINING_OPERATOR
 from lerobot_anydexrt.bench.runner import ABLATION_HAND, CALIBRATION_HAND, DEFAULT
-from lerobot_anydexrt.bench.sizes import BenchSize
+from lerobot_anydexrt.bench.sizes import FULL, BenchSize
 from lerobot_anydexrt.bench.summary import Results
 
 TABLE3_LABELS = {
@@ -31,6 +31,14 @@ TABLE3_LABELS = {
     "ablate-motion": "+ motion",
     DEFAULT: "+ anchors (AnyDexRT)",
     "full-chamfer": "full two-way Chamfer (all terms)",
+}
+# The paper's published figures (anydexrt.tex, Tables 1-3), quoted beside ours for comparison; its human
+# data came from a glove and its level (mapper or end to end) is not stated, so compare orderings.
+PAPER = {
+    "table1_average": {"optimization-vector": (62.0, 52.2), "geort": (78.3, 59.8), "anydexrt": (79.9, 90.2)},
+    "speed_hz": {"optimization-vector": 93.4, "geort": 281.7, "anydexrt": 293.0},
+    "hyperparameters": {"optimization-vector": ">= 10", "geort": "4", "anydexrt": "3"},
+    "ablation_lmc": {"ablate-p-chamfer": 4.1, "ablate-distance": 83.8, "ablate-motion": 89.1, DEFAULT: 92.3},
 }
 _PACKAGES = ("lerobot_teleoperator_anydexrt", "lerobot", "torch", "numpy", "scipy", "dex-retargeting", "pin", "nlopt")
 
@@ -102,14 +110,18 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         *(
             [f"> **This is a `{size.name}` run** ({size.seeds} seed(s), {size.anydexrt_steps} AnyDexRT steps, "
              f"{size.geort_steps} GeoRT IK steps, {size.eval_frames} frames per held-out operator): fewer seeds, samples and "
-             "steps than the full study, same code path. Regenerate the full study with the same command without `--quick`.", ""]
+             "steps than the full study, same code path. Regenerate the full study with the same command without `--quick`."
+             + (f" GeoRT gets {size.geort_steps} of its {FULL.geort_steps} IK steps here, which leaves it far from converged (see its "
+                "mapped extent): its rows are a smoke reading, not a fair measure of GeoRT." if size.geort_steps < FULL.geort_steps else ""), ""]
             if quick else []
         ),  # fmt: skip
         f"Command: `{run['command']}`  ",
         f"Date: {run['date']}; wall time of this invocation {run['wall_seconds'] / 60:.1f} min ({run['tasks_run']} task(s) run, "
         f"{run['tasks_cached']} from the cache); the {run['tasks']} tasks took {run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
         f"Machine: {run['machine']['processor']}, {run['machine']['cpu_count']} logical CPUs, torch threads {run['machine']['torch_threads']}; "
-        f"1-minute load average {run['load'][0]:.1f} at the start and {run['load'][1]:.1f} at the end (shared machine: times are upper bounds).  ",
+        f"1-minute load average {run['load'][0]:.1f} / {run['load'][1]:.1f} at the start / end of this invocation"
+        + (f", {min(run['task_load']):.1f}-{max(run['task_load']):.1f} at the end of the tasks" if run["task_load"] else "")
+        + " (shared machine: times are upper bounds).  ",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in run["versions"].items()) + ".",
         "",
         "## Protocol",
@@ -134,6 +146,12 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         *_table(["hand", *labels], [[h, *[_pair(t1[h][m], "gmc", "lmc") for m in methods]] for h in hands]
                 + [["**average**", *[f"{_num(summary['average'][m]['gmc'])} / {_num(summary['average'][m]['lmc'])}" for m in methods]]]),
     ]  # fmt: skip
+    lines += [
+        "The paper's average row (GMC / LMC): "
+        + ", ".join(f"{METHODS[m].label} {g} / {lmc}" for m, (g, lmc) in PAPER["table1_average"].items())
+        + " (Optimization is its vector optimizer).",
+        "",
+    ]
     mapped = [m for m in methods if summary["average"][m]["mapper_lmc"] is not None]
     if mapped:
         lines += [
@@ -171,6 +189,10 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             [METHODS[m].label, str(t2[m]["n_hyperparameters"]), ", ".join(t2[m]["hyperparameters"]),
              _num(t2[m]["hz_median"], 0), _num(t2[m]["hz_p95"], 0), _num(t2[m]["hz_median_all_hands"], 0)] for m in methods]),
     ]  # fmt: skip
+    lines += [
+        "The paper: " + ", ".join(f"{METHODS[m].label} {PAPER['hyperparameters'][m]} HP at {hz} Hz" for m, hz in PAPER["speed_hz"].items()) + ".",
+        "",
+    ]
     scaling = {h: t1[h][m]["scaling_factor"] for h in hands for m in methods if t1[h][m]["scaling_factor"] is not None}
     if scaling:
         lines += ["dex-retargeting `scaling_factor` per hand (the per-hand tuning it needs): " + ", ".join(f"{h} {v:g}" for h, v in scaling.items()) + ".", ""]
@@ -181,8 +203,9 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             "",
             f"AnyDexRT with loss terms switched off ({size.ablation_seeds} seed(s) per variant; the full method is the Table 1 run).",
             "",
-            *_table(["objective", "LMC end to end", "GMC end to end", "mapper LMC", "mapped extent mm"], [
-                [TABLE3_LABELS[v], _num(c["lmc"]), _num(c["gmc"]), _num(c["mapper_lmc"]), _num(c["mapped_extent_mm"], 0)] for v, c in t3.items()]),
+            *_table(["objective", "LMC end to end", "GMC end to end", "mapper LMC", "mapped extent mm", "paper LMC"], [
+                [TABLE3_LABELS[v], _num(c["lmc"]), _num(c["gmc"]), _num(c["mapper_lmc"]), _num(c["mapped_extent_mm"], 0),
+                 _num(PAPER["ablation_lmc"].get(v))] for v, c in t3.items()]),
         ]  # fmt: skip
     if summary["calibration"]:
         cal = summary["calibration"]

@@ -15,6 +15,7 @@ error message instead of stopping the run (and is not cached, so the next run tr
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
@@ -126,7 +127,8 @@ class Runner:
             scores = evaluate(fitted, hand, tests, self.size, full=task.full, clouds=task.clouds)
         except AnyDexRTError as exc:
             return {"key": asdict(task.key), "error": str(exc)}
-        return {"key": asdict(task.key), "fit": fitted.info, "wall_seconds": time.perf_counter() - start, **scores}
+        seconds = time.perf_counter() - start
+        return {"key": asdict(task.key), "fit": fitted.info, "wall_seconds": seconds, "load": os.getloadavg()[0], **scores}
 
     def run(self, tasks: list[Task]) -> dict[TaskKey, dict[str, Any]]:
         """Results of `tasks`, running only those not cached (in order, with a progress bar)."""

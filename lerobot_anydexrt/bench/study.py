@@ -50,6 +50,7 @@ def run_study(
         "tasks_run": len(tasks) - cached,
         "tasks_cached": cached,
         "task_seconds": sum(r.get("wall_seconds", 0.0) for r in results.values()),
+        "task_load": [r["load"] for r in results.values() if "load" in r],
     }
     info["load"].append(os.getloadavg()[0])
     summary = summarise(results, hands, methods, size)

@@ -27,7 +27,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--real-data", metavar="FILE", help="a real human recording for the real-data check (e.g. a MediaPipe .npz)")
     p.add_argument("--out", default="docs", metavar="DIR", help="where benchmarks.md, benchmarks.json and figures/ go (default docs)")
     p.add_argument("--hand-dir", metavar="DIR", help="folder holding the hands' URDFs (default: $ANYDEXRT_HAND_DIR)")
-    p.add_argument("--cache", metavar="DIR", help="per-task result cache (default: ANYDEXRT_CACHE_DIR/bench)")
+    p.add_argument("--cache", metavar="DIR", help="per-task result cache (default: ANYDEXRT_CACHE_DIR/bench/<size>); delete it after changing the code")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
