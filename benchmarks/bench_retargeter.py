@@ -20,7 +20,8 @@ Per hand:
   beside AnyDexRT on that subset.
 
 Resumable: each trained artifact and each result is cached under --cache (default
-$ANYDEXRT_CACHE_DIR/bench_retargeter); a result is recomputed when the solver settings change.
+$ANYDEXRT_CACHE_DIR/bench_retargeter); a result is recomputed when the solver settings or the frame
+rule (`frames.FRAME_RULE_VERSION`) change, an artifact when its solver table no longer matches.
 
     python benchmarks/bench_retargeter.py [--quick] [--hands wuji inspire] [--seeds 5] [--out docs/retargeter.md]
 """
@@ -45,6 +46,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from lerobot_anydexrt.frames import FRAME_RULE_VERSION  # noqa: E402
 from lerobot_anydexrt.settings import cache_dir  # noqa: E402
 
 HANDS = ("wuji", "ability", "allegro", "inspire", "leap", "shadow", "xhand")
@@ -143,15 +145,15 @@ class Bench:
         from lerobot_anydexrt.retarget.solver import SolverConfig
 
         path = self.root / "results" / f"{hand_name}_s{seed}_r{degrees:+.0f}.json"
-        solver = SolverConfig().to_dict()
+        key = {"solver": SolverConfig().to_dict(), "n": len(self.pick), "frame_rule": FRAME_RULE_VERSION}
         if path.is_file():
             cached = json.loads(path.read_text())
-            if cached.get("solver") == solver and cached.get("n") == len(self.pick):
+            if all(cached.get(k) == v for k, v in key.items()):
                 return cached
         r = self.retargeter(hand_name, seed, degrees)
         if r.solver.config != SolverConfig():  # an artifact cached before the solver defaults changed
             r.solver = self.default_solver(r)
-        out = {"solver": solver, "n": len(self.pick), **self.evaluate(r, degrees, full=seed == 0 and not degrees)}
+        out = {**key, **self.evaluate(r, degrees, full=seed == 0 and not degrees)}
         path.write_text(json.dumps(out))
         log(f"{hand_name} seed {seed} rot {degrees:+.0f}: mapper LMC {out['mapper']['lmc']:.1f}, end-to-end LMC {out['e2e']['lmc']:.1f}")
         return out
@@ -233,10 +235,11 @@ class Bench:
         from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter
 
         path = self.root / "results" / f"{hand_name}_dexretargeting.json"
-        if path.is_file() and json.loads(path.read_text()).get("n") == len(self.peer_pick):
+        key = {"n": len(self.peer_pick), "frame_rule": FRAME_RULE_VERSION}
+        if path.is_file() and all(json.loads(path.read_text()).get(k) == v for k, v in key.items()):
             return json.loads(path.read_text())
         start = time.perf_counter()
-        out = self.peer_figures(OptimizationRetargeter(self.hand(hand_name), "vector"), self.hand(hand_name))
+        out = {**self.peer_figures(OptimizationRetargeter(self.hand(hand_name), "vector"), self.hand(hand_name)), **key}
         path.write_text(json.dumps(out))
         log(f"{hand_name} dex-retargeting: LMC {out['lmc']:.1f} ({time.perf_counter() - start:.0f} s)")
         return out
@@ -247,6 +250,39 @@ def f1(v) -> str:
     return "–" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.1f}"
 
 
+def spread_mm(runs: list[dict]) -> float:
+    """Mapped-tip spread over seeds: per probe point and finger, the norm of the per-axis std; mean, mm."""
+    probe = np.array([x["probe_mapped"] for x in runs])  # (S, P, F, 3)
+    return float(np.sqrt(probe.var(axis=0).sum(-1)).mean() * 1000)
+
+
+def verdicts(results: dict, peers: dict, args: argparse.Namespace) -> list[str]:
+    """One line per bar of issue 3: which hands meet it, from the figures above (only what was run)."""
+    base = {h: results[(h, 0, 0.0)] for h in args.hands if (h, 0, 0.0) in results}
+
+    def line(name: str, passed: dict[str, bool]) -> str:
+        if not passed:
+            return f"- {name}: not measured in this run."
+        ok = [h for h, v in passed.items() if v]
+        return f"- {name}: met on {len(ok)} of {len(passed)} hands measured ({', '.join(ok) or 'none'})."
+
+    rot = {h: all(abs(results[(h, 0, d)]["e2e"]["lmc"] - r["e2e"]["lmc"]) <= 2 for d in args.rotations)
+           for h, r in base.items() if all((h, 0, d) in results for d in args.rotations)}
+    seeds = {h: [results[(h, s, 0.0)] for s in range(args.seeds) if (h, s, 0.0) in results] for h in base}
+    stable = {h: float(np.std([x["e2e"]["lmc"] for x in runs], ddof=1)) <= 0.5 for h, runs in seeds.items() if len(runs) == args.seeds}
+    return [
+        "Bars (seed 0 unless stated):",
+        "",
+        line("mapper-level LMC ≥ 90", {h: r["mapper"]["lmc"] >= 90 for h, r in base.items()}),
+        line("end-to-end LMC above dex-retargeting's on the same frames",
+             {h: r["peer_ours"]["lmc"] > peers[h]["lmc"] for h, r in base.items() if h in peers and "peer_ours" in r}),
+        line(f"LMC std ≤ 0.5 over {args.seeds} seeds", stable),
+        line(f"mapped-tip spread ≤ 2 mm over {args.seeds} seeds", {h: spread_mm(runs) <= 2 for h, runs in seeds.items() if len(runs) == args.seeds}),
+        line(f"LMC within 2 points under every rotation ({', '.join(f'{d:+.0f}°' for d in args.rotations)})", rot),
+        line("pinch success ≥ 90 % with the classifier", {h: r["pinch"]["with"]["success"] >= 0.9 for h, r in base.items() if "pinch" in r}),
+    ]
+
+
 def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, started: float, load: tuple) -> str:
     lines = [
         "# The retargeter against issue 3's quality bar (held-out simulated operators)",
@@ -254,7 +290,7 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         f"Generated by `{' '.join([Path(sys.executable).name, *sys.argv])}` on {datetime.date.today().isoformat()}; machine: "
         f"{os.cpu_count()} CPU cores ({platform.machine()}), torch {torch.__version__} on 1 thread, numpy {np.__version__}; "
         f"1-minute load average {load[0]:.1f} at the start and {os.getloadavg()[0]:.1f} at the end (shared machine); "
-        f"{(time.time() - started) / 60:.0f} min.",
+        f"{(time.time() - started) / 60:.0f} min; frame rule version {FRAME_RULE_VERSION}.",
         "",
         f"Training: simulated operator {TRAIN_OPERATOR}, {len(bench.train_human)} glove frames (trajectory sampler: synergies, "
         f"single-digit sweeps, held pinches) and its anchors; `TrainConfig` defaults ({bench.config(0).total_steps} steps) with a "
@@ -279,7 +315,7 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
             f"{np.mean(r['mapped_extent_mm']):.0f} / {np.mean(r['robot_extent_mm']):.0f} | "
             f"{r['anchor_error_mm'][0]:.1f}, {np.mean(r['anchor_error_mm']):.1f} | {f1(peer.get('lmc'))} (n={peer.get('n', 0)}) | {f1(ours.get('lmc'))} |"
         )
-    lines += ["", "Per-finger end-to-end LMC (seed 0), thumb first:", ""]
+    lines += ["", *verdicts(results, peers, args), "", "Per-finger LMC (seed 0), thumb first:", ""]
     for hand in args.hands:
         r = results.get((hand, 0, 0.0))
         if r is not None:
@@ -297,9 +333,7 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
             lines.append(f"| {hand} | {len(runs)} | – | – | – |")
             continue
         m, e = np.array([x["mapper"]["lmc"] for x in runs]), np.array([x["e2e"]["lmc"] for x in runs])
-        probe = np.array([x["probe_mapped"] for x in runs])  # (S, P, F, 3)
-        spread = float(np.sqrt(probe.var(axis=0).sum(-1)).mean() * 1000)
-        lines.append(f"| {hand} | {len(runs)} | {m.mean():.1f} ± {m.std(ddof=1):.2f} | {e.mean():.1f} ± {e.std(ddof=1):.2f} | {spread:.2f} |")
+        lines.append(f"| {hand} | {len(runs)} | {m.mean():.1f} ± {m.std(ddof=1):.2f} | {e.mean():.1f} ± {e.std(ddof=1):.2f} | {spread_mm(runs):.2f} |")
     lines += [
         "",
         "## Rotation about y of training and test data (bar: LMC within 2 points of the unrotated one)",

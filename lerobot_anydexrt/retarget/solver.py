@@ -21,10 +21,10 @@ Continuity (optional, off by default): the paper seeds the search with the last 
 joint-space term to the search distance lowered motion consistency in a probe, so the option here looks
 at the `candidates` nearest samples of each finger and, among those whose tip is within `continuity_m`
 of the nearest one, takes the one closest in joint space to the previous solution (or to `q_init`).
-Measured on Wuji with a held-out operator (`benchmarks/bench_retargeter.py`, docs/retargeter.md) it
-halves joint jumps between frames but lowers end-to-end LMC by ~7 points and frame-to-frame LMC by ~12
-(it answers small motions with the same sample more often), so the default is the plain nearest
-neighbour (`continuity_m = 0`), which is also one kd-tree query of k = 1.
+Measured on five hands with held-out operators (`benchmarks/bench_retargeter.py`, docs/retargeter.md)
+it roughly halves the p99 joint jump between frames but lowers end-to-end LMC by 1-5 points and
+frame-to-frame LMC by 6-13 (it answers small motions with the same sample more often), so the default
+is the plain nearest neighbour (`continuity_m = 0`), which is also one kd-tree query of k = 1.
 
 Optional damped least-squares IK iterations on each finger's own joints (`ik_iters`, off by default)
 refine the sample towards the target; clipped to the range the sample table covers, so a human-like
