@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.versioned_json import read_versioned_json
 
 SUFFIX = ".anydexrt"
 META_FILE = "calibration.json"
@@ -130,16 +131,7 @@ def read_meta(folder: str | Path) -> dict[str, Any]:
         raise CalibrationError(
             f"No calibration at {folder}; run `lerobot-calibrate --teleop.type=anydexrt_manus --teleop.id=NAME` first."
         )
-    try:
-        meta = json.loads(path.read_text())
-    except (UnicodeDecodeError, json.JSONDecodeError):
-        raise CalibrationError(f"{path} is damaged (not valid JSON); recalibrate with lerobot-calibrate.") from None
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise CalibrationError(f"{path} is not an AnyDexRT calibration file.")
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise CalibrationError(
-            f"{path} has format version {meta.get('format_version')!r}, this package reads {FORMAT_VERSION}; recalibrate."
-        )
+    meta = read_versioned_json(path, FORMAT, FORMAT_VERSION, "calibration file", "recalibrate with lerobot-calibrate", CalibrationError)
     return meta
 
 

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from lerobot_anydexrt.errors import ArtifactError
+from lerobot_anydexrt.versioned_json import read_versioned_json
 
 FORMAT = "anydexrt-retargeter"
 FORMAT_VERSION = 1
@@ -57,17 +58,8 @@ def read_manifest(directory: str | Path) -> dict[str, Any]:
         raise ArtifactError(f"No artifact directory at {root}; train one with `anydexrt train --out {root}`.")
     if not path.is_file():
         raise ArtifactError(f"{path} is missing; the artifact is incomplete, re-run `anydexrt train`.")
-    try:
-        manifest = json.loads(path.read_text())
-    except (UnicodeDecodeError, json.JSONDecodeError):
-        raise ArtifactError(f"{path} is not valid JSON (damaged or truncated); re-run `anydexrt train`.") from None
-    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
-        raise ArtifactError(f"{path} is not an AnyDexRT retargeter manifest.")
-    if manifest.get("format_version") != FORMAT_VERSION:
-        raise ArtifactError(
-            f"{path} has format version {manifest.get('format_version')!r}; this package reads version "
-            f"{FORMAT_VERSION}, so re-train the retargeter or use the package version that wrote it."
-        )
+    remedy = "re-train the retargeter with `anydexrt train` (or use the package version that wrote it)"
+    manifest = read_versioned_json(path, FORMAT, FORMAT_VERSION, "retargeter manifest", remedy, ArtifactError)
     missing = [k for k in _REQUIRED_KEYS if k not in manifest]
     if missing:
         raise ArtifactError(f"{path} lacks {', '.join(missing)}; the manifest is damaged, re-run `anydexrt train`.")
