@@ -63,10 +63,8 @@ def stages(ours, frames: np.ndarray) -> dict[str, float]:
         solver.table_index_q(rows)
         times[i] = np.diff([t0, t1, t2, t3, time.thread_time_ns()])
     out = dict(zip(names, np.median(times, axis=0) / 1e3))
-    # The fixed cost of a query: the same F targets against a 100-point tree.
-    from scipy.spatial import cKDTree
-
-    tiny = cKDTree(solver.table_tips[:: max(1, len(solver.table_tips) // 100)])
+    # The fixed cost of a query: the same F targets against a 100-point tree of the solver's kind.
+    tiny = type(solver.tree)(solver.table_tips[:: max(1, len(solver.table_tips) // 100)])
     mapped = ours.map_fingertips(frames) + solver._offsets
     out["(kd-tree query, 100-point tree: fixed cost)"] = float(np.median(timed(tiny.query, mapped, 1)[1]))
     return out
@@ -127,7 +125,7 @@ def main() -> None:
         "|---|---|",
         *[f"| {name} | {t:.1f} |" for name, t in breakdown.items()],
         "",
-        "The last row is the same query against a 100-point tree: most of a `cKDTree.query` call is its fixed per-call "
+        "The last row is the same query against a 100-point tree: most of a kd-tree query call is its fixed per-call "
         "cost, not the table size, which is why all fingers are answered by one stacked query.",
         "",
     ]

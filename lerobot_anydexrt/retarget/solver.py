@@ -5,7 +5,7 @@ returns the same sample for small motions (see `../shared/notes/method-findings.
 depends only on that finger's own joints, so each finger searches its own table: the fingertips of a
 human-like sample table (`hands.tables.sample_table`) paired with the values of that finger's joints.
 
-How it is fast: every finger's table is stacked into ONE `cKDTree`, each finger shifted by a large
+How it is fast: every finger's table is stacked into ONE kd-tree (pykdtree: ~12 us per query against ~55 us for scipy's cKDTree), each finger shifted by a large
 offset along x (`FINGER_OFFSET_M`), so a single query of F shifted targets answers all fingers at once
 (the cost of five separate queries is their Python overhead). A low-DoF finger (Inspire) puts 100k
 samples on a curve, which makes kd-tree queries from off the curve 100-200x slower; each finger's table
@@ -37,7 +37,7 @@ from dataclasses import asdict, dataclass
 from typing import Any, Protocol
 
 import numpy as np
-from scipy.spatial import cKDTree
+from pykdtree.kdtree import KDTree
 
 from lerobot_anydexrt.errors import AnyDexRTError
 
@@ -139,7 +139,7 @@ class FingerSolver:
         self.finger_sizes = np.array(counts)
         self.table_tips = np.concatenate(stacked_tips)  # (M', 3), fingers shifted
         self.table_joints = np.concatenate(stacked_q)  # (M', width), each finger's own joints, zero-padded
-        self.tree = cKDTree(self.table_tips)
+        self.tree = KDTree(self.table_tips)
         continuity = self.config.continuity_m > 0
         self.k = int(max(1, min(self.config.candidates, self.finger_sizes.min()))) if continuity else 1
         # Scatter map: the actuated joint each (finger, slot) of a padded row sets; padding slots write to
@@ -173,9 +173,15 @@ class FingerSolver:
         out[..., self._slot_joint] = self.table_joints[rows]
         return out[..., :-1]
 
+    def _query(self, points: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Nearest `k` stacked rows of points (..., 3): distances and rows shaped (...,) or (..., k)."""
+        dist, rows = self.tree.query(np.ascontiguousarray(points.reshape(-1, 3)), k=k)
+        shape = points.shape[:-1] + ((k,) if k > 1 else ())
+        return dist.reshape(shape), rows.astype(np.intp).reshape(shape)
+
     def nearest_rows(self, tips: np.ndarray, q_prev: np.ndarray | None = None) -> np.ndarray:
         """Stacked table rows (N, F) for targets (N, F, 3), with the continuity rule when q_prev (N, D) is given."""
-        dist, rows = self.tree.query(tips + self._offsets, k=self.k)
+        dist, rows = self._query(tips + self._offsets, self.k)
         if self.k == 1 or q_prev is None:
             return rows if self.k == 1 else rows[..., 0]
         prev = np.zeros(q_prev.shape[:-1] + self._slot_mask.shape)
@@ -202,7 +208,7 @@ class FingerSolver:
     def solve_one(self, tips: np.ndarray, q_prev: np.ndarray | None) -> np.ndarray:
         """Single frame: targets (F, 3) -> joints (D,); the runtime's hot path (no checks, no copies beyond need)."""
         if self.k == 1:
-            q = self.table_index_q(self.tree.query(tips + self._offsets)[1])
+            q = self.table_index_q(self.tree.query(tips + self._offsets)[1])  # (F, 3) is already 2-D
         else:
             q = self.table_index_q(self.nearest_rows(tips[None], None if q_prev is None else q_prev[None]))[0]
         return self.refine(q[None], tips[None])[0] if self.config.ik_iters > 0 else q
