@@ -268,7 +268,8 @@ def verdicts(results: dict, peers: dict, args: argparse.Namespace) -> list[str]:
 
     rot = {h: all(abs(results[(h, 0, d)]["e2e"]["lmc"] - r["e2e"]["lmc"]) <= 2 for d in args.rotations)
            for h, r in base.items() if all((h, 0, d) in results for d in args.rotations)}
-    seeds = {h: [results[(h, s, 0.0)] for s in range(args.seeds) if (h, s, 0.0) in results] for h in base}
+    # A spread over seeds needs at least two of them: with one, both seed bars are "not measured".
+    seeds = {h: [results[(h, s, 0.0)] for s in range(args.seeds) if (h, s, 0.0) in results] for h in base} if args.seeds > 1 else {}
     stable = {h: float(np.std([x["e2e"]["lmc"] for x in runs], ddof=1)) <= 0.5 for h, runs in seeds.items() if len(runs) == args.seeds}
     return [
         "Bars (seed 0 unless stated):",
