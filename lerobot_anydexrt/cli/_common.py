@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+import argparse
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
     from lerobot_anydexrt.human.data import HumanData
+
+
+def add_artifact_arguments(parser: argparse.ArgumentParser, human_help: str) -> None:
+    """`--artifact DIR`, `--human FILE` and `--rotate-y DEG`, shared by the commands that run an artifact."""
+    parser.add_argument("--artifact", required=True, metavar="DIR", help="artifact directory written by `anydexrt train`")
+    parser.add_argument("--human", required=True, metavar="FILE", help=human_help)
+    parser.add_argument("--rotate-y", type=float, default=0.0, metavar="DEG", help="rotate the human data about y by DEG degrees first")
 
 
 def load_human_rotated(path: str, rotate_y_deg: float) -> HumanData:

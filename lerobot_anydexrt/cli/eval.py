@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from lerobot_anydexrt.cli._common import add_artifact_arguments
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
@@ -13,9 +15,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Load the artifact DIR and score it on the human fingertips in FILE: GMC / LMC end to end and "
         "at mapper level, per finger, coverage, pinch success and per-frame latency.",
     )
-    p.add_argument("--artifact", required=True, metavar="DIR", help="artifact directory written by `anydexrt train`")
-    p.add_argument("--human", required=True, metavar="FILE", help="human data to score on (held-out frames or another operator)")
-    p.add_argument("--rotate-y", type=float, default=0.0, metavar="DEG", help="rotate the human data about y by DEG degrees first")
+    add_artifact_arguments(p, "human data to score on (held-out frames or another operator)")
     p.add_argument("--n", type=int, default=500, help="frames sampled for the perturbation metrics (default 500)")
     p.add_argument("--seed", type=int, default=0, help="seed of the frame sample and perturbation directions (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")

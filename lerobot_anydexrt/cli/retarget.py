@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from lerobot_anydexrt.cli._common import add_artifact_arguments
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
@@ -12,9 +14,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Run the artifact DIR over every frame of FILE in order (stateful, as in teleoperation) and "
         "write OUT (.npz): q (N, D), joint_names (D,), robot fingertips (N, F, 3).",
     )
-    p.add_argument("--artifact", required=True, metavar="DIR", help="artifact directory written by `anydexrt train`")
-    p.add_argument("--human", required=True, metavar="FILE", help="human data to retarget")
-    p.add_argument("--rotate-y", type=float, default=0.0, metavar="DEG", help="rotate the human data about y by DEG degrees first")
+    add_artifact_arguments(p, "human data to retarget")
     p.add_argument("--out", required=True, metavar="FILE", help="output .npz file")
     p.set_defaults(func=run)
 
