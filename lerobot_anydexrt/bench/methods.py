@@ -67,18 +67,15 @@ class Method:
 
 
 def _anydexrt_runtime(trained: Any, hand: HandModel, context: FitContext) -> Retargeter:
-    """`Retargeter.from_trained`, reusing the hand's solver and pinch templates (they depend on the hand's
-    sample table only, and building the templates costs seconds per hand) after the first fit."""
+    """`Retargeter.from_trained`, reusing the hand's pinch templates after the first fit (they depend on the
+    hand's sample table only, and building them costs seconds per hand)."""
     from lerobot_anydexrt.retarget.retargeter import Retargeter
 
     first = context.runtimes.get(hand.name)
     if first is None:
         first = context.runtimes[hand.name] = Retargeter.from_trained(trained, hand)
         return first
-    nets = {"mapper": trained.mapper, "classifier": trained.contact}
-    tensors = {f"{name}.{k}": v.detach().cpu().double().numpy() for name, net in nets.items() for k, v in net.state_dict().items()}
-    info = {"table_key": first.info["table_key"], "training": {"seed": trained.config.seed, "train_seconds": trained.train_seconds}}
-    return Retargeter(hand, tensors, trained.human_norm, trained.robot_norm, first.solver, first.templates, first.table, info)
+    return Retargeter.from_trained(trained, hand, templates=first.templates)
 
 
 def fit_anydexrt(
