@@ -34,18 +34,19 @@ from tqdm.auto import tqdm
 ROOT = Path(__file__).resolve().parents[1]
 os.environ.setdefault("ANYDEXRT_HAND_DIR", str(ROOT.parent / "shared" / "hands"))
 
+from lerobot_anydexrt.bench.protocol import training_set  # noqa: E402
 from lerobot_anydexrt.hands import builtin_hands, load_hand  # noqa: E402
 from lerobot_anydexrt.hands.tables import sample_table  # noqa: E402
-from lerobot_anydexrt.human.anchors import human_anchors  # noqa: E402
 from lerobot_anydexrt.human.glove import SimulatedGlove  # noqa: E402
 from lerobot_anydexrt.human.operator import SimulatedOperator  # noqa: E402
-from lerobot_anydexrt.human.pinch import pinch_set  # noqa: E402
 from lerobot_anydexrt.metrics import mapper_level, motion_consistency  # noqa: E402
 from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs  # noqa: E402
 from lerobot_anydexrt.retarget.simulated_guidance import simulated_free_motion  # noqa: E402
 from lerobot_anydexrt.retarget.training import TrainConfig, train  # noqa: E402
 
 HELD_OUT = (5, 6, 7)
+# Labelled pinch / non-pinch poses of the training operator for the contact classifier.
+CONTACT_POSES = 2000
 ABLATION = {
     "P-Chamfer": dict(ablate=("distance", "motion", "anchor")),
     "+ distance": dict(ablate=("motion", "anchor")),
@@ -59,15 +60,6 @@ def recording(index: int, n: int, seed: int):
     op = SimulatedOperator.create(index)
     glove = SimulatedGlove(op, seed=seed)
     return op, glove, simulated_free_motion(op, glove, n, np.random.default_rng(seed))
-
-
-def training_inputs(frames: int):
-    op, glove, human = recording(0, frames, seed=0)
-    rng = np.random.default_rng(1)
-    anchors = human_anchors(op, rng, measure=lambda q: glove.measure(q).measured.keypoints)
-    q, _ = pinch_set(op, 2000, rng)
-    contact = glove.measure(q).measured
-    return human, anchors, contact
 
 
 def quality(trained, hand, table, anchors, tests) -> dict:
@@ -178,7 +170,8 @@ def main() -> int:
         torch.set_num_threads(args.threads)
     load_before = os.getloadavg()
     config = TrainConfig(progress=False)
-    inputs = training_inputs(args.frames)
+    train_set = training_set(args.frames, CONTACT_POSES)
+    inputs = (train_set.human, train_set.anchors, train_set.contact)
     # the training operator's fresh recording comes from another glove session: the same person, new data
     tests = {"training operator": recording(0, 1000, seed=7)[2]}
     tests |= {f"operator {k}": recording(k, 1000, seed=k)[2] for k in HELD_OUT}
