@@ -25,7 +25,9 @@ from lerobot_anydexrt.human.operator import (
     uniform_poses,
 )
 
-CONTACT_DISTANCE_M = 0.01  # a pair is labelled touching below this true tip distance
+# A pair is labelled pinching below this true tip distance: the evaluation's pinch frame (notes/evaluation.md),
+# so the classifier learns the frames it is scored on; hard negatives start there.
+CONTACT_DISTANCE_M = 0.015
 TOUCH_TOLERANCE_M = 0.002  # how close a solved pinch brings the tips
 NON_PINCH_MIN_M = 0.03
 HARD_NEGATIVE_RANGE_M = (0.015, 0.03)

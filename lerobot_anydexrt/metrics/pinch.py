@@ -13,9 +13,10 @@ import numpy as np
 
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.frames import FINGERS
+from lerobot_anydexrt.human.pinch import CONTACT_DISTANCE_M
 from lerobot_anydexrt.metrics._checks import checked
 
-HUMAN_PINCH_M = 0.015
+HUMAN_PINCH_M = CONTACT_DISTANCE_M  # one definition of a pinch frame for labels and scores
 ROBOT_SUCCESS_M = 0.01
 
 

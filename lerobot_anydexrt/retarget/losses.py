@@ -135,6 +135,7 @@ def anchor_alignment(mapped_anchors: torch.Tensor, robot_anchors: torch.Tensor) 
     return torch.linalg.norm(mapped_anchors - robot_anchors, dim=-1).mean()
 
 
-def contact_bce(logits: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
-    """Binary cross-entropy of the contact classifier on pre-sigmoid scores (numerically stable)."""
-    return nnf.binary_cross_entropy_with_logits(logits, labels.to(logits.dtype))
+def contact_bce(logits: torch.Tensor, labels: torch.Tensor, pos_weight: torch.Tensor | None = None) -> torch.Tensor:
+    """Binary cross-entropy of the contact classifier on pre-sigmoid scores (numerically stable);
+    `pos_weight` (P,) scales each pair's positive term (negatives / positives balances the classes)."""
+    return nnf.binary_cross_entropy_with_logits(logits, labels.to(logits.dtype), pos_weight=pos_weight)

@@ -41,10 +41,9 @@ class PairTemplates:
     def __post_init__(self) -> None:
         object.__setattr__(self, "_tree", cKDTree(self.tips) if len(self.tips) else None)
 
-    def nearest_q(self, keys: np.ndarray) -> np.ndarray:
-        """Joint values (n, Jt + Jf) of the templates nearest to keys (n, 6) = (mapped thumb, mapped finger)."""
-        _, rows = self._tree.query(keys)
-        return self.q[rows]
+    def nearest(self, keys: np.ndarray) -> np.ndarray:
+        """Rows (n,) of the templates nearest to keys (n, 6) = (mapped thumb, mapped finger)."""
+        return self._tree.query(keys)[1]
 
 
 def _close_gaps(solver: FingerSolver, q: np.ndarray, finger: np.ndarray, movable: np.ndarray, steps: int) -> np.ndarray:
@@ -114,20 +113,32 @@ class PinchTemplates:
             pairs.append(PairTemplates(f, cols, q[keep][:, cols], np.concatenate([tips[keep, 0], tips[keep, f]], axis=-1)))
         return cls(tuple(pairs))
 
-    def snap(self, q: np.ndarray, mapped: np.ndarray, scores: np.ndarray, threshold: float = 0.5) -> np.ndarray:
-        """q (N, D) with each row's most confident pinching pair (score > threshold) set to its nearest template.
+    def snap(self, q: np.ndarray, mapped: np.ndarray, scores: np.ndarray, solver: FingerSolver, threshold: float = 0.5) -> np.ndarray:
+        """q (N, D) with each row's pinching pairs (score > threshold) closed onto the thumb.
 
-        mapped (N, F, 3) are the mapper's targets, scores (N, F - 1) the classifier's. One pair per row: the
-        thumb can follow only one template, so the highest score wins.
+        mapped (N, F, 3) are the mapper's targets, scores (N, F - 1) the classifier's. The most confident
+        pair of a row takes its nearest template (thumb and finger joints); the thumb can follow only one
+        template, so every other pinching pair of that row (a tripod pinch) moves just its finger, to the
+        solver's sample nearest the template's thumb tip. Without this second step a thumb touching two
+        fingers reproduced one contact of the two (Wuji, held-out operator: 81 of 121 missed contacts).
         """
         q = q.copy()
+        firing = scores > threshold
         best = scores.argmax(-1)
+        thumb_tip = np.full((len(q), 3), np.nan)
         for p, pair in enumerate(self.pairs):
-            rows = np.flatnonzero((best == p) & (scores[:, p] > threshold))
+            rows = np.flatnonzero((best == p) & firing[:, p])
             if rows.size == 0 or len(pair.q) == 0:
                 continue
-            keys = np.concatenate([mapped[rows, 0], mapped[rows, pair.finger]], axis=-1)
-            q[np.ix_(rows, pair.joints)] = pair.nearest_q(keys)
+            picked = pair.nearest(np.concatenate([mapped[rows, 0], mapped[rows, pair.finger]], axis=-1))
+            q[np.ix_(rows, pair.joints)] = pair.q[picked]
+            thumb_tip[rows] = pair.tips[picked, :3]
+        snapped = np.isfinite(thumb_tip[:, 0])
+        for p, pair in enumerate(self.pairs):
+            rows = np.flatnonzero(snapped & (best != p) & firing[:, p])
+            if rows.size:
+                joints = solver.own[pair.finger]
+                q[np.ix_(rows, joints)] = solver.nearest_finger_joints(pair.finger, thumb_tip[rows])
         return q
 
     def counts(self) -> list[int]:

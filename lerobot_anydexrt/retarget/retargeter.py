@@ -3,7 +3,8 @@
 Per frame (`retarget`): map the human tips with the per-finger MLPs and score the thumb-finger pairs with
 the contact classifier in one numpy pass (`numpy_mlp.FrameNet`), search each finger's table (one stacked
 kd-tree query; continuity from the last configuration when the solver is configured for it), and when a
-pair pinches (score > 0.5) snap that pair to its nearest robot pinch template. `retarget_batch` is the same
+pair pinches (score > 0.5) snap that pair to its nearest robot pinch template (and a second pinching
+finger onto the snapped thumb). `retarget_batch` is the same
 pipeline over N frames with explicit warm starts, the retargeter protocol the metrics score.
 
 Garbage in never becomes a command: a wrong shape, NaN or inf raises `AnyDexRTError`.
@@ -236,7 +237,7 @@ class Retargeter:
             logits = out[self.n_fingers :, 0]
             if logits.max() > 0.0:
                 scores = 1.0 / (1.0 + np.exp(-logits.astype(np.float64)))
-                q = self.templates.snap(q[None], mapped[None], scores[None], CONTACT_THRESHOLD)[0]
+                q = self.templates.snap(q[None], mapped[None], scores[None], self.solver, CONTACT_THRESHOLD)[0]
         self._last = q
         return q.copy()
 
@@ -246,7 +247,7 @@ class Retargeter:
         mapped = self._map(array)
         q = self.solver.solve(mapped, q_init)
         if self.use_contact:
-            q = self.templates.snap(q, mapped, self._contact(array), CONTACT_THRESHOLD)
+            q = self.templates.snap(q, mapped, self._contact(array), self.solver, CONTACT_THRESHOLD)
         return q
 
     __call__ = retarget_batch

@@ -179,6 +179,11 @@ class FingerSolver:
         shape = points.shape[:-1] + ((k,) if k > 1 else ())
         return dist.reshape(shape), rows.astype(np.intp).reshape(shape)
 
+    def nearest_finger_joints(self, finger: int, points: np.ndarray) -> np.ndarray:
+        """Values (n, J_f) of `finger`'s own joints at its samples nearest to tip positions (n, 3)."""
+        _, rows = self._query(np.asarray(points, dtype=np.float64) + self._offsets[finger], 1)
+        return self.table_joints[rows, : len(self.own[finger])]
+
     def nearest_rows(self, tips: np.ndarray, q_prev: np.ndarray | None = None) -> np.ndarray:
         """Stacked table rows (N, F) for targets (N, F, 3), with the continuity rule when q_prev (N, D) is given."""
         dist, rows = self._query(tips + self._offsets, self.k)

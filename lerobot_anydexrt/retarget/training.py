@@ -8,8 +8,10 @@ same whatever the recording's length.
 
 Each step evaluates the mapper once on [samples, perturbed samples, anchors] of all fingers (one batched
 call), finds the nearest robot sample of every mapped point with one cKDTree query per finger, and sums
-the enabled loss terms without weights. The contact classifier takes one BCE step on its own data beside
-every mapper step (the two networks are independent, as the paper notes).
+the enabled loss terms without weights. The contact classifier takes `contact_steps_per_step` BCE steps
+on its own data beside every mapper step (the two networks are independent, as the paper notes), on
+augmented batches (`contact_augmentation`) with the positive class weighted up to the negative one
+(pinches are 1-7 % of a recording's frames: unweighted, the classifier learnt to never fire).
 
 Determinism: all randomness comes from one seeded `torch.Generator` (batches, partners, perturbations)
 and one for initialisation; nothing reads global RNG state.
@@ -28,6 +30,7 @@ from tqdm.auto import tqdm
 
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.retarget import losses
+from lerobot_anydexrt.retarget.contact_augmentation import augment_pinch_batch
 from lerobot_anydexrt.retarget.mlp import ContactClassifier, FingertipMapper
 from lerobot_anydexrt.retarget.normalization import Normalizer
 
@@ -52,7 +55,7 @@ class TrainConfig:
     # and the map shrunk (mapper LMC 74 on a held-out operator), while 1e-3 decayed to 5e-5 converges to
     # ~2 mm anchor error (LMC 80-92); 1e-4 needs ~600 steps, 3x the time (`notes/method-findings.md`).
     lr: float = 1e-3
-    # Cosine decay of the learning rate to lr * lr_final_ratio over the run (1.0: constant).
+    # Cosine decay of the mapper's learning rate to lr * lr_final_ratio over the run (1.0: constant).
     lr_final_ratio: float = 0.05
     seed: int = 0
     device: str = "cpu"
@@ -65,7 +68,12 @@ class TrainConfig:
     motion_step_m: tuple[float, float] = (0.001, 0.01)
     robot_sampler: str = "human_like"
     robot_table_size: int = 100_000
-    contact_batch: int = 512
+    contact_batch: int = 256
+    contact_steps_per_step: int = 4
+    # Augmentation of the classifier's batches (`contact_augmentation`): shift (metres per axis) and
+    # scale (fraction) of each pair; the thumb-finger vector is always turned to a random direction.
+    contact_shift_m: float = 0.03
+    contact_scale: float = 0.15
     progress: bool = True
 
     def __post_init__(self) -> None:
@@ -74,13 +82,15 @@ class TrainConfig:
         unknown = sorted(set(self.ablate) - set(LOSS_TERMS))
         if unknown:
             raise AnyDexRTError(f"Unknown loss term(s) to ablate: {', '.join(unknown)}; choose from {', '.join(LOSS_TERMS)}.")
-        for name in ("epochs", "points_per_epoch", "batch_size", "anchor_batch", "distance_group", "robot_table_size", "contact_batch"):
+        for name in ("epochs", "points_per_epoch", "batch_size", "anchor_batch", "distance_group", "robot_table_size", "contact_batch", "contact_steps_per_step"):
             if int(getattr(self, name)) < 1:
                 raise AnyDexRTError(f"Training setting {name} must be a positive integer, got {getattr(self, name)}.")
         if self.distance_group < 2:
             raise AnyDexRTError(f"distance_group must be at least 2 rows, got {self.distance_group}.")
         if not self.lr > 0 or not 0 < self.lr_final_ratio <= 1:
             raise AnyDexRTError(f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and {self.lr_final_ratio}.")
+        if not (0 <= self.contact_shift_m and 0 <= self.contact_scale < 1):
+            raise AnyDexRTError(f"contact_shift_m must be >= 0 and contact_scale in [0, 1), got {self.contact_shift_m} and {self.contact_scale}.")
         lo, hi = self.motion_step_m
         if not 0 < lo <= hi:
             raise AnyDexRTError(f"motion_step_m must be (min, max) with 0 < min <= max metres, got {self.motion_step_m}.")
@@ -232,9 +242,11 @@ class _Trainer:
         self.r_anchor = _normalised_anchors(data.robot_anchors, self.robot_norm, self.device) if self.use_anchor else []
         self.has_contact = data.contact_tips is not None
         if self.has_contact:
-            tips = np.asarray(data.contact_tips, np.float64)[:, : self.n_f]
-            self.c_x = _as_tensor(self.human_norm.normalize(tips), self.device)
+            # Kept in metres: the augmentation acts in the wrist frame, normalisation follows it.
+            self.c_tips = _as_tensor(np.asarray(data.contact_tips, np.float64)[:, : self.n_f], self.device)
             self.c_y = _as_tensor(data.contact_labels, self.device)
+            positives = self.c_y.sum(0)
+            self.c_pos_weight = (len(self.c_y) - positives) / positives.clamp(min=1.0)
         self.gen = torch.Generator().manual_seed(config.seed)
 
     def _randint(self, high: int, shape: tuple[int, ...]) -> torch.Tensor:
@@ -280,8 +292,10 @@ class _Trainer:
         return terms
 
     def contact_loss(self, classifier: ContactClassifier) -> torch.Tensor:
-        rows = self._randint(len(self.c_x), (min(self.config.contact_batch, len(self.c_x)),))
-        return losses.contact_bce(classifier.logits(self.c_x[rows]), self.c_y[rows])
+        cfg = self.config
+        rows = self._randint(len(self.c_tips), (cfg.contact_batch,))
+        tips = augment_pinch_batch(self.c_tips[rows], cfg.contact_shift_m, cfg.contact_scale, self.gen)
+        return losses.contact_bce(classifier.logits(self.human_norm.normalize(tips)), self.c_y[rows], self.c_pos_weight)
 
 
 def _schedule(config: TrainConfig) -> Any:
@@ -299,7 +313,9 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
     classifier = ContactClassifier(trainer.n_f - 1, init).to(trainer.device) if trainer.has_contact else None
     models = [mapper] + ([classifier] if classifier is not None else [])
     optimizers = [torch.optim.Adam(m.parameters(), lr=config.lr) for m in models]
-    schedulers = [torch.optim.lr_scheduler.LambdaLR(o, _schedule(config)) for o in optimizers]
+    # The cosine decay is the mapper's; the classifier keeps the constant rate (decayed, it overfitted the
+    # training operator: held-out pinch success 0.92 vs 0.94, false alarms twice as often).
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimizers[0], _schedule(config))
     history: list[dict[str, float]] = []
     bar = tqdm(total=config.total_steps, desc=f"train {hand_name}", unit="step", disable=not config.progress)
     for epoch in range(config.epochs):
@@ -312,13 +328,15 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
             optimizers[0].step()
             logged = {k: float(v.detach()) for k, v in terms.items()} | {"total": float(total.detach())}
             if classifier is not None:
-                bce = trainer.contact_loss(classifier)
-                optimizers[1].zero_grad(set_to_none=True)
-                bce.backward()
-                optimizers[1].step()
-                logged["contact"] = float(bce.detach())
-            for s in schedulers:
-                s.step()
+                bce = 0.0
+                for _ in range(config.contact_steps_per_step):
+                    loss = trainer.contact_loss(classifier)
+                    optimizers[1].zero_grad(set_to_none=True)
+                    loss.backward()
+                    optimizers[1].step()
+                    bce += float(loss.detach()) / config.contact_steps_per_step
+                logged["contact"] = bce
+            scheduler.step()
             for k, v in logged.items():
                 sums[k] = sums.get(k, 0.0) + v
             bar.update(1)
