@@ -85,7 +85,7 @@ def training_set(frames: int, contact_poses: int) -> TrainingSet:
     glove = SimulatedGlove(op, seed=0)
     human = simulated_free_motion(op, glove, frames, np.random.default_rng(0))
     rng = np.random.default_rng(1)
-    anchors = human_anchors(op, rng, measure=lambda q: glove.measure(q).measured.keypoints)
+    anchors = human_anchors(op, rng, measure=glove.keypoints)
     q, _ = pinch_set(op, contact_poses, rng)
     return TrainingSet(human, anchors, glove.measure(q).measured)
 

@@ -5,10 +5,15 @@ mapped pinch lands a centimetre or more apart. When the contact classifier f_c s
 (score > 0.5), the runtime replaces that pair's joints by the template whose thumb and finger tips are
 nearest to the mapped ones (paper, appendix "Inference").
 
-How they are generated, from the solver's own per-finger tables: every finger sample is paired with its
-nearest thumb sample; the closest pairs, one per `voxel_m` cell of their midpoint (so templates cover the
-whole reachable pinch region rather than one spot), seed a few damped Gauss-Newton steps that close the
-gap on the pair's own joints, clipped to the range of the sample table (human-like: no hyperextension).
+How they are generated, from the solver's own per-finger tables, in two parts:
+- dense: every finger sample whose nearest thumb sample is within `accept_m` already is a pinch (the
+  tables compose exactly), one per `dense_voxel_m` cell of the contact point. Dense templates keep the
+  snap responsive: a small motion of the mapped tips picks a nearby template. With only the sparse part
+  below, snapping on a third of the test frames cost Wuji 9 points of end-to-end LMC.
+- refined: the closest thumb-finger sample pairs, one per `voxel_m` cell of their midpoint (so templates
+  cover the whole reachable pinch region), seed a few damped Gauss-Newton steps that close the gap on
+  the pair's own joints, clipped to the range of the sample table (human-like: no hyperextension).
+  This is what fingers with one DoF (Inspire, Ability) rely on: their tables almost never meet.
 Templates whose final gap exceeds `accept_m` are dropped; a pair that cannot touch (an Inspire thumb
 and ring finger) keeps its closest approaches instead (gap within `accept_m` of the smallest one), which
 is the tightest pinch that hand can make. A pair with no thumb sample within 4 cm gets no template and
@@ -67,16 +72,17 @@ def _close_gaps(solver: FingerSolver, q: np.ndarray, finger: np.ndarray, movable
     return q
 
 
-def _seeds(solver: FingerSolver, finger: int, n_seeds: int, voxel_m: float) -> np.ndarray:
-    """Configurations (n, D) pairing close thumb and finger samples, one per voxel of their midpoint."""
+def _close_pairs(solver: FingerSolver, finger: int, radius_m: float, voxel_m: float, limit: int | None = None) -> np.ndarray:
+    """Configurations (n, D) pairing finger samples with their nearest thumb sample within `radius_m`:
+    the closest pair per `voxel_m` cell of the pair's midpoint, closest cells first, at most `limit`."""
     thumb_rows, thumb_tips = solver.finger_table(0)
     finger_rows, finger_tips = solver.finger_table(finger)
-    dist, nearest = cKDTree(thumb_tips).query(finger_tips, distance_upper_bound=_SEED_RADIUS_M)
+    dist, nearest = cKDTree(thumb_tips).query(finger_tips, distance_upper_bound=radius_m)
     close = np.flatnonzero(np.isfinite(dist))
     close = close[np.argsort(dist[close], kind="stable")]
     middle = (finger_tips[close] + thumb_tips[nearest[close]]) / 2
     _, first = np.unique(np.floor(middle / voxel_m).astype(np.int64), axis=0, return_index=True)
-    chosen = close[np.sort(first)][:n_seeds]
+    chosen = close[np.sort(first)][:limit]
     rows = np.tile(np.array([solver.finger_table(f)[0][0] for f in range(solver.n_fingers)]), (len(chosen), 1))
     rows[:, 0] = thumb_rows[nearest[chosen]]
     rows[:, finger] = finger_rows[chosen]
@@ -91,11 +97,17 @@ class PinchTemplates:
 
     @classmethod
     def build(
-        cls, solver: FingerSolver, n_seeds: int = 128, voxel_m: float = 0.005, accept_m: float = 0.002, steps: int = 8
+        cls,
+        solver: FingerSolver,
+        n_seeds: int = 128,
+        voxel_m: float = 0.005,
+        accept_m: float = 0.002,
+        steps: int = 8,
+        dense_voxel_m: float = 0.0015,
     ) -> PinchTemplates:
         """Templates for every pair from the solver's tables (seconds: one FK call per refinement step)."""
         joints = [np.concatenate([solver.own[0], solver.own[f]]) for f in range(1, solver.n_fingers)]
-        seeds = [_seeds(solver, f, n_seeds, voxel_m) for f in range(1, solver.n_fingers)]
+        seeds = [_close_pairs(solver, f, _SEED_RADIUS_M, voxel_m, n_seeds) for f in range(1, solver.n_fingers)]
         finger = np.concatenate([np.full(len(s), f) for f, s in enumerate(seeds, start=1)])
         movable = np.zeros((len(finger), solver.neutral.shape[0]))
         for f, cols in enumerate(joints, start=1):
@@ -103,6 +115,9 @@ class PinchTemplates:
         q = np.concatenate(seeds)
         if len(q):
             q = _close_gaps(solver, q, finger, movable, steps)
+        dense = [_close_pairs(solver, f, accept_m, dense_voxel_m) for f in range(1, solver.n_fingers)]
+        q = np.concatenate([q, *dense])
+        finger = np.concatenate([finger, *(np.full(len(d), f) for f, d in enumerate(dense, start=1))])
         tips = np.asarray(solver.hand.fingertips(q), dtype=np.float64) if len(q) else np.zeros((0, solver.n_fingers, 3))
         gap = np.linalg.norm(tips[:, 0] - tips[np.arange(len(q)), finger], axis=-1)
         pairs = []

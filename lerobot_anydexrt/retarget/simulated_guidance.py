@@ -50,7 +50,7 @@ def _operator_and_cloud(seed: int) -> tuple[SimulatedOperator, SimulatedGlove, H
 def approximate_human_anchors(human: HumanData, seed: int = 0) -> AnchorSet:
     """The simulated operator's anchors, measured by the simulated glove, carried into `human`'s space."""
     op, glove, cloud, rng = _operator_and_cloud(seed)
-    anchors = human_anchors(op, rng, measure=lambda q: glove.measure(q).measured.keypoints)
+    anchors = human_anchors(op, rng, measure=glove.keypoints)
     moved = {kind: transfer(tips, cloud.fingertips, human.fingertips) for kind, tips in anchors.hand_tips.items()}
     return AnchorSet(moved, dict(anchors.t), {**anchors.meta, "approximated_for": human.meta.get("source", "the human data")})
 

@@ -26,7 +26,7 @@ def session():
     op = SimulatedOperator.create(2)
     glove = SimulatedGlove(op, seed=0)
     human = simulated_free_motion(op, glove, 300, np.random.default_rng(0))
-    anchors = human_anchors(op, np.random.default_rng(1), measure=lambda q: glove.measure(q).measured.keypoints)
+    anchors = human_anchors(op, np.random.default_rng(1), measure=glove.keypoints)
     q, _ = pinch_set(op, 40, np.random.default_rng(2))
     return human, anchors, glove.measure(q).measured
 
