@@ -58,14 +58,14 @@ def stages(ours, frames: np.ndarray) -> dict[str, float]:
         t1 = time.thread_time_ns()
         mapped = ours._frame_net(x)[: ours.n_fingers]
         t2 = time.thread_time_ns()
-        _, rows = solver.tree.query(mapped + solver._offsets)
+        _, rows = solver.tree.query(mapped + solver._offsets)  # float32, as solve_one does
         t3 = time.thread_time_ns()
         solver.table_index_q(rows)
         times[i] = np.diff([t0, t1, t2, t3, time.thread_time_ns()])
     out = dict(zip(names, np.median(times, axis=0) / 1e3))
     # The fixed cost of a query: the same F targets against a 100-point tree of the solver's kind.
     tiny = type(solver.tree)(solver.table_tips[:: max(1, len(solver.table_tips) // 100)])
-    mapped = ours.map_fingertips(frames) + solver._offsets
+    mapped = (ours.map_fingertips(frames) + solver._offsets).astype(solver.table_tips.dtype)
     out["(kd-tree query, 100-point tree: fixed cost)"] = float(np.median(timed(tiny.query, mapped, 1)[1]))
     return out
 
@@ -100,6 +100,8 @@ def main() -> None:
     }
     ratio, ratio_cpu = np.median(w_peer) / np.median(w_ours), np.median(c_peer) / np.median(c_ours)
     verdict = "meets" if np.median(w_ours) <= 100 else "misses"
+    # Frames where the classifier fires pay for the pinch snap too: report them apart.
+    fires = np.tile(ours.contact(frames).max(-1) > 0.5, args.repeat)
     lines = [
         "# Per-frame retargeting latency",
         "",
@@ -118,6 +120,9 @@ def main() -> None:
         "",
         f"AnyDexRT is **{ratio:.0f}×** faster than dex-retargeting (ratio of wall medians; {ratio_cpu:.0f}× in thread CPU time), "
         f"same frames, same run. Target: median ≤ 100 µs per frame: this run {verdict} it ({np.median(w_ours):.0f} µs wall).",
+        "",
+        f"The pinch snap ran on {100 * fires.mean():.0f} % of the frames: wall median {np.median(w_ours[fires]):.1f} µs on those, "
+        f"{np.median(w_ours[~fires]):.1f} µs on the others." if fires.any() else "The pinch snap ran on none of the frames.",
         "",
         "Where AnyDexRT's frame goes (thread CPU median per stage, stages run in pipeline order):",
         "",

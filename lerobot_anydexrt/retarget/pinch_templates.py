@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pykdtree.kdtree import KDTree
 from scipy.spatial import cKDTree
 
 from lerobot_anydexrt.retarget.solver import FingerSolver
@@ -44,11 +45,12 @@ class PairTemplates:
     tips: np.ndarray
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_tree", cKDTree(self.tips) if len(self.tips) else None)
+        # pykdtree: ~10 us per single-frame query against ~50 us for scipy's cKDTree (the runtime's snap).
+        object.__setattr__(self, "_tree", KDTree(np.ascontiguousarray(self.tips)) if len(self.tips) else None)
 
     def nearest(self, keys: np.ndarray) -> np.ndarray:
         """Rows (n,) of the templates nearest to keys (n, 6) = (mapped thumb, mapped finger)."""
-        return self._tree.query(keys)[1]
+        return self._tree.query(np.ascontiguousarray(keys, dtype=np.float64))[1].astype(np.intp)
 
 
 def _close_gaps(solver: FingerSolver, q: np.ndarray, finger: np.ndarray, movable: np.ndarray, steps: int) -> np.ndarray:
@@ -128,32 +130,34 @@ class PinchTemplates:
             pairs.append(PairTemplates(f, cols, q[keep][:, cols], np.concatenate([tips[keep, 0], tips[keep, f]], axis=-1)))
         return cls(tuple(pairs))
 
-    def snap(self, q: np.ndarray, mapped: np.ndarray, scores: np.ndarray, solver: FingerSolver, threshold: float = 0.5) -> np.ndarray:
-        """q (N, D) with each row's pinching pairs (score > threshold) closed onto the thumb.
+    def snap_one(self, q: np.ndarray, mapped: np.ndarray, scores: np.ndarray, solver: FingerSolver, threshold: float = 0.5) -> np.ndarray:
+        """One frame's joints (D,) with its pinching pairs (score > threshold) closed onto the thumb.
 
-        mapped (N, F, 3) are the mapper's targets, scores (N, F - 1) the classifier's. The most confident
-        pair of a row takes its nearest template (thumb and finger joints); the thumb can follow only one
-        template, so every other pinching pair of that row (a tripod pinch) moves just its finger, to the
-        solver's sample nearest the template's thumb tip. Without this second step a thumb touching two
-        fingers reproduced one contact of the two (Wuji, held-out operator: 81 of 121 missed contacts).
+        mapped (F, 3) are the mapper's targets, scores (F - 1,) the classifier's. The most confident pair
+        takes its nearest template (thumb and finger joints); the thumb can follow only one template, so
+        every other pinching pair (a tripod pinch) moves just its finger, to the solver's sample nearest
+        the template's thumb tip. Without this second step a thumb touching two fingers reproduced one
+        contact of the two (Wuji, held-out operator: 81 of 121 missed contacts).
         """
+        best = int(np.argmax(scores))
+        pair = self.pairs[best]
+        if not scores[best] > threshold or len(pair.q) == 0:
+            return q
         q = q.copy()
-        firing = scores > threshold
-        best = scores.argmax(-1)
-        thumb_tip = np.full((len(q), 3), np.nan)
-        for p, pair in enumerate(self.pairs):
-            rows = np.flatnonzero((best == p) & firing[:, p])
-            if rows.size == 0 or len(pair.q) == 0:
-                continue
-            picked = pair.nearest(np.concatenate([mapped[rows, 0], mapped[rows, pair.finger]], axis=-1))
-            q[np.ix_(rows, pair.joints)] = pair.q[picked]
-            thumb_tip[rows] = pair.tips[picked, :3]
-        snapped = np.isfinite(thumb_tip[:, 0])
-        for p, pair in enumerate(self.pairs):
-            rows = np.flatnonzero(snapped & (best != p) & firing[:, p])
-            if rows.size:
-                joints = solver.own[pair.finger]
-                q[np.ix_(rows, joints)] = solver.nearest_finger_joints(pair.finger, thumb_tip[rows])
+        row = pair.nearest(np.concatenate([mapped[0], mapped[pair.finger]])[None])[0]
+        q[pair.joints] = pair.q[row]
+        thumb_tip = pair.tips[row, :3][None]
+        for p in np.flatnonzero(np.asarray(scores) > threshold):
+            if p != best:
+                finger = self.pairs[p].finger
+                q[solver.own[finger]] = solver.nearest_finger_joints(finger, thumb_tip)[0]
+        return q
+
+    def snap(self, q: np.ndarray, mapped: np.ndarray, scores: np.ndarray, solver: FingerSolver, threshold: float = 0.5) -> np.ndarray:
+        """`snap_one` on every row of q (N, D), mapped (N, F, 3) and scores (N, F - 1)."""
+        q = q.copy()
+        for i in np.flatnonzero((scores > threshold).any(-1)):
+            q[i] = self.snap_one(q[i], mapped[i], scores[i], solver, threshold)
         return q
 
     def counts(self) -> list[int]:

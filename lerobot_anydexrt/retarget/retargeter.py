@@ -234,10 +234,10 @@ class Retargeter:
         mapped = out[: self.n_fingers]
         q = self.solver.solve_one(mapped, self._last)
         if self.use_contact:
-            logits = out[self.n_fingers :, 0]
-            if logits.max() > 0.0:
-                scores = 1.0 / (1.0 + np.exp(-logits.astype(np.float64)))
-                q = self.templates.snap(q[None], mapped[None], scores[None], self.solver, CONTACT_THRESHOLD)[0]
+            logits = out[self.n_fingers :, 0].tolist()  # a list: max() over 4 floats costs < 1 us, numpy's ~5
+            if max(logits) > 0.0:
+                scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
+                q = self.templates.snap_one(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
         self._last = q
         return q.copy()
 

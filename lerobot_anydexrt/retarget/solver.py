@@ -41,8 +41,10 @@ from pykdtree.kdtree import KDTree
 
 from lerobot_anydexrt.errors import AnyDexRTError
 
-# Shift between stacked finger tables; fingertip workspaces are < 0.5 m, so no query can cross fingers.
-FINGER_OFFSET_M = 1000.0
+# Shift between stacked finger tables: fingertip workspaces are < 0.5 m, so no query can cross fingers
+# (targets are clipped to 2 m around the hand first), and float32 keeps ~4 um resolution at 40 m.
+FINGER_OFFSET_M = 10.0
+_TARGET_LIMIT_M = 2.0
 # Step of the finite differences the optional IK uses for its Jacobian (radians).
 _FD_STEP = 1e-4
 
@@ -137,7 +139,8 @@ class FingerSolver:
             stacked_q.append(padded)
             counts.append(len(keep))
         self.finger_sizes = np.array(counts)
-        self.table_tips = np.concatenate(stacked_tips)  # (M', 3), fingers shifted
+        # float32: half the memory a query walks through (the single-frame path is cache-bound).
+        self.table_tips = np.concatenate(stacked_tips).astype(np.float32)  # (M', 3), fingers shifted
         self.table_joints = np.concatenate(stacked_q)  # (M', width), each finger's own joints, zero-padded
         self.tree = KDTree(self.table_tips)
         continuity = self.config.continuity_m > 0
@@ -150,7 +153,8 @@ class FingerSolver:
             self._slot_mask[f, : len(joints)] = True
             self._slot_joint[f, : len(joints)] = joints
         self._neutral_ext = np.append(self.neutral, 0.0)
-        self._offsets = np.stack([self._offset(f) for f in range(n_fingers)])  # (F, 3)
+        self._offsets = np.stack([self._offset(f) for f in range(n_fingers)]).astype(np.float32)  # (F, 3)
+        self._shifted = np.empty_like(self._offsets)  # solve_one's query buffer (one frame at a time)
 
     @staticmethod
     def _offset(finger: int) -> np.ndarray:
@@ -173,20 +177,22 @@ class FingerSolver:
         out[..., self._slot_joint] = self.table_joints[rows]
         return out[..., :-1]
 
-    def _query(self, points: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """Nearest `k` stacked rows of points (..., 3): distances and rows shaped (...,) or (..., k)."""
-        dist, rows = self.tree.query(np.ascontiguousarray(points.reshape(-1, 3)), k=k)
-        shape = points.shape[:-1] + ((k,) if k > 1 else ())
+    def _query(self, targets: np.ndarray, fingers: Any, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Nearest `k` stacked rows of targets (..., n, 3) of `fingers` (n of them, or a slice): distances
+        and rows shaped (..., n) or (..., n, k)."""
+        shifted = np.clip(targets, -_TARGET_LIMIT_M, _TARGET_LIMIT_M) + self._offsets[fingers]
+        dist, rows = self.tree.query(np.ascontiguousarray(shifted.reshape(-1, 3), dtype=np.float32), k=k)
+        shape = shifted.shape[:-1] + ((k,) if k > 1 else ())
         return dist.reshape(shape), rows.astype(np.intp).reshape(shape)
 
     def nearest_finger_joints(self, finger: int, points: np.ndarray) -> np.ndarray:
         """Values (n, J_f) of `finger`'s own joints at its samples nearest to tip positions (n, 3)."""
-        _, rows = self._query(np.asarray(points, dtype=np.float64) + self._offsets[finger], 1)
-        return self.table_joints[rows, : len(self.own[finger])]
+        _, rows = self._query(np.asarray(points)[:, None], [finger], 1)
+        return self.table_joints[rows[:, 0], : len(self.own[finger])]
 
     def nearest_rows(self, tips: np.ndarray, q_prev: np.ndarray | None = None) -> np.ndarray:
         """Stacked table rows (N, F) for targets (N, F, 3), with the continuity rule when q_prev (N, D) is given."""
-        dist, rows = self._query(tips + self._offsets, self.k)
+        dist, rows = self._query(tips, slice(None), self.k)
         if self.k == 1 or q_prev is None:
             return rows if self.k == 1 else rows[..., 0]
         prev = np.zeros(q_prev.shape[:-1] + self._slot_mask.shape)
@@ -211,9 +217,14 @@ class FingerSolver:
         return q
 
     def solve_one(self, tips: np.ndarray, q_prev: np.ndarray | None) -> np.ndarray:
-        """Single frame: targets (F, 3) -> joints (D,); the runtime's hot path (no checks, no copies beyond need)."""
+        """Single frame: targets (F, 3) -> joints (D,); the runtime's hot path (no checks, no copies beyond
+        need; not for concurrent use from several threads: the query buffer is shared)."""
         if self.k == 1:
-            q = self.table_index_q(self.tree.query(tips + self._offsets)[1])  # (F, 3) is already 2-D
+            np.clip(tips, -_TARGET_LIMIT_M, _TARGET_LIMIT_M, out=self._shifted)
+            np.add(self._shifted, self._offsets, out=self._shifted)
+            q = self._neutral_ext.copy()
+            q[self._slot_joint] = self.table_joints[self.tree.query(self._shifted)[1]]
+            q = q[:-1]
         else:
             q = self.table_index_q(self.nearest_rows(tips[None], None if q_prev is None else q_prev[None]))[0]
         return self.refine(q[None], tips[None])[0] if self.config.ik_iters > 0 else q
