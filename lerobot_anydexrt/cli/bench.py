@@ -35,6 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from lerobot_anydexrt.bench.cache import code_fingerprint
     from lerobot_anydexrt.bench.methods import METHODS, method
     from lerobot_anydexrt.bench.sizes import FULL, QUICK
     from lerobot_anydexrt.bench.study import run_study
@@ -56,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     methods = [method(m).name for m in (args.methods or METHODS)]
     if args.real_data is not None and not Path(args.real_data).is_file():
         raise AnyDexRTError(f"--real-data {args.real_data} is not a file; give a recording or leave the option out.")
-    cache = Path(args.cache) if args.cache else cache_dir() / "bench" / f"{size.name}-{size.fingerprint()}"
+    cache = Path(args.cache) if args.cache else cache_dir() / "bench" / f"{size.name}-{size.fingerprint()}-{code_fingerprint()}"
     command = shlex.join(["anydexrt", "bench", *_argv(args)])
     study = run_study(size, hands, methods, Path(args.out), cache, command, args.real_data, progress=not args.no_progress)
     page, summary, failed = study.page, study.summary, study.failed
