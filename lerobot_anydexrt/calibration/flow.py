@@ -51,7 +51,7 @@ def plan(hand: HandModel, settings: CalibrationSettings, image_dir: Path, render
     steps += anchor_steps.anchor_prompts(hand, settings, image_dir, render)
     for repeat in range(settings.contact_repeats):
         steps += [Step("pinch", f, f"Pinch: press your thumb pad firmly onto your {f} pad and hold.", repeat=repeat) for f in FINGERS[1:]]
-        steps.append(Step("near", None, "Bring your thumb close to one fingertip (1-3 cm) without touching, and hold.", repeat=repeat))
+        steps.append(Step("near", None, "Bring your thumb close to one fingertip (1.5-3 cm) without touching, and hold.", repeat=repeat))
         steps.append(Step("open", None, "Open your hand, fingers apart and relaxed, and hold.", repeat=repeat))
     return steps
 
