@@ -105,3 +105,24 @@ def test_bad_settings_and_data_raise():
     with pytest.raises(AnyDexRTError, match="anchor"):
         fit(TrainingData(FINGERS, data.human_tips, data.human_frames, data.robot_tips, data.robot_frames,
                          [np.zeros((0, 3))] * 3, [np.zeros((0, 3))] * 3), _config())
+
+
+def test_hand_scales_widen_the_human_normaliser_and_reject_bad_factors():
+    data = _data()
+    plain = fit(data, _config(hand_scales=(1.0,)))
+    scaled = fit(data, _config(hand_scales=(0.8, 1.0, 1.2)))
+    # Scaled copies about the wrist stretch the normalised range by the largest factor's reach.
+    assert np.all(scaled.human_norm.scale > plain.human_norm.scale * 1.1)
+    assert scaled.config.to_dict()["hand_scales"] == [0.8, 1.0, 1.2]
+    for bad in ((), (1.0, 0.0), (-1.0,)):
+        with pytest.raises(AnyDexRTError, match="hand_scales"):
+            _config(hand_scales=bad)
+
+
+def test_contact_augmentation_settings_change_the_classifier_and_are_checked():
+    data = _data()
+    on = fit(data, _config())
+    off = fit(data, _config(contact_shift_m=0.0, contact_scale=0.0))
+    assert not torch.equal(on.contact.net.w0, off.contact.net.w0)
+    with pytest.raises(AnyDexRTError, match="contact_scale"):
+        _config(contact_scale=1.5)
