@@ -151,6 +151,9 @@ class Bench:
         if path.is_file():
             cached = json.loads(path.read_text())
             if all(cached.get(k) == v for k, v in key.items()):
+                if "pinch" in cached and "peer_ours_no_snap" not in cached:  # a figure added after the run
+                    cached["peer_ours_no_snap"] = self.peer_no_snap(self.retargeter(hand_name, seed, degrees))
+                    path.write_text(json.dumps(cached))
                 return cached
         r = self.retargeter(hand_name, seed, degrees)
         if r.solver.config != SolverConfig():  # an artifact cached before the solver defaults changed
@@ -231,7 +234,16 @@ class Bench:
         r.solver = self.default_solver(r)
         return {"on_manifold": {"gmc": on_manifold.gmc, "lmc": on_manifold.lmc}, "pinch": pinch, "continuity": continuity,
                 "e2e_no_snap": {"gmc": no_snap.gmc, "lmc": no_snap.lmc, "firing": float(fires[self.pick].mean())},
-                "peer_ours": self.peer_figures(lambda q, q0=None: r.retarget_batch(q, q0), r.hand)}
+                "peer_ours": self.peer_figures(lambda q, q0=None: r.retarget_batch(q, q0), r.hand),
+                "peer_ours_no_snap": self.peer_no_snap(r)}
+
+    def peer_no_snap(self, r) -> dict:
+        """AnyDexRT on the dex-retargeting frames with the pinch snap off (the peer has no such step)."""
+        r.use_contact = False
+        try:
+            return self.peer_figures(lambda q, q0=None: r.retarget_batch(q, q0), r.hand)
+        finally:
+            r.use_contact = True
 
     def peer_figures(self, retarget, hand) -> dict:
         from lerobot_anydexrt.metrics import end_to_end, motion_consistency
@@ -296,6 +308,8 @@ def verdicts(results: dict, peers: dict, args: argparse.Namespace) -> list[str]:
         line("mapper-level LMC ≥ 90", {h: r["mapper"]["lmc"] >= 90 for h, r in base.items()}),
         line("end-to-end LMC above dex-retargeting's on the same frames",
              {h: r["peer_ours"]["lmc"] > peers[h]["lmc"] for h, r in base.items() if h in peers and "peer_ours" in r}),
+        line("the same with the pinch snap off (dex-retargeting has no such step)",
+             {h: r["peer_ours_no_snap"]["lmc"] > peers[h]["lmc"] for h, r in base.items() if h in peers and "peer_ours_no_snap" in r}),
         line(f"LMC std ≤ 0.5 over {args.seeds} seeds", stable),
         line(f"mapped-tip spread ≤ 2 mm over {args.seeds} seeds", {h: spread_mm(runs) <= 2 for h, runs in seeds.items() if len(runs) == args.seeds}),
         line(f"LMC within 2 points under every rotation ({', '.join(f'{d:+.0f}°' for d in args.rotations)})", rot),
@@ -321,7 +335,7 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         "",
         "## Motion consistency, seed 0 (bar: mapper LMC ≥ 90; end-to-end LMC above dex-retargeting)",
         "",
-        "| hand | mapper GMC / LMC | end-to-end GMC / LMC | e2e LMC without pinch snap (snap fires on) | e2e LMC on-manifold dirs | zero responses e2e | mapped / robot extent mm (mean over fingers) | anchor error mm (thumb, mean) | dex-retargeting e2e LMC | AnyDexRT e2e LMC, same frames |",
+        "| hand | mapper GMC / LMC | end-to-end GMC / LMC | e2e LMC without pinch snap (snap fires on) | e2e LMC on-manifold dirs | zero responses e2e | mapped / robot extent mm (mean over fingers) | anchor error mm (thumb, mean) | dex-retargeting e2e LMC | AnyDexRT e2e LMC, same frames (without the snap) |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for hand in args.hands:
@@ -335,7 +349,8 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
             f"{f1(r.get('e2e_no_snap', {}).get('lmc'))} ({100 * r.get('e2e_no_snap', {}).get('firing', np.nan):.0f} % of frames) | "
             f"{f1(r.get('on_manifold', {}).get('lmc'))} | {100 * np.mean(r['e2e']['zero']):.0f} % | "
             f"{np.mean(r['mapped_extent_mm']):.0f} / {np.mean(r['robot_extent_mm']):.0f} | "
-            f"{r['anchor_error_mm'][0]:.1f}, {np.mean(r['anchor_error_mm']):.1f} | {f1(peer.get('lmc'))} (n={peer.get('n', 0)}) | {f1(ours.get('lmc'))} |"
+            f"{r['anchor_error_mm'][0]:.1f}, {np.mean(r['anchor_error_mm']):.1f} | {f1(peer.get('lmc'))} (n={peer.get('n', 0)}) | {f1(ours.get('lmc'))} "
+            f"({f1(r.get('peer_ours_no_snap', {}).get('lmc'))}) |"
         )
     lines += ["", *verdicts(results, peers, args), "", "Per-finger LMC (seed 0), thumb first:", ""]
     for hand in args.hands:
