@@ -151,8 +151,11 @@ class Bench:
         if path.is_file():
             cached = json.loads(path.read_text())
             if all(cached.get(k) == v for k, v in key.items()):
-                if "pinch" in cached and "peer_ours_no_snap" not in cached:  # a figure added after the run
-                    cached["peer_ours_no_snap"] = self.peer_no_snap(self.retargeter(hand_name, seed, degrees))
+                if "pinch" in cached and ("peer_ours_no_snap" not in cached or "per_pair" not in cached["pinch"]["with"]):
+                    # figures added after the run: computed from the cached artifact
+                    r = self.retargeter(hand_name, seed, degrees)
+                    cached["peer_ours_no_snap"] = self.peer_no_snap(r)
+                    cached["pinch"] = self.pinch_figures(r, rotated(self.test_human, None, degrees)[0])
                     path.write_text(json.dumps(cached))
                 return cached
         r = self.retargeter(hand_name, seed, degrees)
@@ -198,26 +201,13 @@ class Bench:
         return out
 
     def full_figures(self, r, human, x, frames) -> dict:
-        from lerobot_anydexrt.metrics import end_to_end, frame_to_frame_consistency, human_motion_directions, motion_consistency, pinch_metrics
+        from lerobot_anydexrt.metrics import end_to_end, frame_to_frame_consistency, human_motion_directions, motion_consistency
 
         dirs = human_motion_directions(x, human.fingertips, episodes=self.episodes)
         on_manifold = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames, directions=dirs)
         f2f_rows = slice(0, self.args.f2f_frames)
-        truth, measured = human.true_fingertips, human.fingertips
-        gap = np.linalg.norm(truth[:, 1 : r.n_fingers] - truth[:, :1], axis=-1)
-        pinching = np.flatnonzero((gap < 0.015).any(-1))
-        pinch = {}
-        for use in (True, False):
-            r.use_contact = use
-            robot = r.hand.fingertips(r.retarget_batch(measured[pinching]))
-            res = pinch_metrics(truth[pinching], robot)
-            pinch["with" if use else "without"] = {"success": res.overall_success_rate, "median_mm": res.overall_median_distance * 1000, "n": res.n_total}
-        r.use_contact = True
-        glove_gap = np.linalg.norm(measured[pinching, 1 : r.n_fingers] - measured[pinching, :1], axis=-1)[gap[pinching] < 0.015]
-        pinch["glove_gap_median_mm"] = float(np.median(glove_gap) * 1000)
-        fires = r.contact(measured).max(-1) > 0.5
-        pinch["false_alarm"] = float(fires[(gap >= 0.015).all(-1)].mean())  # no pair within 1.5 cm
-        pinch["false_alarm_far"] = float(fires[(gap > 0.03).all(-1)].mean())  # every pair beyond 3 cm
+        pinch = self.pinch_figures(r, human)
+        fires = r.contact(human.fingertips).max(-1) > 0.5
         r.use_contact = False
         no_snap = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
         r.use_contact = True
@@ -236,6 +226,36 @@ class Bench:
                 "e2e_no_snap": {"gmc": no_snap.gmc, "lmc": no_snap.lmc, "firing": float(fires[self.pick].mean())},
                 "peer_ours": self.peer_figures(lambda q, q0=None: r.retarget_batch(q, q0), r.hand),
                 "peer_ours_no_snap": self.peer_no_snap(r)}
+
+    @staticmethod
+    def pinch_figures(r, human) -> dict:
+        """Pinch success on frames whose *true* thumb-finger gap is < 1.5 cm, snap on and off, per pair, and
+        over the pairs the robot can close at all (its pinch templates reach < 1 cm), with false alarms."""
+        from lerobot_anydexrt.metrics import pinch_metrics
+        from lerobot_anydexrt.metrics.pinch import ROBOT_SUCCESS_M
+
+        truth, measured = human.true_fingertips, human.fingertips
+        gap = np.linalg.norm(truth[:, 1 : r.n_fingers] - truth[:, :1], axis=-1)
+        pinching = np.flatnonzero((gap < 0.015).any(-1))
+        reachable = np.array([len(p.tips) > 0 and np.linalg.norm(p.tips[:, :3] - p.tips[:, 3:], axis=-1).min() < ROBOT_SUCCESS_M
+                              for p in r.templates.pairs])
+        pinch = {"reachable_pairs": reachable.tolist()}
+        for use in (True, False):
+            r.use_contact = use
+            res = pinch_metrics(truth[pinching], r.hand.fingertips(r.retarget_batch(measured[pinching])))
+            weights = np.where(reachable, res.n_pinch, 0)
+            pinch["with" if use else "without"] = {
+                "success": res.overall_success_rate, "median_mm": res.overall_median_distance * 1000, "n": res.n_total,
+                "per_pair": np.nan_to_num(res.success_rate).tolist(), "n_pair": res.n_pinch.tolist(),
+                "reachable_success": float((np.nan_to_num(res.success_rate) * weights).sum() / max(weights.sum(), 1)),
+            }
+        r.use_contact = True
+        glove_gap = np.linalg.norm(measured[pinching, 1 : r.n_fingers] - measured[pinching, :1], axis=-1)[gap[pinching] < 0.015]
+        pinch["glove_gap_median_mm"] = float(np.median(glove_gap) * 1000)
+        fires = r.contact(measured).max(-1) > 0.5
+        pinch["false_alarm"] = float(fires[(gap >= 0.015).all(-1)].mean())  # no pair within 1.5 cm
+        pinch["false_alarm_far"] = float(fires[(gap > 0.03).all(-1)].mean())  # every pair beyond 3 cm
+        return pinch
 
     def peer_no_snap(self, r) -> dict:
         """AnyDexRT on the dex-retargeting frames with the pinch snap off (the peer has no such step)."""
@@ -314,6 +334,7 @@ def verdicts(results: dict, peers: dict, args: argparse.Namespace) -> list[str]:
         line(f"mapped-tip spread ≤ 2 mm over {args.seeds} seeds", {h: spread_mm(runs) <= 2 for h, runs in seeds.items() if len(runs) == args.seeds}),
         line(f"LMC within 2 points under every rotation ({', '.join(f'{d:+.0f}°' for d in args.rotations)})", rot),
         line("pinch success ≥ 90 % with the classifier", {h: r["pinch"]["with"]["success"] >= 0.9 for h, r in base.items() if "pinch" in r}),
+        line("the same on the pairs the robot can close", {h: r["pinch"]["with"]["reachable_success"] >= 0.9 for h, r in base.items() if "pinch" in r}),
     ]
 
 
@@ -390,13 +411,19 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         "",
         "## Pinch on true pinch frames, through the glove's pinch gap (bar: ≥ 90 % with the classifier, clearly lower without)",
         "",
-        "| hand | pinch frames | glove-measured gap median mm | success with classifier | without | robot gap median mm with / without | false alarms: no pair < 1.5 cm / all > 3 cm |",
-        "|---|---|---|---|---|---|---|",
+        "Success over every pinching pair, per pair (thumb-index first), and over the pairs this robot can close at all "
+        "(its pinch templates reach < 1 cm; the others are a limit of the hand, not of the retargeter). False alarms: "
+        "frames where the classifier fires although no pair is within 1.5 cm / every pair is beyond 3 cm.",
+        "",
+        "| hand | pinching pairs | glove-measured gap median mm | success with classifier | per pair | on the pairs the robot can close | without the classifier | robot gap median mm with / without | false alarms: no pair < 1.5 cm / all > 3 cm |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for hand in args.hands:
         p = results.get((hand, 0, 0.0), {}).get("pinch")
         if p:
+            closable = [f"{100 * v:.0f}" + ("" if ok else " (cannot close)") for v, ok in zip(p["with"]["per_pair"], p["reachable_pairs"])]
             lines.append(f"| {hand} | {p['with']['n']} | {p['glove_gap_median_mm']:.1f} | {100 * p['with']['success']:.0f} % | "
+                         f"{', '.join(closable)} | {100 * p['with']['reachable_success']:.0f} % | "
                          f"{100 * p['without']['success']:.0f} % | {p['with']['median_mm']:.1f} / {p['without']['median_mm']:.1f} | "
                          f"{100 * p['false_alarm']:.0f} % / {100 * p['false_alarm_far']:.0f} % |")
     lines += [
