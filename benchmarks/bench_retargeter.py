@@ -352,7 +352,14 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         f"single-digit sweeps, held pinches) and its anchors; `TrainConfig` defaults ({bench.config(0).total_steps} steps) with a "
         f"{args.table}-sample human-like table. Test: operators {', '.join(map(str, TEST_OPERATORS))}, {len(bench.test_human)} frames, "
         f"{len(bench.pick)} sampled for the perturbation metrics (eps 5 mm, 4 random directions per finger). "
-        "Mapper level = mapped targets with the frame of the nearest robot sample; end to end = FK of the solved joints.",
+        "Mapper level = mapped targets with the frame of the nearest robot sample; end to end = FK of the solved joints "
+        "(with the pinch snap, the default pipeline, unless a column says otherwise).",
+        "",
+        f"Defaults that matter here: the recording is also trained at hand sizes {list(bench.config(0).hand_scales)} "
+        f"(`TrainConfig.hand_scales`); the contact classifier is trained on the recording's own pinch labels with "
+        f"{bench.config(0).contact_steps_per_step} steps of {bench.config(0).contact_batch} per mapper step, class-balanced, on "
+        f"augmented batches (shift {1000 * bench.config(0).contact_shift_m:.0f} mm, scale ±{100 * bench.config(0).contact_scale:.0f} %, "
+        "thumb-finger vector turned at random; `retarget/contact_augmentation.py`).",
         "",
         "## Motion consistency, seed 0 (bar: mapper LMC ≥ 90; end-to-end LMC above dex-retargeting)",
         "",
