@@ -21,7 +21,7 @@ Per hand:
 
 Resumable: each trained artifact and each result is cached under --cache (default
 $ANYDEXRT_CACHE_DIR/bench_retargeter/<code fingerprint>: a change to the package code that computes
-results starts a fresh cache, `bench.cache.code_fingerprint`); a result is also recomputed when the
+results starts a fresh cache, `provenance.code_fingerprint`); a result is also recomputed when the
 solver settings or the frame rule change, an artifact when its solver table no longer matches.
 
     python benchmarks/bench_retargeter.py [--quick] [--hands wuji inspire] [--seeds 5] [--out docs/retargeter.md]
@@ -47,8 +47,8 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from lerobot_anydexrt.bench.cache import code_fingerprint  # noqa: E402
 from lerobot_anydexrt.frames import FRAME_RULE_VERSION  # noqa: E402
+from lerobot_anydexrt.provenance import code_fingerprint  # noqa: E402
 from lerobot_anydexrt.settings import cache_dir  # noqa: E402
 
 HANDS = ("wuji", "ability", "allegro", "inspire", "leap", "shadow", "xhand")
@@ -356,7 +356,7 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         f"1-minute load average {load[0]:.1f} at the start and {os.getloadavg()[0]:.1f} at the end (shared machine); "
         f"this invocation {(time.time() - started) / 60:.0f} min; {computed_span(bench.root)}; frame rule version {FRAME_RULE_VERSION}; "
         f"code fingerprint {code_fingerprint()} "
-        f"(`bench.cache.code_fingerprint`, git {git_commit()}).",
+        f"(`provenance.code_fingerprint`, git {git_commit()}).",
         "",
         f"Training: simulated operator {TRAIN_OPERATOR}, {len(bench.train_human)} glove frames (trajectory sampler: synergies, "
         f"single-digit sweeps, held pinches) and its anchors; `TrainConfig` defaults ({bench.config(0).total_steps} steps) with a "

@@ -3,35 +3,18 @@
 One file per (hand, method, variant, seed) under a folder named by the run size's fingerprint: a result
 is reused only by a run of the same size, and deleting a file re-runs exactly that task. Files are
 written to a temporary name and renamed, so a run killed mid-write leaves no half file behind.
-The folder name also carries `code_fingerprint()`, a hash of the package source that computes results,
+The folder name also carries `provenance.code_fingerprint()`, a hash of the package source that computes results,
 so after a change to a method, a metric or the data protocol a run starts afresh instead of reusing
 stale numbers (old folders can be deleted; `anydexrt bench` prints the one it uses).
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-
-# The parts of the package whose code decides a benchmark number (not the LeRobot devices or the CLI).
-_RESULT_CODE = ("frames.py", "hands", "human", "metrics", "retarget", "baselines", "bench")
-
-
-def code_fingerprint() -> str:
-    """12 hex digits over the source of the package parts that compute benchmark results."""
-    root = Path(__file__).resolve().parents[1]
-    digest = hashlib.sha256()
-    for part in _RESULT_CODE:
-        files = [root / part] if part.endswith(".py") else sorted((root / part).rglob("*"))
-        for path in files:
-            if path.is_file() and path.suffix in (".py", ".yaml"):
-                digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()[:12]
 
 
 @dataclass(frozen=True, order=True)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import sys
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -35,12 +34,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from lerobot_anydexrt.bench.cache import code_fingerprint
     from lerobot_anydexrt.bench.methods import METHODS, method
     from lerobot_anydexrt.bench.sizes import FULL, QUICK
     from lerobot_anydexrt.bench.study import run_study
     from lerobot_anydexrt.errors import AnyDexRTError
     from lerobot_anydexrt.hands import builtin_hands
+    from lerobot_anydexrt.provenance import code_fingerprint
     from lerobot_anydexrt.settings import cache_dir, set_hand_asset_dir
 
     if args.hand_dir:

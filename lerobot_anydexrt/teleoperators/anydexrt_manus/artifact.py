@@ -37,8 +37,12 @@ DEFAULT_CONTACT_POSES = 1000
 
 
 def default_artifact_dir(hand: str, glove_preset: str, seed: int) -> Path:
-    """Cache directory of the simulated-operator default for this hand, glove preset and seed."""
-    return cache_dir() / "teleop-default" / f"{Path(hand).stem}-{glove_preset}-seed{seed}"
+    """Cache directory of the simulated-operator default for this hand, glove preset and seed, and for
+    this version of the method code (`provenance.code_fingerprint`): an upgrade trains a fresh default
+    instead of loading one made by older code."""
+    from lerobot_anydexrt.provenance import code_fingerprint
+
+    return cache_dir() / "teleop-default" / f"{Path(hand).stem}-{glove_preset}-seed{seed}-{code_fingerprint()}"
 
 
 def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None) -> Path:
