@@ -50,11 +50,12 @@ def _hand_reference(hand: HandModel) -> str:
 
 
 def _check_frame(x: Any) -> np.ndarray:
-    """One frame (5, 3), checked with the fewest calls (the hot path): NaN and inf survive a sum."""
+    """One frame (5, 3), checked with the fewest calls (the hot path): NaN and inf survive a sum, and a
+    Python sum of 15 floats costs half of numpy's."""
     array = np.asarray(x, dtype=np.float64)
     if array.shape != (len(FINGERS), 3):
         raise AnyDexRTError(f"Human fingertips must have shape (5, 3) (thumb..pinky, metres), got {array.shape}.")
-    if not math.isfinite(array.sum()):
+    if not math.isfinite(sum(array.ravel().tolist())):
         raise AnyDexRTError("Human fingertips contain NaN or infinite values; no command is produced from them.")
     return array
 
