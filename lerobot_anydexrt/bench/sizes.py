@@ -71,17 +71,18 @@ FULL = BenchSize(
     cloud_frames=300,
 )
 
-# `anydexrt bench --quick`: every table and figure, at sizes that fit ~10 minutes on 2 cores.
+# `anydexrt bench --quick`: every table and figure, at sizes that fit under 10 minutes on 2 cores (measured
+# 10.0 min with 30 evaluation and 100 latency frames: trimmed to 24 and 60).
 QUICK = BenchSize(
     name="quick",
     seeds=2,
     train_frames=2000,
     contact_poses=1000,
     held_out=2,
-    eval_frames=30,
+    eval_frames=24,
     n_dirs=2,
     pinch_frames=40,
-    latency_frames=100,
+    latency_frames=60,
     anydexrt_steps=60,
     geort_steps=100,
     geort_batch=512,
