@@ -34,6 +34,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import time
+
     import numpy as np
 
     from lerobot_anydexrt.errors import AnyDexRTError
@@ -69,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
         from lerobot_anydexrt.teleoperators.anydexrt_manus.demo_record import record_demo
 
         print(f"[4/4] lerobot-record: {args.episodes} episodes of {args.episode_s:g} s (sim glove, sim tracker, mock arm, mock {hand.name} hand)")
-        summary = record_demo(args.out / "dataset", episodes=args.episodes, episode_s=args.episode_s)
+        # One dataset folder per run: lerobot-record never overwrites one, and a second `make demo` must work.
+        summary = record_demo(args.out / time.strftime("dataset-%Y%m%d-%H%M%S"), episodes=args.episodes, episode_s=args.episode_s)
         print(json.dumps(summary, indent=2, default=str))
     return 0
 

@@ -23,7 +23,6 @@ from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
 
 DEMO_REPO_ID = "local/anydexrt_demo"
 DEMO_TASK = "grasp cube"
-DEMO_ENGAGE_ERROR_RAD = 10.0
 
 
 def lerobot_script(name: str) -> str:
@@ -43,12 +42,6 @@ def record_command(
         lerobot_script("lerobot-record"),
         "--robot.type=anydexrt_flexiv_wuji", "--robot.id=demo_robot", "--robot.sim_camera=true",
         "--teleop.type=anydexrt_manus", "--teleop.id=demo_glove",
-        # The engage gate waits until the retargeted hand is within 0.8 rad of the robot hand. The sim
-        # operator's open hand retargets to a thumb IP (right_finger1_joint4) of +1.13 rad through the
-        # `manus` glove (+0.70 rad on the true keypoints) while the mock Wuji hand starts at 0 (open);
-        # every other joint is within 0.3 rad. Until the thumb mapping is fixed (retarget), the demo's
-        # mock robot engages on fresh inputs alone; keep the gate on hardware.
-        f"--teleop.safety.engage_max_joint_error_rad={DEMO_ENGAGE_ERROR_RAD}",
         f"--dataset.repo_id={repo_id}", f"--dataset.root={root}", f"--dataset.num_episodes={episodes}",
         f"--dataset.episode_time_s={episode_s}", f"--dataset.reset_time_s={reset_s}", f"--dataset.fps={fps}",
         f"--dataset.single_task={DEMO_TASK}", "--dataset.push_to_hub=false", "--dataset.video=false",
