@@ -60,8 +60,7 @@ def stages(ours, frames: np.ndarray) -> dict[str, float]:
         t2 = time.thread_time_ns()
         _, rows = solver.tree.query(mapped + solver._offsets)  # float32, as solve_one does
         t3 = time.thread_time_ns()
-        q = solver._neutral_ext.copy()  # solve_one's single-frame gather
-        q[solver._slot_joint] = solver.table_joints[rows]
+        solver.table_index_q(rows)
         times[i] = np.diff([t0, t1, t2, t3, time.thread_time_ns()])
     out = dict(zip(names, np.median(times, axis=0) / 1e3))
     # The fixed cost of a query: the same F targets against a 100-point tree of the solver's kind.

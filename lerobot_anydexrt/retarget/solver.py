@@ -172,8 +172,11 @@ class FingerSolver:
 
     def table_index_q(self, rows: np.ndarray) -> np.ndarray:
         """Full configurations (..., D) from stacked table rows (..., F), one row per finger."""
-        out = np.empty(rows.shape[:-1] + self._neutral_ext.shape)
-        out[...] = self._neutral_ext
+        if rows.ndim == 1:  # one frame (the runtime's hot path): a copy costs half of fill + broadcast
+            out = self._neutral_ext.copy()
+        else:
+            out = np.empty(rows.shape[:-1] + self._neutral_ext.shape)
+            out[...] = self._neutral_ext
         out[..., self._slot_joint] = self.table_joints[rows]
         return out[..., :-1]
 
@@ -222,9 +225,7 @@ class FingerSolver:
         if self.k == 1:
             np.clip(tips, -_TARGET_LIMIT_M, _TARGET_LIMIT_M, out=self._shifted)
             np.add(self._shifted, self._offsets, out=self._shifted)
-            q = self._neutral_ext.copy()
-            q[self._slot_joint] = self.table_joints[self.tree.query(self._shifted)[1]]
-            q = q[:-1]
+            q = self.table_index_q(self.tree.query(self._shifted)[1])
         else:
             q = self.table_index_q(self.nearest_rows(tips[None], None if q_prev is None else q_prev[None]))[0]
         return self.refine(q[None], tips[None])[0] if self.config.ik_iters > 0 else q

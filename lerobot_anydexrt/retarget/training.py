@@ -7,7 +7,7 @@ map collapsed (`notes/method-findings.md`); a fixed number of points per epoch m
 same whatever the recording's length.
 
 Each step evaluates the mapper once on [samples, perturbed samples, anchors] of all fingers (one batched
-call), finds the nearest robot sample of every mapped point with one cKDTree query per finger, and sums
+call), finds the nearest robot sample of every mapped point with one kd-tree query per finger, and sums
 the enabled loss terms without weights. The contact classifier takes `contact_steps_per_step` BCE steps
 on its own data beside every mapper step (the two networks are independent, as the paper notes), on
 augmented batches (`contact_augmentation`) with the positive class weighted up to the negative one
