@@ -12,7 +12,8 @@ Per hand:
   frame-to-frame LMC on the test trajectory, mapped extent and anchor error, pinch success on frames
   where the *true* thumb-finger gap is < 1.5 cm (the glove reads those fingertips apart: its pinch gap)
   with the classifier's snapping on and off, and the solver's continuity option against plain nearest
-  (end-to-end LMC, frame-to-frame LMC, joint jumps between frames);
+  (end-to-end LMC, frame-to-frame LMC, joint jumps between frames), and the solver's optional damped IK
+  step against none (end-to-end LMC, target error, latency);
 - seeds 0-4: std of LMC and the mapped-tip spread (std of the mapped position of fixed test points across
   seeds, mean over points and fingers);
 - rotations about y by -90, -45, 45, 90 degrees of training and test data (and anchors) alike: LMC change;
@@ -53,6 +54,7 @@ from lerobot_anydexrt.settings import cache_dir  # noqa: E402
 
 HANDS = ("wuji", "ability", "allegro", "inspire", "leap", "shadow", "xhand")
 ROTATIONS = (-90.0, -45.0, 45.0, 90.0)
+IK_ITERS = (0, 1)  # the solver's optional damped IK steps, measured against none
 TRAIN_OPERATOR, TEST_OPERATORS = 0, (1, 2)
 
 
@@ -151,11 +153,13 @@ class Bench:
         if path.is_file():
             cached = json.loads(path.read_text())
             if all(cached.get(k) == v for k, v in key.items()):
-                if "pinch" in cached and ("peer_ours_no_snap" not in cached or "per_pair" not in cached["pinch"]["with"]):
+                if "pinch" in cached and ("peer_ours_no_snap" not in cached or "per_pair" not in cached["pinch"]["with"] or "ik" not in cached):
                     # figures added after the run: computed from the cached artifact
                     r = self.retargeter(hand_name, seed, degrees)
+                    human = rotated(self.test_human, None, degrees)[0]
                     cached["peer_ours_no_snap"] = self.peer_no_snap(r)
-                    cached["pinch"] = self.pinch_figures(r, rotated(self.test_human, None, degrees)[0])
+                    cached["pinch"] = self.pinch_figures(r, human)
+                    cached["ik"] = self.ik_figures(r, human, human.fingertips[self.pick], human.frames[self.pick])
                     path.write_text(json.dumps(cached))
                 return cached
         r = self.retargeter(hand_name, seed, degrees)
@@ -223,9 +227,34 @@ class Bench:
                                 "jump_median_rad": float(np.median(jump)), "jump_p99_rad": float(np.percentile(jump, 99))}
         r.solver = self.default_solver(r)
         return {"on_manifold": {"gmc": on_manifold.gmc, "lmc": on_manifold.lmc}, "pinch": pinch, "continuity": continuity,
+                "ik": self.ik_figures(r, human, x, frames),
                 "e2e_no_snap": {"gmc": no_snap.gmc, "lmc": no_snap.lmc, "firing": float(fires[self.pick].mean())},
                 "peer_ours": self.peer_figures(lambda q, q0=None: r.retarget_batch(q, q0), r.hand),
                 "peer_ours_no_snap": self.peer_no_snap(r)}
+
+    def ik_figures(self, r, human, x, frames) -> dict:
+        """The solver's optional damped IK on top of the nearest sample (off by default): end-to-end LMC with
+        and without the snap, zero responses, distance of the solved tips to the mapped targets, latency."""
+        from lerobot_anydexrt.metrics import end_to_end, motion_consistency
+
+        out = {}
+        for iters in IK_ITERS:
+            r.solver = self.default_solver(r, ik_iters=iters)
+            snap = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
+            r.use_contact = False
+            no_snap = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
+            error = np.linalg.norm(r.hand.fingertips(r.retarget_batch(x)) - r.map_fingertips(x), axis=-1)
+            r.use_contact = True
+            r.reset()
+            times = []
+            for frame in human.fingertips[: self.args.ik_latency_frames]:
+                start = time.thread_time_ns()
+                r.retarget(frame)
+                times.append(time.thread_time_ns() - start)
+            out[str(iters)] = {"lmc": snap.lmc, "zero": float(snap.zero_response.mean()), "lmc_no_snap": no_snap.lmc,
+                               "target_error_mm": float(np.median(error) * 1000), "latency_us": float(np.median(times) / 1e3)}
+        r.solver = self.default_solver(r)
+        return out
 
     @staticmethod
     def pinch_figures(r, human) -> dict:
@@ -457,6 +486,22 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         for name, c in results.get((hand, 0, 0.0), {}).get("continuity", {}).items():
             lines.append(f"| {hand} | {name} | {f1(c['lmc'])} | {f1(c['f2f_lmc'])} | {100 * c['f2f_zero']:.0f} % | "
                          f"{c['jump_median_rad']:.3f} / {c['jump_p99_rad']:.3f} |")
+    lines += [
+        "",
+        "## Optional damped IK on top of the nearest sample (seed 0; off by default)",
+        "",
+        "`SolverConfig.ik_iters` damped least-squares steps per finger towards the mapped target (finite-difference "
+        "Jacobian of the hand model). Target error: median distance of the solved fingertip to its mapped target; "
+        "latency: median thread time of `Retargeter.retarget` (batch 1, one thread) on the first "
+        f"{args.ik_latency_frames} test frames.",
+        "",
+        "| hand | IK steps | e2e LMC | e2e LMC without snap | zero responses | target error mm | latency µs |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for hand in args.hands:
+        for iters, c in results.get((hand, 0, 0.0), {}).get("ik", {}).items():
+            lines.append(f"| {hand} | {iters} | {f1(c['lmc'])} | {f1(c['lmc_no_snap'])} | {100 * c['zero']:.0f} % | "
+                         f"{c['target_error_mm']:.2f} | {c['latency_us']:.0f} |")
     lines.append("")
     return "\n".join(lines)
 
@@ -472,6 +517,7 @@ def main() -> None:
     parser.add_argument("--train-frames", type=int, default=5000)
     parser.add_argument("--test-frames", type=int, default=1500, help="frames per test operator")
     parser.add_argument("--f2f-frames", type=int, default=1000)
+    parser.add_argument("--ik-latency-frames", type=int, default=100, help="frames timed for the optional IK (ms each)")
     parser.add_argument("--spread-points", type=int, default=200)
     parser.add_argument("--table", type=int, default=100_000, help="robot sample table size")
     parser.add_argument("--steps", type=int, default=0, help="training steps (0: TrainConfig's default)")
@@ -482,6 +528,7 @@ def main() -> None:
         args.hands = args.hands if "--hands" in sys.argv else ["wuji", "inspire"]
         args.seeds, args.rotations, args.n, args.peer_n = 2, [90.0], 100, 20
         args.train_frames, args.test_frames, args.f2f_frames, args.table, args.steps = 2000, 500, 300, 20_000, 60
+        args.ik_latency_frames = 20
         args.cache = args.cache + "-quick" if "--cache" not in sys.argv else args.cache
         args.out = args.out if "--out" in sys.argv else str(Path(args.out).with_name("retargeter-quick.md"))
     torch.set_num_threads(1)

@@ -50,8 +50,13 @@ class Fitted:
 
 @dataclass
 class FitContext:
-    """Seed-independent pieces shared by the fits of one run (AnyDexRT's solver and pinch templates per hand)."""
+    """What the fits of one run share: the training device, and AnyDexRT's solver and pinch templates per hand.
 
+    Only training runs on `device`: every fitted method is evaluated and timed on the CPU (Table 2 is
+    batch 1, one thread), so a GPU shortens the study without changing what its speed rows measure.
+    """
+
+    device: str = "cpu"
     runtimes: dict[str, Retargeter] = field(default_factory=dict)
 
 
@@ -87,7 +92,7 @@ def fit_anydexrt(
 
     base = TrainConfig()
     points = math.ceil(size.anydexrt_steps / base.epochs) * base.batch_size
-    config = TrainConfig(seed=seed, points_per_epoch=points, progress=False, **train_options)
+    config = TrainConfig(seed=seed, points_per_epoch=points, progress=False, device=context.device, **train_options)
     trained = train(hand, data.human, None if "anchor" in config.ablate else data.anchors, config, contact_data=data.contact)
     runtime = _anydexrt_runtime(trained, hand, context)
     info = {"train_seconds": trained.train_seconds, "steps": config.total_steps, "final_losses": trained.history[-1]}
@@ -99,9 +104,10 @@ def fit_geort(hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, co
     from lerobot_anydexrt.baselines.geort import GeoRTConfig, train_geort
 
     config = GeoRTConfig(
-        steps=size.geort_steps, batch=size.geort_batch, fk_steps=size.geort_fk_steps, fk_samples=size.geort_fk_samples, seed=seed
+        steps=size.geort_steps, batch=size.geort_batch, fk_steps=size.geort_fk_steps, fk_samples=size.geort_fk_samples, seed=seed,
+        device=context.device,
     )
-    model = train_geort(hand, data.human.fingertips, config, progress=False)
+    model = train_geort(hand, data.human.fingertips, config, progress=False).cpu()
     info = {"train_seconds": float(sum(model.train_seconds.values())), "steps": config.steps, "fk_error_mm": model.fk_error_mm}
     return Fitted(model.retarget, lambda tips: model.retarget(tips[None])[0], lambda: None, model.map_fingertips, info)
 

@@ -118,7 +118,8 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         f"Command: `{run['command']}`  ",
         f"Date: {run['date']}; wall time of this invocation {run['wall_seconds'] / 60:.1f} min ({run['tasks_run']} task(s) run, "
         f"{run['tasks_cached']} from the cache); the {run['tasks']} tasks took {run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
-        f"Machine: {run['machine']['processor']}, {run['machine']['cpu_count']} logical CPUs, torch threads {run['machine']['torch_threads']}; "
+        f"Machine: {run['machine']['processor']}, {run['machine']['cpu_count']} logical CPUs, torch threads {run['machine']['torch_threads']}, "
+        f"training on {run.get('training_device', 'cpu')} (evaluation and timing on the CPU); "
         f"1-minute load average {run['load'][0]:.1f} / {run['load'][1]:.1f} at the start / end of this invocation"
         + (f", {min(run['task_load']):.1f}-{max(run['task_load']):.1f} at the end of the tasks" if run["task_load"] else "")
         + " (shared machine: times are upper bounds).  ",
@@ -280,15 +281,25 @@ def write(summary: dict[str, Any], results: Results, run: dict[str, Any], size: 
     return page
 
 
+def _device_text(device: str) -> str:
+    """"cpu", or the GPU's name beside the device string (the page says which card trained)."""
+    if device == "cpu":
+        return "cpu"
+    import torch
+
+    return f"{device} ({torch.cuda.get_device_name(torch.device(device))})"
+
+
 def _json_default(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-def run_info(command: str, hands: list[str], methods: list[str], tests: list[Any], real_data: str | None) -> dict[str, Any]:
-    """What the page states about the run, before it starts (load, machine, versions)."""
+def run_info(command: str, hands: list[str], methods: list[str], tests: list[Any], real_data: str | None, device: str = "cpu") -> dict[str, Any]:
+    """What the page states about the run, before it starts (load, machine, versions, training device)."""
     return {
+        "training_device": _device_text(device),
         "command": command,
         "date": datetime.datetime.now().isoformat(timespec="minutes"),
         "hands": hands,

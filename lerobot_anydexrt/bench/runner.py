@@ -81,9 +81,11 @@ def plan(hands: Iterable[str], methods: Iterable[str], size: BenchSize, real: bo
 class Runner:
     """Runs planned tasks against a cache; holds the study's data (built on first use) and loaded hands."""
 
-    def __init__(self, size: BenchSize, cache: ResultCache, real_path: str | Path | None = None, progress: bool = True) -> None:
+    def __init__(
+        self, size: BenchSize, cache: ResultCache, real_path: str | Path | None = None, progress: bool = True, device: str = "cpu"
+    ) -> None:
         self.size, self.cache, self.real_path, self.progress = size, cache, real_path, progress
-        self.context = FitContext()
+        self.context = FitContext(device=device)
         self._hands: dict[str, Any] = {}
 
     @cached_property

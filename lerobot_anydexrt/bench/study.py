@@ -35,12 +35,16 @@ def run_study(
     command: str,
     real_data: str | Path | None = None,
     progress: bool = True,
+    device: str = "cpu",
 ) -> StudyResult:
-    """Run every task of `size` for `hands` x `methods` not yet in `cache_root`, then write `out/benchmarks.md`."""
+    """Run every task of `size` for `hands` x `methods` not yet in `cache_root`, then write `out/benchmarks.md`.
+
+    `device`: where the learning methods train ("cuda" on a GPU machine); evaluation and timing stay on the CPU.
+    """
     cache = ResultCache(cache_root)
-    runner = Runner(size, cache, real_data, progress=progress)
+    runner = Runner(size, cache, real_data, progress=progress, device=device)
     tasks = plan(hands, methods, size, real=real_data is not None)
-    info = report.run_info(command, hands, methods, runner.tests, None if real_data is None else str(real_data))
+    info = report.run_info(command, hands, methods, runner.tests, None if real_data is None else str(real_data), device)
     cached = sum(cache.get(t.key) is not None for t in tasks)
     start = time.perf_counter()
     results = runner.run(tasks)

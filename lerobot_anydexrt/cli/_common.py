@@ -10,6 +10,19 @@ if TYPE_CHECKING:
     from lerobot_anydexrt.human.data import HumanData
 
 
+DEVICES = ("cpu", "cuda")
+
+
+def check_device(device: str) -> None:
+    """A clear error before any work when `--device cuda` names a GPU this machine does not have."""
+    import torch
+
+    from lerobot_anydexrt.errors import AnyDexRTError
+
+    if device == "cuda" and not torch.cuda.is_available():
+        raise AnyDexRTError("--device cuda was given but no CUDA GPU is available here; use --device cpu.")
+
+
 def add_artifact_arguments(parser: argparse.ArgumentParser, human_help: str) -> None:
     """`--artifact DIR`, `--human FILE` and `--rotate-y DEG`, shared by the commands that run an artifact."""
     parser.add_argument("--artifact", required=True, metavar="DIR", help="artifact directory written by `anydexrt train`")

@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import shlex
 
+from lerobot_anydexrt.cli._common import DEVICES, check_device
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
@@ -27,6 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="docs", metavar="DIR", help="where benchmarks.md, benchmarks.json and figures/ go (default docs)")
     p.add_argument("--hand-dir", metavar="DIR", help="folder holding the hands' URDFs (default: $ANYDEXRT_HAND_DIR)")
     p.add_argument("--cache", metavar="DIR", help="per-task result cache (default: ANYDEXRT_CACHE_DIR/bench/<size>); delete it after changing the code")
+    p.add_argument("--device", choices=DEVICES, default="cpu", help="where AnyDexRT and GeoRT train: cpu (default) or cuda; evaluation and timing stay on the CPU")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -56,9 +59,13 @@ def run(args: argparse.Namespace) -> int:
     methods = [method(m).name for m in (args.methods or METHODS)]
     if args.real_data is not None and not Path(args.real_data).is_file():
         raise AnyDexRTError(f"--real-data {args.real_data} is not a file; give a recording or leave the option out.")
-    cache = Path(args.cache) if args.cache else cache_dir() / "bench" / f"{size.name}-{size.fingerprint()}-{code_fingerprint()}"
+    check_device(args.device)
+    device = args.device
+    # Results trained on a GPU differ in rounding from CPU ones: each device keeps its own cache.
+    suffix = "" if device == "cpu" else f"-{device}"
+    cache = Path(args.cache) if args.cache else cache_dir() / "bench" / f"{size.name}-{size.fingerprint()}-{code_fingerprint()}{suffix}"
     command = shlex.join(["anydexrt", "bench", *_argv(args)])
-    study = run_study(size, hands, methods, Path(args.out), cache, command, args.real_data, progress=not args.no_progress)
+    study = run_study(size, hands, methods, Path(args.out), cache, command, args.real_data, progress=not args.no_progress, device=device)
     page, summary, failed = study.page, study.summary, study.failed
     print(f"wrote {page} ({len(study.results)} tasks, {len(failed)} failed; cache {cache})")
     for check in summary["ordering"]:
@@ -72,6 +79,8 @@ def _argv(args: argparse.Namespace) -> list[str]:
     for flag, value in (("--hands", args.hands), ("--methods", args.methods)):
         if value:
             out += [flag, *value]
+    if args.device != "cpu":
+        out += ["--device", args.device]
     for flag, value in (("--seeds", args.seeds), ("--hand-dir", args.hand_dir), ("--real-data", args.real_data), ("--out", args.out)):
         if value is not None:
             out += [flag, str(value)]

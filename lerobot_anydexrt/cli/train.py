@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from lerobot_anydexrt.cli._common import DEVICES, check_device, load_inputs
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
@@ -35,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--ablate", nargs="+", default=[], metavar="TERM", help="loss terms to switch off: chamfer, distance, motion, anchor")
     p.add_argument("--full-chamfer", action="store_true", help="GeoRT-style two-way Chamfer instead of the partial one")
     p.add_argument("--rotate-y", type=float, default=0.0, metavar="DEG", help="rotate the human data about y by DEG degrees first (a misaligned glove)")
-    p.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where to train (default cpu)")
+    p.add_argument("--device", choices=DEVICES, default="cpu", help="where to train (default cpu)")
     p.add_argument(
         "--table-size",
         type=int,
@@ -63,17 +65,8 @@ def _config(args: argparse.Namespace):
     return TrainConfig(seed=args.seed, ablate=tuple(args.ablate), full_chamfer=args.full_chamfer, device=args.device, **length, **table)
 
 
-def _check_device(device: str) -> None:
-    import torch
-
-    from lerobot_anydexrt.errors import AnyDexRTError
-
-    if device == "cuda" and not torch.cuda.is_available():
-        raise AnyDexRTError("--device cuda was given but no CUDA GPU is available here; use --device cpu.")
-
-
 def run(args: argparse.Namespace) -> int:
-    _check_device(args.device)
+    check_device(args.device)
     if args.from_calibration:
         from lerobot_anydexrt.calibration.retrain import retrain_calibration
 
@@ -87,7 +80,6 @@ def run(args: argparse.Namespace) -> int:
 
     from scipy.spatial.transform import Rotation
 
-    from lerobot_anydexrt.cli._common import load_inputs
     from lerobot_anydexrt.human.anchors import load_anchors
     from lerobot_anydexrt.retarget import Retargeter
     from lerobot_anydexrt.retarget.simulated_guidance import approximate_human_anchors

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -71,6 +72,55 @@ def test_cli_rejects_an_unknown_hand(capsys):
     assert "no-such-hand" in capsys.readouterr().err
 
 
+def test_cli_rejects_cuda_without_a_gpu_before_any_work(tmp_path, capsys):
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("a CUDA GPU is present")
+    assert main(["bench", "--quick", "--device", "cuda", "--out", str(tmp_path / "docs"), "--cache", str(tmp_path / "cache")]) == 2
+    err = capsys.readouterr().err
+    assert "no CUDA GPU" in err and err.count("\n") == 1
+    assert not (tmp_path / "docs").exists() and not (tmp_path / "cache").exists()
+
+
+def test_the_training_device_reaches_both_learning_methods_and_geort_comes_back_to_the_cpu(monkeypatch):
+    """`--device` trains on the GPU, but every method is evaluated and timed on the CPU (Table 2)."""
+    import torch
+
+    from lerobot_anydexrt.baselines import geort
+    from lerobot_anydexrt.bench import methods
+    from lerobot_anydexrt.bench.protocol import TrainingSet
+    from lerobot_anydexrt.retarget import training
+
+    seen = {}
+
+    class Trained:
+        train_seconds, fk_error_mm = {"fk": 0.0, "ik": 0.0}, 0.0
+        retarget = map_fingertips = None
+
+        def cpu(self):
+            seen["geort back on"] = "cpu"
+            return self
+
+    def fake_geort(hand, tips, config, progress):
+        seen["geort"] = config.device
+        return Trained()
+
+    def fake_train(hand, human, anchors, config, contact_data=None):
+        seen["anydexrt"] = config.device
+        raise RuntimeError("stop after the config")
+
+    monkeypatch.setattr(geort, "train_geort", fake_geort)
+    monkeypatch.setattr(training, "train", fake_train)
+    context = methods.FitContext(device="cuda")
+    data = TrainingSet(human=SimpleNamespace(fingertips=np.zeros((4, 5, 3))), anchors=None, contact=None)
+    methods.fit_geort(None, data, 0, QUICK, context)
+    with pytest.raises(RuntimeError, match="stop after the config"):
+        methods.fit_anydexrt(None, data, 0, QUICK, context)
+    assert seen == {"geort": "cuda", "geort back on": "cpu", "anydexrt": "cuda"}
+    assert torch.device(methods.FitContext().device).type == "cpu"  # the default
+
+
 def test_tiny_study_writes_the_page_and_resumes_from_the_cache(tmp_path):
     from lerobot_anydexrt.bench.study import run_study
 
@@ -79,6 +129,7 @@ def test_tiny_study_writes_the_page_and_resumes_from_the_cache(tmp_path):
     assert not first.failed, first.failed
     page = first.page.read_text()
     assert "This is a `tiny` run" in page and "`anydexrt bench --tiny`" in page
+    assert "training on cpu (evaluation and timing on the CPU)" in page
     for section in ("Table 1", "Table 2", "Calibration sensitivity", "Stability over seeds", "Coverage and pinch", "published ordering"):
         assert section in page
     for figure in ("bench-calibration.png", "bench-stability.png", "bench-clouds-wuji.png"):
