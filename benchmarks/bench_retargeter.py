@@ -355,11 +355,16 @@ def verdicts(results: dict, peers: dict, args: argparse.Namespace) -> list[str]:
         ok = [h for h, v in passed.items() if v]
         return f"- {name}: met on {len(ok)} of {len(passed)} hands measured ({', '.join(ok) or 'none'})."
 
-    rot = {h: all(abs(results[(h, 0, d)]["e2e"]["lmc"] - r["e2e"]["lmc"]) <= 2 for d in args.rotations)
-           for h, r in base.items() if all((h, 0, d) in results for d in args.rotations)}
+    def rot(level: str) -> dict[str, bool]:
+        return {h: all(abs(results[(h, 0, d)][level]["lmc"] - r[level]["lmc"]) <= 2 for d in args.rotations)
+                for h, r in base.items() if all((h, 0, d) in results for d in args.rotations)}
+
     # A spread over seeds needs at least two of them: with one, both seed bars are "not measured".
     seeds = {h: [results[(h, s, 0.0)] for s in range(args.seeds) if (h, s, 0.0) in results] for h in base} if args.seeds > 1 else {}
-    stable = {h: float(np.std([x["e2e"]["lmc"] for x in runs], ddof=1)) <= 0.5 for h, runs in seeds.items() if len(runs) == args.seeds}
+
+    def stable(level: str) -> dict[str, bool]:
+        return {h: float(np.std([x[level]["lmc"] for x in runs], ddof=1)) <= 0.5 for h, runs in seeds.items() if len(runs) == args.seeds}
+
     return [
         "Bars (seed 0 unless stated):",
         "",
@@ -368,9 +373,11 @@ def verdicts(results: dict, peers: dict, args: argparse.Namespace) -> list[str]:
              {h: r["peer_ours"]["lmc"] > peers[h]["lmc"] for h, r in base.items() if h in peers and "peer_ours" in r}),
         line("the same with the pinch snap off (dex-retargeting has no such step)",
              {h: r["peer_ours_no_snap"]["lmc"] > peers[h]["lmc"] for h, r in base.items() if h in peers and "peer_ours_no_snap" in r}),
-        line(f"LMC std ≤ 0.5 over {args.seeds} seeds", stable),
+        line(f"end-to-end LMC std ≤ 0.5 over {args.seeds} seeds", stable("e2e")),
+        line(f"mapper-level LMC std ≤ 0.5 over {args.seeds} seeds", stable("mapper")),
         line(f"mapped-tip spread ≤ 2 mm over {args.seeds} seeds", {h: spread_mm(runs) <= 2 for h, runs in seeds.items() if len(runs) == args.seeds}),
-        line(f"LMC within 2 points under every rotation ({', '.join(f'{d:+.0f}°' for d in args.rotations)})", rot),
+        line(f"end-to-end LMC within 2 points under every rotation ({', '.join(f'{d:+.0f}°' for d in args.rotations)})", rot("e2e")),
+        line("mapper-level LMC within 2 points under every rotation", rot("mapper")),
         line("pinch success ≥ 90 % with the classifier", {h: r["pinch"]["with"]["success"] >= 0.9 for h, r in base.items() if "pinch" in r}),
         line("the same on the pairs the robot can close", {h: r["pinch"]["with"]["reachable_success"] >= 0.9 for h, r in base.items() if "pinch" in r}),
     ]
