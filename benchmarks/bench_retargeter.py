@@ -91,7 +91,8 @@ def rotated(human, anchors, degrees: float):
 # --- one trained retargeter -------------------------------------------------------------------------
 class Bench:
     def __init__(self, args: argparse.Namespace):
-        from lerobot_anydexrt.human.data import concat
+        from lerobot_anydexrt.human.data import concat, scaled
+        from lerobot_anydexrt.human.hand_size import operator_palm_length
 
         self.args = args
         self.root = Path(args.cache)
@@ -101,7 +102,12 @@ class Bench:
         tests = [operator_data(k, args.test_frames, k, False)[0] for k in TEST_OPERATORS]
         for k in range(1, len(tests)):  # one timeline: each recording starts after the previous one
             tests[k] = dataclasses.replace(tests[k], timestamps=tests[k].timestamps + tests[k - 1].timestamps[-1] + 1.0)
-        self.test_human = concat(tests)
+        # The retargeter's size match (`Retargeter.set_operator`), applied to each test operator's data:
+        # every method sees the same frames, each operator's hand scaled to the training hand's palm.
+        palm = operator_palm_length(self.train_human.keypoints)
+        self.size_factors = [palm / operator_palm_length(t.keypoints) for t in tests]
+        self.test_human_unmatched = concat(tests)
+        self.test_human = concat([scaled(t, f) for t, f in zip(tests, self.size_factors)])
         # Trajectory pieces of each test operator for the frame-to-frame figures.
         self.episodes = np.concatenate([np.full(len(t), k) for k, t in enumerate(tests)])
         rng = np.random.default_rng(0)
@@ -205,7 +211,8 @@ class Bench:
         return out
 
     def full_figures(self, r, human, x, frames) -> dict:
-        from lerobot_anydexrt.metrics import end_to_end, frame_to_frame_consistency, human_motion_directions, motion_consistency
+        from lerobot_anydexrt.hands.tables import sample_table
+        from lerobot_anydexrt.metrics import end_to_end, frame_to_frame_consistency, human_motion_directions, mapper_level, motion_consistency
 
         dirs = human_motion_directions(x, human.fingertips, episodes=self.episodes)
         on_manifold = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames, directions=dirs)
@@ -215,6 +222,10 @@ class Bench:
         r.use_contact = False
         no_snap = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
         r.use_contact = True
+        raw = self.test_human_unmatched
+        table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
+        unmatched = {"mapper": motion_consistency(mapper_level(r.map_fingertips, table.tips, table.frames), raw.fingertips[self.pick], raw.frames[self.pick]).lmc,
+                     "e2e": motion_consistency(end_to_end(r.retarget_batch, r.hand), raw.fingertips[self.pick], raw.frames[self.pick]).lmc}
         continuity = {}
         for name, overrides in (("plain nearest", {}), ("continuity 1 mm, 8 candidates", {"continuity_m": 1e-3, "candidates": 8})):
             r.solver = self.default_solver(r, **overrides)
@@ -227,6 +238,7 @@ class Bench:
                                 "jump_median_rad": float(np.median(jump)), "jump_p99_rad": float(np.percentile(jump, 99))}
         r.solver = self.default_solver(r)
         return {"on_manifold": {"gmc": on_manifold.gmc, "lmc": on_manifold.lmc}, "pinch": pinch, "continuity": continuity,
+                "without_size_match": unmatched,
                 "ik": self.ik_figures(r, human, x, frames),
                 "e2e_no_snap": {"gmc": no_snap.gmc, "lmc": no_snap.lmc, "firing": float(fires[self.pick].mean())},
                 "peer_ours": self.peer_figures(lambda q, q0=None: r.retarget_batch(q, q0), r.hand),
@@ -399,10 +411,12 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         f"{args.table}-sample human-like table. Test: operators {', '.join(map(str, TEST_OPERATORS))}, {len(bench.test_human)} frames, "
         f"{len(bench.pick)} sampled for the perturbation metrics (eps 5 mm, 4 random directions per finger). "
         "Mapper level = mapped targets with the frame of the nearest robot sample; end to end = FK of the solved joints "
-        "(with the pinch snap, the default pipeline, unless a column says otherwise).",
+        "(with the pinch snap, the default pipeline, unless a column says otherwise). Each test operator's hand is scaled about "
+        "the wrist to the training hand's palm length (the retargeter's size match, `Retargeter.set_operator`; factors "
+        f"{', '.join(f'{f:.3f}' for f in bench.size_factors)}), for every method alike; the last section shows it off.",
         "",
-        f"Defaults that matter here: the recording is also trained at hand sizes {list(bench.config(0).hand_scales)} "
-        f"(`TrainConfig.hand_scales`); the contact classifier is trained on the recording's own pinch labels with "
+        f"Defaults that matter here: the recording is trained at hand sizes {list(bench.config(0).hand_scales)} "
+        f"(`TrainConfig.hand_scales`; other operators are matched in size instead); the contact classifier is trained on the recording's own pinch labels with "
         f"{bench.config(0).contact_steps_per_step} steps of {bench.config(0).contact_batch} per mapper step, class-balanced, on "
         f"augmented batches (shift {1000 * bench.config(0).contact_shift_m:.0f} mm, scale ±{100 * bench.config(0).contact_scale:.0f} %, "
         "thumb-finger vector turned at random; `retarget/contact_augmentation.py`).",
@@ -493,6 +507,21 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         for name, c in results.get((hand, 0, 0.0), {}).get("continuity", {}).items():
             lines.append(f"| {hand} | {name} | {f1(c['lmc'])} | {f1(c['f2f_lmc'])} | {100 * c['f2f_zero']:.0f} % | "
                          f"{c['jump_median_rad']:.3f} / {c['jump_p99_rad']:.3f} |")
+    lines += [
+        "",
+        "## The operator size match (seed 0)",
+        "",
+        "LMC on the same test frames with each operator's hand as the glove measured it, without scaling it to the training "
+        "hand's palm length (`human/hand_size.py`).",
+        "",
+        "| hand | mapper LMC with / without | end-to-end LMC with / without |",
+        "|---|---|---|",
+    ]
+    for hand in args.hands:
+        r = results.get((hand, 0, 0.0), {})
+        if "without_size_match" in r:
+            off = r["without_size_match"]
+            lines.append(f"| {hand} | {f1(r['mapper']['lmc'])} / {f1(off['mapper'])} | {f1(r['e2e']['lmc'])} / {f1(off['e2e'])} |")
     lines += [
         "",
         "## Optional damped IK on top of the nearest sample (seed 0; off by default)",

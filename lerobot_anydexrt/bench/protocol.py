@@ -6,7 +6,9 @@ the paper's anchors through the same glove session, and gives labelled pinch / n
 contact classifier. Evaluation never uses that operator: held-out operators 5, 6, ... of the same
 population have other hand sizes, joint ranges and glove sessions, and record a continuous trajectory
 (scored by GMC / LMC and coverage) and a labelled pinch set (scored on the *true* pinch frames, the
-glove measurement being what the retargeters see).
+glove measurement being what the retargeters see). Each test operator's hand is scaled about the wrist
+to the training hand's palm length (`size_matched`, what `Retargeter.set_operator` does at run time),
+for every method alike: all of them see the same frames.
 
 A frame misalignment (calibration sensitivity) rotates everything a method reads - training recording,
 anchors, contact poses and test inputs - about one wrist axis, as a glove mounted askew would.
@@ -21,7 +23,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lerobot_anydexrt.human.anchors import AnchorSet, human_anchors
-from lerobot_anydexrt.human.data import HumanData, load_human, rotate
+from lerobot_anydexrt.human.data import HumanData, load_human, rotate, scaled
+from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.human.glove import SimulatedGlove
 from lerobot_anydexrt.human.operator import SimulatedOperator, operators
 from lerobot_anydexrt.human.pinch import pinch_set
@@ -66,6 +69,13 @@ class TestSet:
     trajectory: np.ndarray
     pinch: np.ndarray
     pinch_true: np.ndarray
+    size_factor: float = 1.0  # how much `size_matched` scaled this operator's hand
+
+    def scaled(self, factor: float) -> TestSet:
+        return replace(
+            self, motion=scaled(self.motion, factor), trajectory=self.trajectory * factor, pinch=self.pinch * factor,
+            pinch_true=self.pinch_true * factor, size_factor=self.size_factor * factor,
+        )  # fmt: skip
 
     def rotated(self, rotation: Rotation) -> TestSet:
         m = rotation.as_matrix().T
@@ -102,6 +112,14 @@ def held_out_sets(n_operators: int, motion_frames: int, pinch_frames: int) -> li
     return out
 
 
+def size_matched(tests: list[TestSet], train: TrainingSet) -> list[TestSet]:
+    """Each test operator's hand scaled to the training hand's palm length (unchanged without keypoints)."""
+    if train.human.keypoints is None:
+        return tests
+    reference = operator_palm_length(train.human.keypoints)
+    return [t if t.motion.keypoints is None else t.scaled(reference / operator_palm_length(t.motion.keypoints)) for t in tests]
+
+
 def real_data(path: str | Path) -> tuple[TrainingSet, TestSet]:
     """A real recording split in time: the first 80 % trains, the rest tests.
 
@@ -113,5 +131,6 @@ def real_data(path: str | Path) -> tuple[TrainingSet, TestSet]:
     cut = int(round(REAL_TRAIN_SHARE * len(human)))
     train, test = human.select(slice(0, cut)), human.select(slice(cut, None))
     tips = np.asarray(test.fingertips, np.float64)
-    return TrainingSet(train, approximate_human_anchors(train), None), TestSet(Path(path).name, float("nan"), test, tips, tips, tips)
+    training = TrainingSet(train, approximate_human_anchors(train), None)
+    return training, size_matched([TestSet(Path(path).name, float("nan"), test, tips, tips, tips)], training)[0]
 

@@ -132,7 +132,10 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         "GeoRT trains on the same fingertips (raw metres, shared wrist frame); the optimisers are configured from the hand model "
         "(offline protocol: no filter, no temporal term, fixed initial guess).",
         f"- Test data: {size.held_out} held-out operators ({', '.join(f'{o['operator']} (hand scale {o['hand_scale']:.2f})' for o in run['operators'])}), "
-        f"each {size.eval_frames} trajectory frames through their own glove session, and {size.pinch_frames} labelled pinch poses.",
+        f"each {size.eval_frames} trajectory frames through their own glove session, and {size.pinch_frames} labelled pinch poses; "
+        f"each operator's hand scaled about the wrist to the training hand's palm length (factors "
+        f"{', '.join(f'{o.get('size_factor', 1.0):.3f}' for o in run['operators'])}; `Retargeter.set_operator` at run time), "
+        "the same frames for every method.",
         f"- GMC / LMC: eps = 5 mm, {size.n_dirs} random directions per frame and finger (seed 0 for every method), averaged per finger, "
         "then over fingers, then over operators. **End to end** = FK of the solved joints (what the robot does); **mapper** = the "
         "mapped tips before the solver (frame of the nearest human-like robot sample), only for methods with a mapper.",
@@ -304,7 +307,7 @@ def run_info(command: str, hands: list[str], methods: list[str], tests: list[Any
         "date": datetime.datetime.now().isoformat(timespec="minutes"),
         "hands": hands,
         "methods": methods,
-        "operators": [{"operator": t.name, "hand_scale": t.hand_scale} for t in tests],
+        "operators": [{"operator": t.name, "hand_scale": t.hand_scale, "size_factor": t.size_factor} for t in tests],
         "real_data": None if real_data is None else Path(real_data).name,
         "machine": machine(),
         "versions": versions(),

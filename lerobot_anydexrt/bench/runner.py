@@ -94,7 +94,7 @@ class Runner:
 
     @cached_property
     def tests(self) -> list[protocol.TestSet]:
-        return protocol.held_out_sets(self.size.held_out, self.size.eval_frames, self.size.pinch_frames)
+        return protocol.size_matched(protocol.held_out_sets(self.size.held_out, self.size.eval_frames, self.size.pinch_frames), self.training)
 
     @cached_property
     def real(self) -> tuple[protocol.TrainingSet, protocol.TestSet]:

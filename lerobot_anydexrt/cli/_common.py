@@ -1,4 +1,5 @@
-"""What several subcommands read the same way: a hand and human data, optionally rotated about y."""
+"""What several subcommands read the same way: a hand and human data, optionally rotated about y, an
+artifact matched to the data's hand size, the training device."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
     from lerobot_anydexrt.human.data import HumanData
+    from lerobot_anydexrt.retarget import Retargeter
 
 
 DEVICES = ("cpu", "cuda")
@@ -28,6 +30,25 @@ def add_artifact_arguments(parser: argparse.ArgumentParser, human_help: str) -> 
     parser.add_argument("--artifact", required=True, metavar="DIR", help="artifact directory written by `anydexrt train`")
     parser.add_argument("--human", required=True, metavar="FILE", help=human_help)
     parser.add_argument("--rotate-y", type=float, default=0.0, metavar="DEG", help="rotate the human data about y by DEG degrees first")
+    parser.add_argument("--no-size-match", action="store_true", help="use the hand as the glove measured it, not scaled to the training hand's palm length")
+
+
+def load_artifact_for(args: argparse.Namespace) -> tuple[Retargeter, HumanData]:
+    """The artifact and the human data of `add_artifact_arguments`, the retargeter matched to the data's
+    hand size (its palm length, when the data has keypoints and `--no-size-match` is not given)."""
+    import sys
+
+    from lerobot_anydexrt.human.hand_size import operator_palm_length
+    from lerobot_anydexrt.retarget import Retargeter
+
+    retargeter = Retargeter.load(args.artifact)
+    human = load_human_rotated(args.human, args.rotate_y)
+    if not args.no_size_match and human.keypoints is not None and retargeter.palm_length_m is not None:
+        palm = operator_palm_length(human.keypoints)
+        factor = retargeter.set_operator(palm)
+        print(f"hand size: palm {1000 * palm:.1f} mm, training hand {1000 * retargeter.palm_length_m:.1f} mm: "
+              f"scaled by {factor:.3f} (--no-size-match to keep it)", file=sys.stderr)
+    return retargeter, human
 
 
 def load_human_rotated(path: str, rotate_y_deg: float) -> HumanData:

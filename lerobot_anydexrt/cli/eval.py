@@ -23,15 +23,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lerobot_anydexrt.cli._common import load_human_rotated
+    from lerobot_anydexrt.cli._common import load_artifact_for
     from lerobot_anydexrt.errors import AnyDexRTError
-    from lerobot_anydexrt.retarget import Retargeter
     from lerobot_anydexrt.retarget.evaluation import evaluate
 
     if args.n < 1:
         raise AnyDexRTError(f"--n must be a positive number of frames, got {args.n}.")
-    retargeter = Retargeter.load(args.artifact)
-    result = evaluate(retargeter, load_human_rotated(args.human, args.rotate_y), n=args.n, seed=args.seed)
+    retargeter, human = load_artifact_for(args)
+    result = evaluate(retargeter, human, n=args.n, seed=args.seed)
     if args.json:
         print(json.dumps(result))
         return 0

@@ -25,12 +25,10 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     from tqdm.auto import tqdm
 
-    from lerobot_anydexrt.cli._common import load_human_rotated
+    from lerobot_anydexrt.cli._common import load_artifact_for
     from lerobot_anydexrt.errors import AnyDexRTError
-    from lerobot_anydexrt.retarget import Retargeter
 
-    retargeter = Retargeter.load(args.artifact)
-    human = load_human_rotated(args.human, args.rotate_y)
+    retargeter, human = load_artifact_for(args)
     q = np.stack([retargeter.retarget(frame) for frame in tqdm(human.fingertips, desc="retarget", unit="frame")])
     out = Path(args.out)
     try:

@@ -227,6 +227,12 @@ def rotate(data: HumanData, rotation: Rotation | np.ndarray) -> HumanData:
     return dataclasses.replace(data, **moved, frames=matrix @ data.frames)
 
 
+def scaled(data: HumanData, factor: float) -> HumanData:
+    """`data` of a hand `factor` times larger, scaled about the wrist (local frames do not change)."""
+    moved = {k: v * factor for k, v in data.arrays().items() if k in ("fingertips", "keypoints", "true_fingertips")}
+    return dataclasses.replace(data, **moved)
+
+
 def rotate_y(data: HumanData, degrees: float) -> HumanData:
     """`data` rotated about the wrist frame's y axis (the paper's calibration-sensitivity test)."""
     return rotate(data, Rotation.from_euler("y", degrees, degrees=True))

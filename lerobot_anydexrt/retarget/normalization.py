@@ -95,6 +95,10 @@ class Normalizer:
         """The normaliser of some fingers (e.g. the first F human fingers for an F-finger robot)."""
         return Normalizer(center=self.center[fingers], scale=self.scale[fingers])
 
+    def for_inputs_scaled_by(self, factor: float) -> Normalizer:
+        """The normaliser that reads `x` as this one reads `factor * x` (a hand scaled about the wrist)."""
+        return Normalizer(center=self.center / factor, scale=self.scale / factor)
+
     def to_dict(self) -> dict[str, Any]:
         """Plain lists for the JSON manifest."""
         return {"center": self.center.tolist(), "scale": self.scale.tolist()}

@@ -7,6 +7,9 @@ pair pinches (score > 0.5) snap that pair to its nearest robot pinch template (a
 finger onto the snapped thumb). `retarget_batch` is the same
 pipeline over N frames with explicit warm starts, the retargeter protocol the metrics score.
 
+Another operator's hand is scaled about the wrist to the training hand's size first (`set_operator`, with
+the palm length the glove measures; `human.hand_size`): the mapper reads positions only.
+
 Garbage in never becomes a command: a wrong shape, NaN or inf raises `AnyDexRTError`.
 """
 
@@ -21,6 +24,7 @@ import numpy as np
 
 from lerobot_anydexrt.errors import AnyDexRTError, ArtifactError
 from lerobot_anydexrt.frames import FINGERS
+from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M
 from lerobot_anydexrt.retarget import artifact, numpy_mlp
 from lerobot_anydexrt.retarget.normalization import Normalizer
 from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
@@ -83,6 +87,7 @@ class Retargeter:
         templates: PinchTemplates,
         table: TableRef,
         info: dict[str, Any],
+        palm_length_m: float | None = None,
     ):
         self.hand = hand
         self.tensors = tensors
@@ -99,22 +104,51 @@ class Retargeter:
         self.n_fingers = len(hand.fingers)
         if not self.mapper or self.mapper[0][0].shape[0] != self.n_fingers:
             raise ArtifactError(f"The retargeter's weights do not fit hand {hand.name!r} with {self.n_fingers} fingers; re-train it.")
-        self._h_center, self._h_scale = human_norm.center, human_norm.scale[:, None]
         self._r_center, self._r_scale = robot_norm.center, robot_norm.scale[:, None]
         self._last: np.ndarray | None = None
+        self.palm_length_m = palm_length_m  # the training operator's (None: unknown, no size match)
+        self.operator_scale = 1.0
+        self._use_human_normaliser(human_norm)
+
+    def _use_human_normaliser(self, norm: Normalizer) -> None:
+        self._h_center, self._h_scale = norm.center, norm.scale[:, None]
         # Single-frame path: mapper and classifier in one float32 stack, normalisation folded in.
-        self._frame_net = numpy_mlp.FrameNet(self.mapper, self.classifier, human_norm, robot_norm)
+        self._frame_net = numpy_mlp.FrameNet(self.mapper, self.classifier, norm, self.robot_norm)
+
+    def set_operator(self, palm_length_m: float | None) -> float:
+        """Scale the next operator's hand to the training hand's size; returns the factor applied.
+
+        `palm_length_m`: the operator's wrist to middle-knuckle distance (`hand_size.operator_palm_length`
+        of their glove keypoints); None, or an artifact that does not know its training hand's size,
+        means no scaling. Costs nothing per frame: the factor is folded into the first layer.
+        """
+        factor = 1.0
+        if palm_length_m is not None and self.palm_length_m is not None:
+            lo, hi = PLAUSIBLE_PALM_M
+            try:
+                value = float(palm_length_m)
+            except (TypeError, ValueError):
+                value = math.nan
+            if not lo <= value <= hi:
+                raise AnyDexRTError(
+                    f"The operator's palm length must be {1000 * lo:.0f}-{1000 * hi:.0f} mm in metres, got {palm_length_m!r}."
+                )
+            factor = self.palm_length_m / value
+        self.operator_scale = factor
+        self._use_human_normaliser(self.human_norm.for_inputs_scaled_by(factor))
+        return factor
 
     # --- construction -----------------------------------------------------------------------------
     @classmethod
-    def _assemble(cls, hand, tensors, human_norm, robot_norm, solver_config, table, templates, info) -> Retargeter:
+    def _assemble(cls, hand, tensors, human_norm, robot_norm, solver_config, table, templates, info, palm_length_m) -> Retargeter:
         from lerobot_anydexrt.hands.tables import sample_table, table_key
 
         samples = sample_table(hand, sampler=table.sampler, n=table.n, seed=table.seed)
         solver = FingerSolver(hand, samples.q, samples.tips, solver_config)
         if templates is None:
             templates = PinchTemplates.build(solver)
-        return cls(hand, tensors, human_norm, robot_norm, solver, templates, table, {**info, "table_key": table_key(hand, table.sampler, table.n, table.seed)})
+        info = {**info, "table_key": table_key(hand, table.sampler, table.n, table.seed)}
+        return cls(hand, tensors, human_norm, robot_norm, solver, templates, table, info, palm_length_m)
 
     @classmethod
     def from_trained(
@@ -143,7 +177,8 @@ class Retargeter:
             }
         }
         table = table or TableRef(sampler=trained.config.robot_sampler, n=trained.config.robot_table_size)
-        return cls._assemble(hand, tensors, trained.human_norm, trained.robot_norm, solver_config or SolverConfig(), table, templates, info)
+        config = solver_config or SolverConfig()
+        return cls._assemble(hand, tensors, trained.human_norm, trained.robot_norm, config, table, templates, info, trained.palm_length_m)
 
     @classmethod
     def load(cls, directory: str | Path, hand: HandModel | None = None) -> Retargeter:
@@ -159,6 +194,9 @@ class Retargeter:
             solver = manifest["solver"]
             table = TableRef(**solver["table"])
             config = SolverConfig.from_dict(solver["config"])
+            palm = manifest.get("human", {}).get("palm_length_m")
+            if palm is not None and not (isinstance(palm, (int, float)) and PLAUSIBLE_PALM_M[0] <= palm <= PLAUSIBLE_PALM_M[1]):
+                raise TypeError(f"human.palm_length_m is {palm!r}")
         except (AnyDexRTError, KeyError, TypeError) as exc:
             raise ArtifactError(f"The manifest of {directory} is malformed ({exc}); re-run `anydexrt train`.") from None
         pinch_keys = [f"pinch.{f}.{part}" for f in range(1, len(hand.fingers)) for part in ("joints", "q", "tips")]
@@ -166,7 +204,7 @@ class Retargeter:
         templates = PinchTemplates.from_tensors(tensors, len(hand.fingers))
         weights = {k: v for k, v in tensors.items() if not k.startswith("pinch.")}
         info = {k: manifest[k] for k in ("training", "versions") if k in manifest}
-        out = cls._assemble(hand, weights, human_norm, robot_norm, config, table, templates, info)
+        out = cls._assemble(hand, weights, human_norm, robot_norm, config, table, templates, info, palm)
         if out.info["table_key"] != solver["table_key"]:
             raise ArtifactError(
                 f"The solver table of {directory} ({table.sampler}, n={table.n}, seed={table.seed}) no longer matches "
@@ -183,6 +221,7 @@ class Retargeter:
         manifest = {
             "hand": {"name": self.hand.name, "spec": _hand_reference(self.hand), "urdf_hash": self.hand.urdf_hash, "fingers": list(self.hand.fingers), "joint_names": self.joint_names},
             "normalization": {"human": self.human_norm.to_dict(), "robot": self.robot_norm.to_dict()},
+            "human": {"palm_length_m": self.palm_length_m},
             "solver": {"table": asdict(self.table), "table_key": self.info["table_key"], "config": self.solver.config.to_dict(), "pinch_templates": self.templates.counts()},
             "versions": {"lerobot_anydexrt": lerobot_anydexrt.__version__, "torch": torch.__version__, "numpy": np.__version__},
             **{k: v for k, v in self.info.items() if k == "training"},

@@ -66,10 +66,12 @@ class TrainConfig:
     distance_group: int = 64
     # Length range (metres) of the random perturbation of each sample for the motion loss.
     motion_step_m: tuple[float, float] = (0.001, 0.01)
-    # The recording is also trained at these hand sizes (scaled about the wrist), so operators with other
-    # hands map into the robot's workspace instead of past it: held-out operators on Wuji, mapper LMC
-    # 84.0 -> 89.3 and end-to-end 65.5 -> 74.1 (no pinch snap); (1.0,) trains on the recording as it is.
-    hand_scales: tuple[float, ...] = (0.8, 0.9, 1.0, 1.1, 1.2)
+    # Copies of the recording at other hand sizes (scaled about the wrist). Off by default: the runtime
+    # scales each operator's hand to the training hand's palm length instead (`human.hand_size`), which
+    # held-out operators score better with than with copies at 0.8-1.2 (`docs/retargeter.md`, the size
+    # match section). For a fingertip-only recording, which has no palm to measure, (0.8, 0.9, 1.0, 1.1,
+    # 1.2) makes other hands map into the robot's workspace at all.
+    hand_scales: tuple[float, ...] = (1.0,)
     robot_sampler: str = "human_like"
     robot_table_size: int = 100_000
     contact_batch: int = 256
@@ -194,6 +196,9 @@ class TrainedRetargeter:
     config: TrainConfig
     history: list[dict[str, float]] = field(default_factory=list)
     train_seconds: float = 0.0
+    # The training operator's palm length (`human.hand_size`), None for a fingertip-only recording: the
+    # runtime scales another operator's hand to it (`Retargeter.set_operator`).
+    palm_length_m: float | None = None
 
     def map_fingertips(self, x: np.ndarray) -> np.ndarray:
         """Human fingertips (..., 5 or F, 3) in metres -> mapped robot fingertips (..., F, 3) in metres (f_m only)."""
@@ -385,6 +390,7 @@ def train(
     else the simulated operator's labelled glove poses carried into its space.
     """
     from lerobot_anydexrt.hands.tables import sample_table
+    from lerobot_anydexrt.human.hand_size import operator_palm_length
     from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
     from lerobot_anydexrt.retarget.simulated_guidance import simulated_contact_data
 
@@ -414,4 +420,6 @@ def train(
         contact_tips=np.asarray(contact_data.fingertips, np.float64),
         contact_labels=np.asarray(contact_data.labels, np.float32)[:, : n_f - 1],
     )
-    return fit(data, config, hand.name)
+    trained = fit(data, config, hand.name)
+    trained.palm_length_m = None if human.keypoints is None else operator_palm_length(human.keypoints)
+    return trained

@@ -117,3 +117,13 @@ def test_malformed_statistics_are_refused(copy):
     _edit_manifest(copy, lambda m: m["normalization"].update(human={"center": [1, 2]}))
     with pytest.raises(ArtifactError, match="malformed"):
         Retargeter.load(copy)
+
+
+def test_the_training_hand_size_survives_the_round_trip_and_a_bad_one_is_refused(tmp_path):
+    r, trained = untrained_retargeter()
+    trained.palm_length_m = 0.085
+    path = Retargeter.from_trained(trained, r.hand, templates=r.templates).save(tmp_path / "sized")
+    assert Retargeter.load(path).palm_length_m == pytest.approx(0.085)
+    _edit_manifest(path, lambda m: m["human"].update(palm_length_m=85.0))
+    with pytest.raises(ArtifactError, match="malformed"):
+        Retargeter.load(path)

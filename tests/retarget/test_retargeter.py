@@ -104,3 +104,40 @@ def test_the_single_frame_float32_net_matches_the_batched_path(pair):
     np.testing.assert_allclose(out[:, :n_f], r.map_fingertips(x), atol=1e-5)
     scores = 1.0 / (1.0 + np.exp(-out[:, n_f:, 0].astype(np.float64)))
     np.testing.assert_allclose(scores, r.contact(x), atol=1e-4)
+
+
+def test_matching_an_operator_scales_their_hand_to_the_training_hand():
+    r, trained = untrained_retargeter()
+    trained.palm_length_m = 0.09
+    from lerobot_anydexrt.retarget import Retargeter
+
+    matched = Retargeter.from_trained(trained, r.hand, templates=r.templates)
+    x = human_frames(16, seed=5)
+    assert matched.set_operator(0.075) == pytest.approx(1.2)
+    assert matched.set_operator(None) == 1.0 and matched.set_operator(0.075) == pytest.approx(1.2)
+    reference = Retargeter.from_trained(trained, r.hand, templates=r.templates)  # not matched: factor 1
+    np.testing.assert_allclose(matched.map_fingertips(x), reference.map_fingertips(1.2 * x), atol=1e-9)
+    np.testing.assert_allclose(matched.contact(x), reference.contact(1.2 * x), atol=1e-9)
+    np.testing.assert_allclose(matched.retarget_batch(x), reference.retarget_batch(1.2 * x), atol=1e-9)
+    matched.reset()
+    reference.reset()
+    for frame in x[:4]:  # the single-frame float32 path folds the factor in as well
+        np.testing.assert_allclose(matched.retarget(frame), reference.retarget(1.2 * frame), atol=1e-6)
+
+
+@pytest.mark.parametrize("palm", [0.0, -0.08, 80.0, float("nan"), "big"])
+def test_an_implausible_operator_palm_is_refused(pair, palm):
+    r, trained = pair
+    trained.palm_length_m = 0.09
+    from lerobot_anydexrt.retarget import Retargeter
+
+    matched = Retargeter.from_trained(trained, r.hand, templates=r.templates)
+    trained.palm_length_m = None
+    with pytest.raises(AnyDexRTError, match="palm length"):
+        matched.set_operator(palm)
+    assert matched.operator_scale == 1.0
+
+
+def test_without_a_known_training_hand_no_operator_is_scaled(pair):
+    r, _ = pair
+    assert r.palm_length_m is None and r.set_operator(0.07) == 1.0

@@ -16,6 +16,8 @@ from lerobot_anydexrt.retarget.simulated_guidance import (
     simulated_free_motion,
     transfer,
 )
+from lerobot_anydexrt.human.data import HumanData
+from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.retarget.training import TrainConfig, train
 
 TINY = dict(epochs=2, points_per_epoch=128, batch_size=128, anchor_batch=8, distance_group=16, contact_batch=32, robot_table_size=3000, progress=False)
@@ -42,6 +44,10 @@ def test_train_gives_a_retargeter_for_the_hand(session, hand_name):
     assert trained.contact_probability(human.fingertips[:4]).shape == (4, n_f - 1)
     assert len(trained.history) == 2 and "contact" in trained.history[0] and "anchor" in trained.history[0]
     assert trained.human_norm.n_fingers == trained.robot_norm.n_fingers == n_f
+    # The training hand's size, for matching other operators to it at run time.
+    assert trained.palm_length_m == pytest.approx(operator_palm_length(human.keypoints))
+    fingertips_only = HumanData(fingertips=human.fingertips, frames=human.frames, labels=human.labels)
+    assert train(hand, fingertips_only, anchors, TrainConfig(**TINY), contact_data=contact).palm_length_m is None
 
 
 def test_anchors_are_required_unless_ablated(session):

@@ -34,6 +34,11 @@ class StubRetargeter:
     def __init__(self):
         self.calls = 0
         self.fail = False
+        self.operator_palms = []
+
+    def set_operator(self, palm_length_m):
+        self.operator_palms.append(palm_length_m)
+        return 1.0
 
     def retarget(self, tips):
         self.calls += 1
@@ -183,3 +188,17 @@ def test_connect_for_calibration_loads_no_retargeter(monkeypatch):
         assert loads == [1] and t.retargeter.calls == 1
     finally:
         t.disconnect()
+
+
+def test_the_operator_palm_scales_the_hand_to_the_retargeters_training_hand(monkeypatch):
+    from lerobot_anydexrt.teleoperators.anydexrt_manus import anydexrt_manus
+
+    stub = StubRetargeter()
+    monkeypatch.setattr(anydexrt_manus, "load_retargeter", lambda *args: stub)
+    cfg = AnyDexRTManusConfig(id="palm_test", glove="sim", tracker="none", operator_palm_m=0.082)
+    t = AnyDexRTManus(cfg)
+    t.hand = StubHand()
+    t.load_retargeter()
+    assert stub.operator_palms == [0.082]
+    with pytest.raises(TeleopConfigError, match="operator_palm_m"):
+        AnyDexRTManusConfig(id="palm_test", glove="sim", tracker="none", operator_palm_m=82.0)  # millimetres

@@ -100,6 +100,9 @@ class AnyDexRTManus(Teleoperator):
     def load_retargeter(self) -> None:
         """Load this id's retargeter (building the simulated-operator default when there is none)."""
         self.retargeter = load_retargeter(self.config, self.calibration_dir, self.id, self.hand)
+        factor = self.retargeter.set_operator(self.config.operator_palm_m)
+        if factor != 1.0:
+            logger.info("operator palm %.1f mm: hand scaled by %.3f to the retargeter's training hand", 1000 * self.config.operator_palm_m, factor)
 
     def configure(self) -> None:
         """Nothing to configure on the glove side; kept for the LeRobot interface."""

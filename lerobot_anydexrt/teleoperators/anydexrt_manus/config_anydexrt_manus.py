@@ -95,6 +95,10 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
     seed: int = 0
     # Error model of the sim glove (`lerobot_anydexrt.human.glove`): ideal, manus or noisy.
     glove_preset: str = "manus"
+    # The operator's palm (wrist to middle knuckle, metres): their hand is scaled to the retargeter's
+    # training hand (`Retargeter.set_operator`). Needed when the retargeter was trained on someone else's
+    # hand (the simulated-operator default, a colleague's calibration); unset: the hand as measured.
+    operator_palm_m: float | None = None
 
     def __post_init__(self) -> None:
         for name, value, allowed in (
@@ -109,6 +113,11 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
 
         if self.glove_preset not in PRESETS:
             raise TeleopConfigError(f"--teleop.glove_preset={self.glove_preset!r} is not one of {', '.join(PRESETS)}")
+        from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M
+
+        lo, hi = PLAUSIBLE_PALM_M
+        if self.operator_palm_m is not None and not lo <= self.operator_palm_m <= hi:
+            raise TeleopConfigError(f"--teleop.operator_palm_m={self.operator_palm_m} is not a palm length in metres ({lo}-{hi})")
         if self.glove == "replay" and self.replay_path is None:
             raise TeleopConfigError("--teleop.glove=replay needs --teleop.replay_path (a human-data file or a dataset root)")
         ws_min, ws_max = self.safety.workspace_min, self.safety.workspace_max
