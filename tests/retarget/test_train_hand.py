@@ -8,6 +8,7 @@ from lerobot_anydexrt.hands import load_hand
 from lerobot_anydexrt.human.anchors import human_anchors
 from lerobot_anydexrt.human.data import HumanData
 from lerobot_anydexrt.human.glove import SimulatedGlove
+from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.human.operator import SimulatedOperator
 from lerobot_anydexrt.human.pinch import pinch_set
 from lerobot_anydexrt.retarget.simulated_guidance import (
@@ -16,8 +17,6 @@ from lerobot_anydexrt.retarget.simulated_guidance import (
     simulated_free_motion,
     transfer,
 )
-from lerobot_anydexrt.human.data import HumanData
-from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.retarget.training import TrainConfig, train
 
 TINY = dict(epochs=2, points_per_epoch=128, batch_size=128, anchor_batch=8, distance_group=16, contact_batch=32, robot_table_size=3000, progress=False)
