@@ -94,14 +94,16 @@ def replay_hand_actions(
     teleop_id: str | None,
     safety: SafetyConfig | None = None,
     progress: bool = True,
+    operator_palm_m: float | None = None,
 ) -> np.ndarray:
-    """Hand joint commands (N, D) of the teleoperator's pipeline fed `inputs` (N, 5, 3) at `fps`."""
+    """Hand joint commands (N, D) of the teleoperator's pipeline fed `inputs` (N, 5, 3) at `fps`
+    (`operator_palm_m`: the recording operator's palm, `--teleop.operator_palm_m`)."""
     from lerobot_anydexrt.calibration.sim import VirtualClock
     from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
     from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.replay import ReplayGlove
 
     clock = VirtualClock()
-    config = AnyDexRTManusConfig(id=teleop_id, hand=hand, artifact=artifact, glove="sim", tracker="sim")
+    config = AnyDexRTManusConfig(id=teleop_id, hand=hand, artifact=artifact, glove="sim", tracker="sim", operator_palm_m=operator_palm_m)
     config.safety = safety or config.safety
     teleop = AnyDexRTManus(config)
     teleop.clock = clock
@@ -151,10 +153,13 @@ def reretarget_dataset(
     repo_id: str | None = None,
     safety: SafetyConfig | None = None,
     progress: bool = True,
+    operator_palm_m: float | None = None,
 ) -> ReretargetResult:
     """Write the dataset `root` with hand actions re-retargeted for `hand` as a new dataset at `out`.
 
-    `safety`: the teleoperator safety settings of the recording session (default: the teleoperator's).
+    `safety`: the teleoperator safety settings of the recording session (default: the teleoperator's);
+    `operator_palm_m`: the recording operator's palm length, to match their hand to the retargeter's
+    training hand (as `--teleop.operator_palm_m` did while recording).
     """
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -172,7 +177,9 @@ def reretarget_dataset(
     action_names, state_names = src.meta.features[ACTION]["names"], src.meta.features[STATE]["names"]
     inputs = glove_inputs(columns[STATE], state_names, episode_index, episodes)
     new_keys = keys.hand_action_keys(load_hand(hand))
-    q = replay_hand_actions(np.concatenate(inputs), float(src.fps), hand, Path(artifact) if artifact else None, teleop_id, safety, progress)
+    q = replay_hand_actions(
+        np.concatenate(inputs), float(src.fps), hand, Path(artifact) if artifact else None, teleop_id, safety, progress, operator_palm_m
+    )
 
     old_keys = [n for n in action_names if n.startswith("hand.")]
     same_hand = old_keys == new_keys

@@ -97,3 +97,22 @@ def test_reretarget_to_another_hand_renames_hand_slots(recorded, allegro_artifac
     glove = [state_names.index(k) for k in keys.glove_keys()]
     src_glove = [src.meta.features["observation.state"]["names"].index(k) for k in keys.glove_keys()]
     np.testing.assert_array_equal(b["observation.state"][:, glove], a["observation.state"][:, src_glove])
+
+
+def test_the_operator_palm_of_the_recording_changes_the_replayed_hand(recorded):
+    from lerobot_anydexrt.datasets.reretarget import replay_hand_actions
+    from lerobot_anydexrt.errors import AnyDexRTError
+    from lerobot_anydexrt.retarget import Retargeter
+    from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import SafetyConfig
+
+    _, folder = recorded
+    artifact = store.artifact_dir(folder, "wuji")
+    palm = Retargeter.load(artifact).palm_length_m
+    assert palm is not None  # a calibration knows its operator's hand
+    inputs = np.tile(np.array([[0.03, 0.06, 0.08], [0.01, 0.03, 0.17], [0.01, 0.0, 0.18], [0.01, -0.02, 0.17], [0.01, -0.04, 0.15]]), (40, 1, 1))
+    replay = lambda p: replay_hand_actions(inputs, 30.0, "wuji", artifact, None, SafetyConfig(**SAFETY), False, operator_palm_m=p)  # noqa: E731
+    same, smaller = replay(palm), replay(0.8 * palm)
+    np.testing.assert_allclose(same, replay(None), atol=1e-9)  # the operator's own hand: nothing to scale
+    assert np.abs(smaller - same).max() > 1e-3
+    with pytest.raises(AnyDexRTError, match="operator_palm_m"):
+        replay(85.0)
