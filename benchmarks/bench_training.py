@@ -6,7 +6,8 @@ Protocol (simulated operators, the `manus` simulated glove):
   classifier gets 2000 labelled pinch / non-pinch poses of the same operator and glove;
 - evaluation, mapper level (f_m before the solver, `metrics.mapper_level`): GMC / LMC with eps = 5 mm and
   4 random directions per sample, on (a) a fresh recording of the training operator and (b) recordings
-  of held-out operators 5, 6 and 7 (other hand sizes and joint ranges, their own glove sessions);
+  of held-out operators 5, 6 and 7 (other hand sizes and joint ranges, their own glove sessions), each
+  scaled to the training hand's palm length, as `Retargeter.set_operator` does at run time;
 - beside LMC (a collapsed map reads well on mapper LMC alone): the mapped extent (largest per-axis range
   of the mapped held-out tips, mm, mean over fingers) next to the human and robot extents, and the
   anchor error (mean distance between mapped human anchors and their robot partners, mm).
@@ -37,7 +38,9 @@ os.environ.setdefault("ANYDEXRT_HAND_DIR", str(ROOT.parent / "shared" / "hands")
 from lerobot_anydexrt.bench.protocol import training_set  # noqa: E402
 from lerobot_anydexrt.hands import builtin_hands, load_hand  # noqa: E402
 from lerobot_anydexrt.hands.tables import sample_table  # noqa: E402
+from lerobot_anydexrt.human.data import scaled  # noqa: E402
 from lerobot_anydexrt.human.glove import SimulatedGlove  # noqa: E402
+from lerobot_anydexrt.human.hand_size import operator_palm_length  # noqa: E402
 from lerobot_anydexrt.human.operator import SimulatedOperator  # noqa: E402
 from lerobot_anydexrt.metrics import mapper_level, motion_consistency  # noqa: E402
 from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs  # noqa: E402
@@ -116,7 +119,8 @@ def markdown(rows: list[dict], ablation: list[dict], lengths: list[dict], args: 
         f"samples; the contact classifier takes {config.contact_steps_per_step} steps of {config.contact_batch} per mapper step "
         "(included in the time). Training data: "
         f"simulated operator 0, {args.frames} glove frames of free motion, its own anchors (K0 = 5, P2 to 50 / 100), "
-        "2000 labelled pinch poses. Mapper level, eps = 5 mm, random directions (see the script's docstring).",
+        "2000 labelled pinch poses. Mapper level, eps = 5 mm, random directions; each test operator's hand scaled to the "
+        "training hand's palm length (the runtime's size match; see the script's docstring).",
         "",
         "| hand | train s | steps | LMC train op | GMC / LMC held-out ops | LMC per finger (held-out op 5) | mapped / human / robot extent mm | anchor error mm |",
         "|---|---|---|---|---|---|---|---|",
@@ -178,6 +182,8 @@ def main() -> int:
     # the training operator's fresh recording comes from another glove session: the same person, new data
     tests = {"training operator": recording(0, 1000, seed=7)[2]}
     tests |= {f"operator {k}": recording(k, 1000, seed=k)[2] for k in HELD_OUT}
+    palm = operator_palm_length(train_set.human.keypoints)  # the size match of the runtime, on the data
+    tests = {name: scaled(data, palm / operator_palm_length(data.keypoints)) for name, data in tests.items()}
     out = Path(args.out)
     rows: list[dict] = []
     ablation: list[dict] = []
