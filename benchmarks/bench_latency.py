@@ -82,11 +82,15 @@ def main() -> None:
 
     from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter
     from lerobot_anydexrt.human.data import load_human
+    from lerobot_anydexrt.human.hand_size import operator_palm_length
     from lerobot_anydexrt.retarget import Retargeter
 
     load_start = os.getloadavg()[0]
-    frames = load_human(args.human).fingertips[: args.frames].astype(np.float64)
+    human = load_human(args.human)
+    frames = human.fingertips[: args.frames].astype(np.float64)
     ours = Retargeter.load(args.artifact)
+    if human.keypoints is not None:  # the operator's hand matched to the training hand, as in teleoperation
+        ours.set_operator(operator_palm_length(human.keypoints))
     peer = OptimizationRetargeter(ours.hand, "vector", offline=False)
     ours.reset()
     ours.retarget(frames[0])  # warm caches
@@ -111,7 +115,8 @@ def main() -> None:
         f"{os.getloadavg()[0]:.1f} at the end), Python {platform.python_version()}, torch {torch.__version__}, numpy {np.__version__}; "
         "one thread, batch 1.  ",
         f"Hand: {ours.hand.name}; artifact `{Path(args.artifact).name}` (trained, solver {ours.solver.config.to_dict()}); "
-        f"{len(frames)} frames of `{Path(args.human).name}` in order (stateful, as in teleoperation); "
+        f"{len(frames)} frames of `{Path(args.human).name}` in order (stateful, as in teleoperation), the operator's hand "
+        f"scaled by {ours.operator_scale:.3f} to the training hand (`set_operator`, folded into the first layer); "
         f"solver table {ours.table.sampler} n={ours.table.n}. Artifact and frames as in the commands of the script's docstring.",
         "",
         "| method | wall median (µs) | wall p95 (µs) | thread CPU median (µs) | frames timed |",
