@@ -17,8 +17,8 @@ Per hand:
 - seeds 0-4: std of LMC and the mapped-tip spread (std of the mapped position of fixed test points across
   seeds, mean over points and fingers);
 - rotations about y by -90, -45, 45, 90 degrees of training and test data (and anchors) alike: LMC change;
-- dex-retargeting's vector optimizer (offline protocol) end to end on a subset of the same test frames,
-  beside AnyDexRT on that subset.
+- dex-retargeting's vector optimizer (offline protocol) end to end on the same test frames (by default
+  all --n of them; ~30 s per hand), beside AnyDexRT on those frames.
 
 Resumable: each trained artifact and each result is cached under --cache (default
 $ANYDEXRT_CACHE_DIR/bench_retargeter/<code fingerprint>: a change to the package code that computes
@@ -549,7 +549,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--rotations", type=float, nargs="*", default=list(ROTATIONS))
     parser.add_argument("--n", type=int, default=300, help="test frames for the perturbation metrics")
-    parser.add_argument("--peer-n", type=int, default=60, help="test frames for dex-retargeting (3-12 ms per solve)")
+    parser.add_argument("--peer-n", type=int, default=300, help="test frames for dex-retargeting, a subset of --n (3-12 ms per solve)")
     parser.add_argument("--train-frames", type=int, default=5000)
     parser.add_argument("--test-frames", type=int, default=1500, help="frames per test operator")
     parser.add_argument("--f2f-frames", type=int, default=1000)
@@ -562,7 +562,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.quick:
         args.hands = args.hands if "--hands" in sys.argv else ["wuji", "inspire"]
-        args.seeds, args.rotations, args.n, args.peer_n = 2, [90.0], 100, 20
+        args.seeds, args.rotations, args.n, args.peer_n = 2, [90.0], 100, 100
         args.train_frames, args.test_frames, args.f2f_frames, args.table, args.steps = 2000, 500, 300, 20_000, 60
         args.ik_latency_frames = 20
         args.cache = args.cache + "-quick" if "--cache" not in sys.argv else args.cache

@@ -21,6 +21,15 @@ WRIST, MIDDLE_MCP = 0, 9
 PLAUSIBLE_PALM_M = (0.04, 0.16)
 
 
+def is_plausible_palm(value: object) -> bool:
+    """Whether `value` is a human palm length in metres (a finite number within PLAUSIBLE_PALM_M)."""
+    try:
+        value = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+    return PLAUSIBLE_PALM_M[0] <= value <= PLAUSIBLE_PALM_M[1]
+
+
 def palm_length(keypoints: np.ndarray) -> np.ndarray:
     """Wrist to middle-knuckle distance (...,) in metres from MediaPipe keypoints (..., 21, 3)."""
     kp = np.asarray(keypoints, dtype=np.float64)
@@ -36,8 +45,8 @@ def operator_palm_length(keypoints: np.ndarray) -> float:
     if lengths.size == 0:
         raise HumanDataError("No finite keypoints to measure the operator's hand size from.")
     value = float(np.median(lengths))
-    lo, hi = PLAUSIBLE_PALM_M
-    if not lo <= value <= hi:
+    if not is_plausible_palm(value):
+        lo, hi = PLAUSIBLE_PALM_M
         raise HumanDataError(
             f"The palm (wrist to middle knuckle) measures {1000 * value:.0f} mm, not {1000 * lo:.0f}-{1000 * hi:.0f} mm: "
             "are the keypoints in metres and in MediaPipe order?"

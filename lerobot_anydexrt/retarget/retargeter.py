@@ -24,7 +24,7 @@ import numpy as np
 
 from lerobot_anydexrt.errors import AnyDexRTError, ArtifactError
 from lerobot_anydexrt.frames import FINGERS
-from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M
+from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm
 from lerobot_anydexrt.retarget import artifact, numpy_mlp
 from lerobot_anydexrt.retarget.normalization import Normalizer
 from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
@@ -124,16 +124,12 @@ class Retargeter:
         """
         factor = 1.0
         if palm_length_m is not None and self.palm_length_m is not None:
-            lo, hi = PLAUSIBLE_PALM_M
-            try:
-                value = float(palm_length_m)
-            except (TypeError, ValueError):
-                value = math.nan
-            if not lo <= value <= hi:
+            if not is_plausible_palm(palm_length_m):
+                lo, hi = PLAUSIBLE_PALM_M
                 raise AnyDexRTError(
                     f"The operator's palm length must be {1000 * lo:.0f}-{1000 * hi:.0f} mm in metres, got {palm_length_m!r}."
                 )
-            factor = self.palm_length_m / value
+            factor = self.palm_length_m / float(palm_length_m)
         self.operator_scale = factor
         self._use_human_normaliser(self.human_norm.for_inputs_scaled_by(factor))
         return factor
@@ -195,7 +191,7 @@ class Retargeter:
             table = TableRef(**solver["table"])
             config = SolverConfig.from_dict(solver["config"])
             palm = manifest.get("human", {}).get("palm_length_m")
-            if palm is not None and not (isinstance(palm, (int, float)) and PLAUSIBLE_PALM_M[0] <= palm <= PLAUSIBLE_PALM_M[1]):
+            if palm is not None and not (isinstance(palm, (int, float)) and is_plausible_palm(palm)):
                 raise TypeError(f"human.palm_length_m is {palm!r}")
         except (AnyDexRTError, KeyError, TypeError) as exc:
             raise ArtifactError(f"The manifest of {directory} is malformed ({exc}); re-run `anydexrt train`.") from None

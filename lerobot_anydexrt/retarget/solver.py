@@ -189,9 +189,12 @@ class FingerSolver:
         return dist.reshape(shape), rows.astype(np.intp).reshape(shape)
 
     def nearest_finger_joints(self, finger: int, points: np.ndarray) -> np.ndarray:
-        """Values (n, J_f) of `finger`'s own joints at its samples nearest to tip positions (n, 3)."""
-        _, rows = self._query(np.asarray(points)[:, None], [finger], 1)
-        return self.table_joints[rows[:, 0], : len(self.own[finger])]
+        """Values (n, J_f) of `finger`'s own joints at its samples nearest to tip positions (n, 3).
+
+        Queries the tree directly (the pinch snap calls it per frame: `_query`'s generality costs 20 us)."""
+        shifted = np.clip(np.asarray(points, dtype=np.float32), -_TARGET_LIMIT_M, _TARGET_LIMIT_M) + self._offsets[finger]
+        rows = self.tree.query(np.ascontiguousarray(shifted))[1]
+        return self.table_joints[rows, : len(self.own[finger])]
 
     def nearest_rows(self, tips: np.ndarray, q_prev: np.ndarray | None = None) -> np.ndarray:
         """Stacked table rows (N, F) for targets (N, F, 3), with the continuity rule when q_prev (N, D) is given."""

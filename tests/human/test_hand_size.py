@@ -7,7 +7,7 @@ import pytest
 
 from lerobot_anydexrt.errors import HumanDataError
 from lerobot_anydexrt.human.data import scaled
-from lerobot_anydexrt.human.hand_size import operator_palm_length, palm_length
+from lerobot_anydexrt.human.hand_size import is_plausible_palm, operator_palm_length, palm_length
 from lerobot_anydexrt.human.operator import SimulatedOperator, uniform_poses
 from lerobot_anydexrt.human.recording import record
 
@@ -41,3 +41,8 @@ def test_keypoints_in_the_wrong_unit_are_refused(factor):
 def test_fingertips_alone_have_no_palm():
     with pytest.raises(HumanDataError, match=r"\(\.\.\., 21, 3\)"):
         palm_length(np.zeros((4, 5, 3)))
+
+
+@pytest.mark.parametrize("value, plausible", [(0.09, True), (90, False), (0.009, False), (float("nan"), False), ("0.09", True), ("big", False), (None, False)])
+def test_a_palm_length_is_plausible_only_as_a_number_of_metres(value, plausible):
+    assert is_plausible_palm(value) is plausible

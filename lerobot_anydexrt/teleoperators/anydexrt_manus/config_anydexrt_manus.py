@@ -113,11 +113,12 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
 
         if self.glove_preset not in PRESETS:
             raise TeleopConfigError(f"--teleop.glove_preset={self.glove_preset!r} is not one of {', '.join(PRESETS)}")
-        from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M
+        from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm
 
-        lo, hi = PLAUSIBLE_PALM_M
-        if self.operator_palm_m is not None and not lo <= self.operator_palm_m <= hi:
-            raise TeleopConfigError(f"--teleop.operator_palm_m={self.operator_palm_m} is not a palm length in metres ({lo}-{hi})")
+        if self.operator_palm_m is not None and not is_plausible_palm(self.operator_palm_m):
+            raise TeleopConfigError(
+                f"--teleop.operator_palm_m={self.operator_palm_m} is not a palm length in metres ({PLAUSIBLE_PALM_M[0]}-{PLAUSIBLE_PALM_M[1]})"
+            )
         if self.glove == "replay" and self.replay_path is None:
             raise TeleopConfigError("--teleop.glove=replay needs --teleop.replay_path (a human-data file or a dataset root)")
         ws_min, ws_max = self.safety.workspace_min, self.safety.workspace_max
