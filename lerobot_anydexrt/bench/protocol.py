@@ -97,7 +97,7 @@ def training_set(frames: int, contact_poses: int) -> TrainingSet:
     rng = np.random.default_rng(1)
     anchors = human_anchors(op, rng, measure=glove.keypoints)
     q, _ = pinch_set(op, contact_poses, rng)
-    return TrainingSet(human, anchors, glove.measure(q).measured)
+    return TrainingSet(human, anchors, glove.measure(q, held=True).measured)
 
 
 def held_out_sets(n_operators: int, motion_frames: int, pinch_frames: int) -> list[TestSet]:

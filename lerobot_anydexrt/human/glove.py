@@ -96,12 +96,16 @@ class SimulatedGlove:
         keypoints[:, 1:] += rng.normal(0.0, p.jitter_m, keypoints[:, 1:].shape)
         return keypoints @ self.rotation.as_matrix().T
 
-    def measure(self, q_true: np.ndarray, timestamps: np.ndarray | None = None) -> GloveReading:
-        """Measure true joint angles (N, 5, 4) (a stream continues across calls)."""
+    def measure(self, q_true: np.ndarray, timestamps: np.ndarray | None = None, held: bool = False) -> GloveReading:
+        """Measure true joint angles (N, 5, 4) (a stream continues across calls).
+
+        `held`: independent poses each held still (labelled pinch sets), so no frame repeats another;
+        a dropped frame would pair one pose's fingertips with the next pose's pinch label.
+        """
         q_true = np.asarray(q_true, dtype=np.float64)
         n = len(q_true)
         keypoints = self.keypoints(q_true)
-        dropped = self._rng.random(n) < self.preset.drop_rate
+        dropped = np.zeros(n, dtype=bool) if held else self._rng.random(n) < self.preset.drop_rate
         if self._last is None:
             dropped[0] = False
         for i in np.flatnonzero(dropped):  # hold the last delivered frame

@@ -90,7 +90,7 @@ def record(
                 q, t = _independent(op, sampler, m, rng), None
             else:
                 q, t = q_all[start : start + m], t_all[start : start + m]
-            readings.append(session.measure(q, t))
+            readings.append(session.measure(q, t, held=q_all is None))  # independent poses: no stale repeats
             bar.update(m)
 
     meta = {**op.describe(), "glove": preset.name, "sampler": sampler, "seed": seed, "rotate_y_deg": rotate_y_deg}

@@ -59,6 +59,6 @@ def simulated_contact_data(human: HumanData, n: int = CONTACT_POSES, seed: int =
     """Labelled pinch / non-pinch glove measurements of the simulated operator, carried into `human`'s space."""
     op, glove, cloud, rng = _operator_and_cloud(seed)
     q, _ = pinch_set(op, n, rng)
-    measured = glove.measure(q).measured
+    measured = glove.measure(q, held=True).measured
     tips = transfer(measured.fingertips, cloud.fingertips, human.fingertips)
     return HumanData(fingertips=tips, frames=measured.frames, labels=measured.labels, meta={"source": "simulated operator 0"})

@@ -69,6 +69,14 @@ def test_dropped_frames_repeat_the_last_one_across_calls():
     assert not np.allclose(kp[~dropped][1:], kp[~dropped][:-1])
 
 
+def test_held_poses_never_repeat_so_each_label_belongs_to_its_own_fingertips(pinches):
+    op, q = pinches[2]
+    reading = SimulatedGlove(op, "noisy", seed=0).measure(q, held=True)
+    assert not reading.dropped.any()
+    kp = reading.measured.keypoints
+    assert not np.isclose(kp[1:], kp[:-1]).all(axis=(1, 2)).any()
+
+
 def test_presets():
     assert {"ideal", "manus", "noisy"} <= set(PRESETS)
     with pytest.raises(AnyDexRTError, match="ideal, manus, noisy"):

@@ -140,4 +140,4 @@ def simulated_calibration_data(glove_preset: str, seed: int) -> tuple[HumanData,
     human = simulated_free_motion(glove.operator, glove, DEFAULT_FREE_POSES, rng)
     anchors = human_anchors(glove.operator, rng, measure=glove.keypoints)
     pinch_q, _ = pinch_set(glove.operator, DEFAULT_CONTACT_POSES, rng)
-    return human, anchors, glove.measure(pinch_q).measured
+    return human, anchors, glove.measure(pinch_q, held=True).measured
