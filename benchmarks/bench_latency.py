@@ -50,7 +50,9 @@ def stages(ours, frames: np.ndarray) -> dict[str, float]:
     """Median thread-CPU microseconds of each stage of a frame, run in pipeline order on every frame."""
     from lerobot_anydexrt.retarget.retargeter import _check_frame
 
-    solver, names = ours.solver, ("input check", "mapper + classifier (FrameNet)", "kd-tree query", "joints from table rows")
+    solver = ours.solver
+    names = ("input check", "mapper + classifier (FrameNet)", f"kd-tree query ({solver.k} nearest per finger)",
+             "joints: blend of the nearest rows" if solver.k > 1 else "joints from table rows")
     times = np.zeros((len(frames), len(names)))
     for i, frame in enumerate(frames):
         t0 = time.thread_time_ns()
@@ -58,9 +60,9 @@ def stages(ours, frames: np.ndarray) -> dict[str, float]:
         t1 = time.thread_time_ns()
         mapped = ours._frame_net(x)[: ours.n_fingers]
         t2 = time.thread_time_ns()
-        _, rows = solver.tree.query(mapped + solver._offsets)  # float32, as solve_one does
+        found = solver.tree.query(solver._shift(mapped, slice(None)), k=solver.k, sqr_dists=True)  # as solve_one does
         t3 = time.thread_time_ns()
-        solver.table_index_q(rows)
+        solver.joints_from_neighbours(*found)
         times[i] = np.diff([t0, t1, t2, t3, time.thread_time_ns()])
     out = dict(zip(names, np.median(times, axis=0) / 1e3))
     # The fixed cost of a query: the same F targets against a 100-point tree of the solver's kind.
@@ -68,6 +70,17 @@ def stages(ours, frames: np.ndarray) -> dict[str, float]:
     mapped = (ours.map_fingertips(frames) + solver._offsets).astype(solver.table_tips.dtype)
     out["(kd-tree query, 100-point tree: fixed cost)"] = float(np.median(timed(tiny.query, mapped, 1)[1]))
     return out
+
+
+def nearest_solver(ours):
+    """The artifact's solver with blending off (`blend=1`), on the same sample table."""
+    import dataclasses
+
+    from lerobot_anydexrt.hands.tables import sample_table
+    from lerobot_anydexrt.retarget.solver import FingerSolver
+
+    table = sample_table(ours.hand, sampler=ours.table.sampler, n=ours.table.n, seed=ours.table.seed)
+    return FingerSolver(ours.hand, table.q, table.tips, dataclasses.replace(ours.solver.config, blend=1))
 
 
 def main() -> None:
@@ -96,10 +109,16 @@ def main() -> None:
     ours.retarget(frames[0])  # warm caches
     ours.reset()
     w_ours, c_ours = timed(ours.retarget, frames, args.repeat)
-    w_peer, c_peer = timed(peer.step, frames[: args.peer_frames], 1)
     breakdown = stages(ours, frames)
+    blended = ours.solver
+    ours.solver = nearest_solver(ours)  # what the solver's blend costs: the paper's nearest sample alone
+    ours.reset()
+    w_nearest, c_nearest = timed(ours.retarget, frames, args.repeat)
+    ours.solver = blended
+    w_peer, c_peer = timed(peer.step, frames[: args.peer_frames], 1)
     rows = {
         "AnyDexRT `Retargeter.retarget`": (w_ours, c_ours),
+        "AnyDexRT, nearest sample only (`SolverConfig(blend=1)`)": (w_nearest, c_nearest),
         "dex-retargeting vector optimizer (`SeqRetargeting.retarget`)": (w_peer, c_peer),
     }
     ratio, ratio_cpu = np.median(w_peer) / np.median(w_ours), np.median(c_peer) / np.median(c_ours)

@@ -11,9 +11,10 @@ Per hand:
   directions (the test operators' own frame-to-frame motion near each sample, `human_motion_directions`),
   frame-to-frame LMC on the test trajectory, mapped extent and anchor error, pinch success on frames
   where the *true* thumb-finger gap is < 1.5 cm (the glove reads those fingertips apart: its pinch gap)
-  with the classifier's snapping on and off, and the solver's continuity option against plain nearest
-  (end-to-end LMC, frame-to-frame LMC, joint jumps between frames), and the solver's optional damped IK
-  step against none (end-to-end LMC, target error, latency);
+  with the classifier's snapping on and off, the solver's default blend against the nearest sample alone,
+  a wider blend and the continuity option (end-to-end LMC, target error, pinch success, frame-to-frame
+  LMC, joint jumps between frames, time per frame), and the solver's optional damped IK step against
+  none (end-to-end LMC, target error, latency);
 - seeds 0-4: std of LMC and the mapped-tip spread (std of the mapped position of fixed test points across
   seeds, mean over points and fingers);
 - rotations about y by -90, -45, 45, 90 degrees of training and test data (and anchors) alike: LMC change;
@@ -55,6 +56,13 @@ from lerobot_anydexrt.settings import cache_dir  # noqa: E402
 HANDS = ("wuji", "ability", "allegro", "inspire", "leap", "shadow", "xhand")
 ROTATIONS = (-90.0, -45.0, 45.0, 90.0)
 IK_ITERS = (0, 1)  # the solver's optional damped IK steps, measured against none
+# The solver's search options against its default (a blend of the nearest samples, `SolverConfig.blend`).
+SOLVER_VARIANTS = {
+    "blend (default)": {},
+    "nearest sample (blend 1, the paper's)": {"blend": 1},
+    "blend 8": {"blend": 8},
+    "continuity 1 mm, 8 candidates": {"blend": 1, "continuity_m": 1e-3, "candidates": 8},
+}
 TRAIN_OPERATOR, TEST_OPERATORS = 0, (1, 2)
 
 
@@ -159,14 +167,6 @@ class Bench:
         if path.is_file():
             cached = json.loads(path.read_text())
             if all(cached.get(k) == v for k, v in key.items()):
-                if "pinch" in cached and ("peer_ours_no_snap" not in cached or "per_pair" not in cached["pinch"]["with"] or "ik" not in cached):
-                    # figures added after the run: computed from the cached artifact
-                    r = self.retargeter(hand_name, seed, degrees)
-                    human = rotated(self.test_human, None, degrees)[0]
-                    cached["peer_ours_no_snap"] = self.peer_no_snap(r)
-                    cached["pinch"] = self.pinch_figures(r, human)
-                    cached["ik"] = self.ik_figures(r, human, human.fingertips[self.pick], human.frames[self.pick])
-                    path.write_text(json.dumps(cached))
                 return cached
         r = self.retargeter(hand_name, seed, degrees)
         if r.solver.config != SolverConfig():  # an artifact cached before the solver defaults changed
@@ -226,18 +226,28 @@ class Bench:
         table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
         unmatched = {"mapper": motion_consistency(mapper_level(r.map_fingertips, table.tips, table.frames), raw.fingertips[self.pick], raw.frames[self.pick]).lmc,
                      "e2e": motion_consistency(end_to_end(r.retarget_batch, r.hand), raw.fingertips[self.pick], raw.frames[self.pick]).lmc}
-        continuity = {}
-        for name, overrides in (("plain nearest", {}), ("continuity 1 mm, 8 candidates", {"continuity_m": 1e-3, "candidates": 8})):
+        solvers = {}
+        for name, overrides in SOLVER_VARIANTS.items():
             r.solver = self.default_solver(r, **overrides)
             pert = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
             f2f = frame_to_frame_consistency(end_to_end(r.retarget_batch, r.hand), human.fingertips[f2f_rows], human.frames[f2f_rows])
+            r.use_contact = False
+            pert_no_snap = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
+            error = np.linalg.norm(r.hand.fingertips(r.retarget_batch(x)) - r.map_fingertips(x), axis=-1)
+            r.use_contact = True
             r.reset()
-            q = np.stack([r.retarget(frame) for frame in human.fingertips[f2f_rows]])
-            jump = np.abs(np.diff(q, axis=0)).max(-1)
-            continuity[name] = {"lmc": pert.lmc, "f2f_lmc": f2f.lmc, "f2f_zero": float(f2f.zero_response.mean()),
-                                "jump_median_rad": float(np.median(jump)), "jump_p99_rad": float(np.percentile(jump, 99))}
+            q, times = [], []
+            for frame in human.fingertips[f2f_rows]:
+                start = time.thread_time_ns()
+                q.append(r.retarget(frame))
+                times.append(time.thread_time_ns() - start)
+            jump = np.abs(np.diff(np.stack(q), axis=0)).max(-1)
+            solvers[name] = {"lmc": pert.lmc, "zero": float(pert.zero_response.mean()), "lmc_no_snap": pert_no_snap.lmc,
+                             "target_error_mm": float(np.median(error) * 1000), "pinch": self.pinch_figures(r, human)["with"]["success"],
+                             "f2f_lmc": f2f.lmc, "f2f_zero": float(f2f.zero_response.mean()), "latency_us": float(np.median(times) / 1e3),
+                             "jump_median_rad": float(np.median(jump)), "jump_p99_rad": float(np.percentile(jump, 99))}
         r.solver = self.default_solver(r)
-        return {"on_manifold": {"gmc": on_manifold.gmc, "lmc": on_manifold.lmc}, "pinch": pinch, "continuity": continuity,
+        return {"on_manifold": {"gmc": on_manifold.gmc, "lmc": on_manifold.lmc}, "pinch": pinch, "solvers": solvers,
                 "without_size_match": unmatched,
                 "ik": self.ik_figures(r, human, x, frames),
                 "e2e_no_snap": {"gmc": no_snap.gmc, "lmc": no_snap.lmc, "firing": float(fires[self.pick].mean())},
@@ -495,18 +505,22 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
                          f"{100 * p['false_alarm']:.0f} % / {100 * p['false_alarm_far']:.0f} % |")
     lines += [
         "",
-        "## Solver continuity vs plain nearest neighbour (seed 0)",
+        "## Solver variants (seed 0): blend of the nearest samples, nearest sample, continuity",
         "",
-        f"End-to-end LMC (perturbation protocol), frame-to-frame LMC and joint jumps on the first {args.f2f_frames} test frames "
-        "(120 Hz trajectory). The default is the one with the better motion consistency.",
+        "End-to-end LMC (perturbation protocol) with and without the pinch snap and its zero responses, the median distance "
+        "of the solved fingertip to its mapped target (snap off), pinch success with the classifier, and on the first "
+        f"{args.f2f_frames} test frames (120 Hz trajectory, stateful `retarget`) frame-to-frame LMC, joint jumps and the "
+        "median thread time per frame (batch 1, one thread; the machine's other jobs inflate it: docs/bench-latency.md "
+        "times the default against the nearest sample on a quiet core).",
         "",
-        "| hand | solver | e2e LMC | frame-to-frame LMC | f2f zero responses | joint jump median / p99 rad |",
-        "|---|---|---|---|---|---|",
+        "| hand | solver | e2e LMC (no snap) | zero responses | target error mm | pinch success | frame-to-frame LMC | f2f zero responses | joint jump median / p99 rad | µs per frame |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for hand in args.hands:
-        for name, c in results.get((hand, 0, 0.0), {}).get("continuity", {}).items():
-            lines.append(f"| {hand} | {name} | {f1(c['lmc'])} | {f1(c['f2f_lmc'])} | {100 * c['f2f_zero']:.0f} % | "
-                         f"{c['jump_median_rad']:.3f} / {c['jump_p99_rad']:.3f} |")
+        for name, c in results.get((hand, 0, 0.0), {}).get("solvers", {}).items():
+            lines.append(f"| {hand} | {name} | {f1(c['lmc'])} ({f1(c['lmc_no_snap'])}) | {100 * c['zero']:.0f} % | {c['target_error_mm']:.2f} | "
+                         f"{100 * c['pinch']:.0f} % | {f1(c['f2f_lmc'])} | {100 * c['f2f_zero']:.0f} % | "
+                         f"{c['jump_median_rad']:.3f} / {c['jump_p99_rad']:.3f} | {c['latency_us']:.0f} |")
     lines += [
         "",
         "## The operator size match (seed 0)",
@@ -524,7 +538,7 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
             lines.append(f"| {hand} | {f1(r['mapper']['lmc'])} / {f1(off['mapper'])} | {f1(r['e2e']['lmc'])} / {f1(off['e2e'])} |")
     lines += [
         "",
-        "## Optional damped IK on top of the nearest sample (seed 0; off by default)",
+        "## Optional damped IK on top of the solver's answer (seed 0; off by default)",
         "",
         "`SolverConfig.ik_iters` damped least-squares steps per finger towards the mapped target (finite-difference "
         "Jacobian of the hand model). Target error: median distance of the solved fingertip to its mapped target; "

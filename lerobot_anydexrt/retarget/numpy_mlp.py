@@ -94,15 +94,16 @@ class FrameNet:
             for st in stacks
         ]
         self._buffers = [np.empty((n_f + n_p, 1, w.shape[-1]), dtype=np.float32) for w, _ in self._layers]
+        self._zeros = [np.zeros_like(b) for b in self._buffers]  # ReLU against an array: a scalar 0 costs 2.5x
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         self._x[:_ZERO_SLOT] = x.reshape(_ZERO_SLOT)
         h = self._x[self._index]
         last = len(self._layers) - 1
-        for i, ((w, b), out) in enumerate(zip(self._layers, self._buffers)):
+        for i, ((w, b), out, zeros) in enumerate(zip(self._layers, self._buffers, self._zeros)):
             np.matmul(h, w, out=out)
             np.add(out, b, out=out)
             if i < last:
-                np.maximum(out, 0.0, out=out)
+                np.maximum(out, zeros, out=out)
             h = out
         return h[:, 0]

@@ -3,7 +3,8 @@
 Why templates: glove data often misses the contact of a pinch (the paper's Fig. "sensor failure"), so a
 mapped pinch lands a centimetre or more apart. When the contact classifier f_c says a pair pinches
 (score > 0.5), the runtime replaces that pair's joints by the template whose thumb and finger tips are
-nearest to the mapped ones (paper, appendix "Inference").
+nearest to the mapped ones (paper, appendix "Inference"), blended with its next nearest templates as the
+solver blends its samples (`solver.blend_joints`).
 
 How they are generated, from the solver's own per-finger tables, in two parts:
 - dense: every finger sample whose nearest thumb sample is within `accept_m` already is a pinch (the
@@ -28,7 +29,7 @@ import numpy as np
 from pykdtree.kdtree import KDTree
 from scipy.spatial import cKDTree
 
-from lerobot_anydexrt.retarget.solver import FingerSolver
+from lerobot_anydexrt.retarget.solver import FingerSolver, blend_joints
 
 _FD_STEP = 1e-4
 # Farthest apart (metres) a thumb and a finger sample may be to seed a template.
@@ -48,9 +49,11 @@ class PairTemplates:
         # pykdtree: ~10 us per single-frame query against ~50 us for scipy's cKDTree (the runtime's snap).
         object.__setattr__(self, "_tree", KDTree(np.ascontiguousarray(self.tips)) if len(self.tips) else None)
 
-    def nearest(self, keys: np.ndarray) -> np.ndarray:
-        """Rows (n,) of the templates nearest to keys (n, 6) = (mapped thumb, mapped finger)."""
-        return self._tree.query(np.ascontiguousarray(keys, dtype=np.float64))[1].astype(np.intp)
+    def nearest(self, keys: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """Squared distances and rows (n, k) of the `k` templates nearest to keys (n, 6) = (mapped thumb, mapped finger)."""
+        k = min(k, len(self.q))
+        dist, rows = self._tree.query(np.ascontiguousarray(keys, dtype=np.float64), k=k, sqr_dists=True)
+        return dist.reshape(len(keys), k), rows.astype(np.intp).reshape(len(keys), k)
 
 
 def _close_gaps(solver: FingerSolver, q: np.ndarray, finger: np.ndarray, movable: np.ndarray, steps: int) -> np.ndarray:
@@ -134,19 +137,21 @@ class PinchTemplates:
         """One frame's joints (D,) with its pinching pairs (score > threshold) closed onto the thumb.
 
         mapped (F, 3) are the mapper's targets, scores (F - 1,) the classifier's. The most confident pair
-        takes its nearest template (thumb and finger joints); the thumb can follow only one template, so
-        every other pinching pair (a tripod pinch) moves just its finger, to the solver's sample nearest
-        the template's thumb tip. Without this second step a thumb touching two fingers reproduced one
-        contact of the two (Wuji, held-out operator: 81 of 121 missed contacts).
+        takes its nearest templates' joints (thumb and finger), blended as the solver blends its samples
+        (`solver.blend_joints`, the solver's `blend` and gate: one template alone steps between templates
+        as the hand moves); the thumb can follow only one pair, so every other pinching pair (a tripod
+        pinch) moves just its finger, to the solver's sample nearest the nearest template's thumb tip.
+        Without this second step a thumb touching two fingers reproduced one contact of the two (Wuji,
+        held-out operator: 81 of 121 missed contacts).
         """
         best = int(np.argmax(scores))
         pair = self.pairs[best]
         if not scores[best] > threshold or len(pair.q) == 0:
             return q
         q = q.copy()
-        row = pair.nearest(np.concatenate([mapped[0], mapped[pair.finger]])[None])[0]
-        q[pair.joints] = pair.q[row]
-        thumb_tip = pair.tips[row, :3][None]
+        dist, rows = pair.nearest(np.concatenate([mapped[0], mapped[pair.finger]])[None], solver.config.blend)
+        q[pair.joints] = blend_joints(dist[0], pair.q[rows[0]], solver.config.blend_gate_rad)
+        thumb_tip = pair.tips[rows[0, 0], :3][None]
         for p in np.flatnonzero(np.asarray(scores) > threshold):
             if p != best:
                 finger = self.pairs[p].finger

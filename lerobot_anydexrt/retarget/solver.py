@@ -23,8 +23,18 @@ at the `candidates` nearest samples of each finger and, among those whose tip is
 of the nearest one, takes the one closest in joint space to the previous solution (or to `q_init`).
 Measured on five hands with held-out operators (`benchmarks/bench_retargeter.py`, docs/retargeter.md)
 it roughly halves the p99 joint jump between frames but lowers end-to-end LMC by 1-5 points and
-frame-to-frame LMC by 6-13 (it answers small motions with the same sample more often), so the default
-is the plain nearest neighbour (`continuity_m = 0`), which is also one kd-tree query of k = 1.
+frame-to-frame LMC by 6-13 (it answers small motions with the same sample more often), so it is off
+(`continuity_m = 0`).
+
+Blending (the default, `blend` neighbours): a finger's joints are the inverse-distance-weighted mean of
+its `blend` nearest samples' joints instead of the nearest sample's alone. The nearest sample is
+piecewise constant: 8-18 % of 5 mm perturbations left the robot tip where it was (a zero response), and
+a pinch snapped to one template stepped between templates. Blending makes the answer continuous in the
+target; neighbours whose joints differ from the nearest one's by more than `blend_gate_rad` (another
+branch of the finger's reach: LEAP's pinch templates) are left out, since a mean across branches lands
+in neither. Measured (`benchmarks/bench_retargeter.py`, docs/retargeter.md) it raises end-to-end LMC on
+the hands with 2-3 DoF fingers and halves the target error; `blend = 1` is the paper's plain nearest
+neighbour.
 
 Optional damped least-squares IK iterations on each finger's own joints (`ik_iters`, off by default)
 refine the sample towards the target; clipped to the range the sample table covers, so a human-like
@@ -45,6 +55,8 @@ from lerobot_anydexrt.errors import AnyDexRTError
 # (targets are clipped to 2 m around the hand first), and float32 keeps ~4 um resolution at 40 m.
 FINGER_OFFSET_M = 10.0
 _TARGET_LIMIT_M = 2.0
+# A neighbour closer than this counts as this close (blending weights stay finite on an exact hit).
+_MIN_BLEND_SQ_DIST = np.float32(1e-10)  # (10 um)^2
 # Step of the finite differences the optional IK uses for its Jacobian (radians).
 _FD_STEP = 1e-4
 
@@ -67,9 +79,17 @@ class SolverConfig:
 
     candidates: int = 8
     continuity_m: float = 0.0
+    blend: int = 4
+    blend_gate_rad: float = 0.4
     dedup_m: float = 2.5e-4
     ik_iters: int = 0
     ik_damping: float = 1e-4
+
+    def __post_init__(self) -> None:
+        if self.blend < 1 or not self.blend_gate_rad > 0:
+            raise AnyDexRTError(f"The solver's blend must be at least 1 and its gate positive, got {self.blend} and {self.blend_gate_rad}.")
+        if self.blend > 1 and self.continuity_m > 0:
+            raise AnyDexRTError("The solver's continuity picks one sample and blending averages several: set blend=1 to use continuity_m.")
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -77,6 +97,24 @@ class SolverConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> SolverConfig:
         return cls(**data)
+
+
+def blend_joints(sq_dist: np.ndarray, joints: np.ndarray, gate_rad: float, weight_column: bool = False) -> np.ndarray:
+    """Inverse-distance-weighted mean (..., W) of neighbours' joints (..., k, W) at squared distances (..., k),
+    nearest first; neighbours more than `gate_rad` from the nearest one's joints (on any joint) weigh nothing.
+
+    `weight_column`: the joints' last column is all ones (the solver's table carries one), so the one
+    matmul also sums the weights (the result's last column stays 1). Few numpy calls on purpose: at one
+    frame each costs more than its arithmetic (docs/bench-latency.md).
+    """
+    spread = joints - joints[..., :1, :]
+    np.abs(spread, out=spread)
+    weight = np.reciprocal(sq_dist + _MIN_BLEND_SQ_DIST)
+    weight[spread.max(-1) > gate_rad] = 0.0
+    if not weight_column:
+        weight /= weight.sum(-1, keepdims=True)
+    blended = np.matmul(weight[..., None, :], joints)[..., 0, :]
+    return blended / blended[..., -1:] if weight_column else blended
 
 
 def shared_joints(hand: SolverHand) -> np.ndarray:
@@ -128,32 +166,39 @@ class FingerSolver:
             tips = np.asarray(hand.fingertips(q), dtype=np.float64)
         self.q_low, self.q_high = q.min(axis=0), q.max(axis=0)
         self.own = own_joints(hand)
-        width = max(1, max(len(j) for j in self.own))
+        # Each finger's joints padded to one width, plus a last column of ones: the blend's weight column.
+        width = max(1, max(len(j) for j in self.own)) + 1
 
         stacked_tips, stacked_q, counts = [], [], []
         for f, joints in enumerate(self.own):
             keep = _dedup(tips[:, f], self.config.dedup_m)
             padded = np.zeros((len(keep), width))
             padded[:, : len(joints)] = q[keep][:, joints]
+            padded[:, -1] = 1.0
             stacked_tips.append(tips[keep, f] + self._offset(f))
             stacked_q.append(padded)
             counts.append(len(keep))
         self.finger_sizes = np.array(counts)
-        # float32: half the memory a query walks through (the single-frame path is cache-bound).
+        # float32 (joints to ~1e-7 rad): half the memory a query and a gather walk through; the
+        # single-frame path is cache-bound (docs/bench-latency.md).
         self.table_tips = np.concatenate(stacked_tips).astype(np.float32)  # (M', 3), fingers shifted
-        self.table_joints = np.concatenate(stacked_q)  # (M', width), each finger's own joints, zero-padded
+        self.table_joints = np.concatenate(stacked_q).astype(np.float32)  # (M', width): own joints, zero-padded, then 1
         self.tree = KDTree(self.table_tips)
-        continuity = self.config.continuity_m > 0
-        self.k = int(max(1, min(self.config.candidates, self.finger_sizes.min()))) if continuity else 1
-        # Scatter map: the actuated joint each (finger, slot) of a padded row sets; padding slots write to
-        # a scratch column D, so a configuration is one gather and one scatter into a (D + 1) row.
+        self.continuity = self.config.continuity_m > 0
+        wanted = self.config.candidates if self.continuity else self.config.blend
+        self.k = int(max(1, min(wanted, self.finger_sizes.min())))  # neighbours each query returns per finger
+        # Scatter map: the actuated joint each (finger, slot) of a padded row sets; padding and weight slots
+        # write to a scratch column D, so a configuration is one gather and one scatter into a (D + 1) row.
         self._slot_mask = np.zeros((n_fingers, width), dtype=bool)
         self._slot_joint = np.full((n_fingers, width), n_joints)
         for f, joints in enumerate(self.own):
             self._slot_mask[f, : len(joints)] = True
             self._slot_joint[f, : len(joints)] = joints
+        self._slot_flat = self._slot_joint.ravel()  # the one-frame scatter (np.put: a third of fancy indexing)
         self._neutral_ext = np.append(self.neutral, 0.0)
         self._offsets = np.stack([self._offset(f) for f in range(n_fingers)]).astype(np.float32)  # (F, 3)
+        # Targets are clamped to _TARGET_LIMIT_M around the hand after the shift (bounds in shifted space).
+        self._low, self._high = self._offsets - _TARGET_LIMIT_M, self._offsets + _TARGET_LIMIT_M
         self._shifted = np.empty_like(self._offsets)  # solve_one's query buffer (one frame at a time)
 
     @staticmethod
@@ -172,19 +217,38 @@ class FingerSolver:
 
     def table_index_q(self, rows: np.ndarray) -> np.ndarray:
         """Full configurations (..., D) from stacked table rows (..., F), one row per finger."""
-        if rows.ndim == 1:  # one frame (the runtime's hot path): a copy costs half of fill + broadcast
+        return self._configurations(self.table_joints[rows])
+
+    def joints_from_neighbours(self, sq_dist: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Full configurations (..., D) from each finger's `k` nearest rows and their squared distances
+        (..., F, k) (or (..., F) when k = 1): the blend of `blend_joints`, the nearest row alone when k = 1."""
+        if self.k == 1:
+            return self.table_index_q(rows)
+        return self._configurations(blend_joints(sq_dist, self.table_joints[rows], self.config.blend_gate_rad, weight_column=True))
+
+    def _configurations(self, slots: np.ndarray) -> np.ndarray:
+        """Full configurations (..., D) from per-finger padded joint values (..., F, W)."""
+        if slots.ndim == 2:  # one frame (the runtime's hot path): a copy costs half of fill + broadcast
             out = self._neutral_ext.copy()
-        else:
-            out = np.empty(rows.shape[:-1] + self._neutral_ext.shape)
-            out[...] = self._neutral_ext
-        out[..., self._slot_joint] = self.table_joints[rows]
+            np.put(out, self._slot_flat, slots)
+            return out[:-1]
+        out = np.empty(slots.shape[:-2] + self._neutral_ext.shape)
+        out[...] = self._neutral_ext
+        out[..., self._slot_joint] = slots
         return out[..., :-1]
 
+    def _shift(self, targets: np.ndarray, fingers: Any, out: np.ndarray | None = None) -> np.ndarray:
+        """float32 targets (..., n, 3) of `fingers` moved into the stacked tree's space and clamped there;
+        three ufunc calls (np.clip costs as much as all three), the same arithmetic on every path."""
+        shifted = np.add(targets, self._offsets[fingers], out=out)
+        np.maximum(shifted, self._low[fingers], out=shifted)
+        return np.minimum(shifted, self._high[fingers], out=shifted)
+
     def _query(self, targets: np.ndarray, fingers: Any, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """Nearest `k` stacked rows of targets (..., n, 3) of `fingers` (n of them, or a slice): distances
-        and rows shaped (..., n) or (..., n, k)."""
-        shifted = np.clip(targets, -_TARGET_LIMIT_M, _TARGET_LIMIT_M) + self._offsets[fingers]
-        dist, rows = self.tree.query(np.ascontiguousarray(shifted.reshape(-1, 3), dtype=np.float32), k=k)
+        """Nearest `k` stacked rows of targets (..., n, 3) of `fingers` (n of them, or a slice): squared
+        distances and rows shaped (..., n) or (..., n, k)."""
+        shifted = self._shift(np.asarray(targets, dtype=np.float32), fingers)
+        dist, rows = self.tree.query(np.ascontiguousarray(shifted.reshape(-1, 3)), k=k, sqr_dists=True)
         shape = shifted.shape[:-1] + ((k,) if k > 1 else ())
         return dist.reshape(shape), rows.astype(np.intp).reshape(shape)
 
@@ -192,18 +256,20 @@ class FingerSolver:
         """Values (n, J_f) of `finger`'s own joints at its samples nearest to tip positions (n, 3).
 
         Queries the tree directly (the pinch snap calls it per frame: `_query`'s generality costs 20 us)."""
-        shifted = np.clip(np.asarray(points, dtype=np.float32), -_TARGET_LIMIT_M, _TARGET_LIMIT_M) + self._offsets[finger]
-        rows = self.tree.query(np.ascontiguousarray(shifted))[1]
+        rows = self.tree.query(np.ascontiguousarray(self._shift(np.asarray(points, dtype=np.float32), finger)))[1]
         return self.table_joints[rows, : len(self.own[finger])]
 
-    def nearest_rows(self, tips: np.ndarray, q_prev: np.ndarray | None = None) -> np.ndarray:
-        """Stacked table rows (N, F) for targets (N, F, 3), with the continuity rule when q_prev (N, D) is given."""
-        dist, rows = self._query(tips, slice(None), self.k)
+    def continuous_rows(self, tips: np.ndarray, q_prev: np.ndarray | None = None) -> np.ndarray:
+        """Stacked table rows (N, F) for targets (N, F, 3) under the continuity rule (the nearest rows when
+        q_prev (N, D) is None)."""
+        sq_dist, rows = self._query(tips, slice(None), self.k)
         if self.k == 1 or q_prev is None:
             return rows if self.k == 1 else rows[..., 0]
         prev = np.zeros(q_prev.shape[:-1] + self._slot_mask.shape)
         prev[..., self._slot_mask] = q_prev[..., self._slot_joint[self._slot_mask]]  # padding slots stay 0
+        prev[..., -1] = 1.0  # the weight column
         jump = ((self.table_joints[rows] - prev[..., None, :]) ** 2).sum(-1)  # (N, F, k)
+        dist = np.sqrt(sq_dist)
         allowed = dist <= dist[..., :1] + self.config.continuity_m
         pick = np.where(allowed, jump, np.inf).argmin(-1)
         return np.take_along_axis(rows, pick[..., None], -1)[..., 0]
@@ -217,7 +283,10 @@ class FingerSolver:
             q_init = np.asarray(q_init, dtype=np.float64)
             if q_init.shape != (len(tips), len(self.neutral)):
                 raise AnyDexRTError(f"q_init must have shape ({len(tips)}, {len(self.neutral)}), got {q_init.shape}.")
-        q = self.table_index_q(self.nearest_rows(tips, q_init))
+        if self.continuity:
+            q = self.table_index_q(self.continuous_rows(tips, q_init))
+        else:
+            q = self.joints_from_neighbours(*self._query(tips, slice(None), self.k))
         if self.config.ik_iters > 0:
             q = self.refine(q, tips)
         return q
@@ -225,12 +294,10 @@ class FingerSolver:
     def solve_one(self, tips: np.ndarray, q_prev: np.ndarray | None) -> np.ndarray:
         """Single frame: targets (F, 3) -> joints (D,); the runtime's hot path (no checks, no copies beyond
         need; not for concurrent use from several threads: the query buffer is shared)."""
-        if self.k == 1:
-            np.clip(tips, -_TARGET_LIMIT_M, _TARGET_LIMIT_M, out=self._shifted)
-            np.add(self._shifted, self._offsets, out=self._shifted)
-            q = self.table_index_q(self.tree.query(self._shifted)[1])
+        if not self.continuity:
+            q = self.joints_from_neighbours(*self.tree.query(self._shift(tips, slice(None), self._shifted), k=self.k, sqr_dists=True))
         else:
-            q = self.table_index_q(self.nearest_rows(tips[None], None if q_prev is None else q_prev[None]))[0]
+            q = self.table_index_q(self.continuous_rows(tips[None], None if q_prev is None else q_prev[None]))[0]
         return self.refine(q[None], tips[None])[0] if self.config.ik_iters > 0 else q
 
     def refine(self, q: np.ndarray, tips: np.ndarray) -> np.ndarray:

@@ -39,14 +39,15 @@ def test_retarget_is_stateful_and_reset_forgets(pair):
     x = human_frames(30, seed=1)
     r.reset()
     first = r.retarget(x[0])
-    np.testing.assert_array_equal(first, r.retarget_batch(x[:1])[0])
+    # the per-frame path maps in float32 (FrameNet), the batch path in float64: blended joints agree to float32
+    np.testing.assert_allclose(first, r.retarget_batch(x[:1])[0], atol=1e-5)
     stream = [r.retarget(f) for f in x[1:]]
     r.reset()
     again = [r.retarget(f) for f in x]
     np.testing.assert_array_equal(np.stack(stream), np.stack(again[1:]))
     # each stateful frame is the batch solution warm-started from the previous frame
     warm = r.retarget_batch(x[1:2], q_init=first[None])[0]
-    np.testing.assert_array_equal(stream[0], warm)
+    np.testing.assert_allclose(stream[0], warm, atol=1e-5)
 
 
 def test_contact_switch_changes_only_pinching_frames(pair):
@@ -74,7 +75,7 @@ def test_garbage_input_raises_and_keeps_state(pair, bad):
     before = r.retarget(good)
     with pytest.raises(AnyDexRTError):
         r.retarget(bad)
-    np.testing.assert_array_equal(r.retarget(good), r.retarget_batch(good[None], q_init=before[None])[0])
+    np.testing.assert_allclose(r.retarget(good), r.retarget_batch(good[None], q_init=before[None])[0], atol=1e-5)
 
 
 def test_batch_input_checks(pair):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lerobot_anydexrt.errors import AnyDexRTError
-from lerobot_anydexrt.retarget.solver import FingerSolver, SolverConfig, shared_joints
+from lerobot_anydexrt.retarget.solver import FingerSolver, SolverConfig, blend_joints, shared_joints
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +55,7 @@ def test_moving_one_finger_changes_only_its_joints(wuji, solver):
 
 def test_continuity_prefers_the_previous_configuration(wuji):
     hand, table, targets = wuji
-    solver = FingerSolver(hand, table.q, table.tips, SolverConfig(continuity_m=1e-3))
+    solver = FingerSolver(hand, table.q, table.tips, SolverConfig(continuity_m=1e-3, blend=1))
     rng = np.random.default_rng(0)
     q_prev = solver.solve(targets.tips)
     nudged = targets.tips + rng.normal(scale=2e-4, size=targets.tips.shape)
@@ -67,8 +67,9 @@ def test_continuity_prefers_the_previous_configuration(wuji):
     assert np.all(err_kept <= err_plain + solver.config.continuity_m + 1e-9)
 
 
-def test_by_default_the_nearest_sample_wins_whatever_the_warm_start(wuji, solver):
-    hand, _, targets = wuji
+def test_without_blending_the_nearest_sample_wins_whatever_the_warm_start(wuji):
+    hand, table, targets = wuji
+    solver = FingerSolver(hand, table.q, table.tips, SolverConfig(blend=1))
     assert solver.config.continuity_m == 0.0 and solver.k == 1
     q = solver.solve(targets.tips)
     np.testing.assert_array_equal(q, solver.solve(targets.tips, q_init=np.zeros((len(targets.q), hand.dof))))
@@ -79,9 +80,41 @@ def test_by_default_the_nearest_sample_wins_whatever_the_warm_start(wuji, solver
     np.testing.assert_array_equal(q[:3], solver.table_index_q(brute))
 
 
+def test_blending_follows_small_motions_the_nearest_sample_ignores(wuji, solver):
+    """A 1 mm step of one target: the blended tip moves along it where the nearest sample often stays put."""
+    hand, table, targets = wuji
+    nearest = FingerSolver(hand, table.q, table.tips, SolverConfig(blend=1))
+    assert solver.k == solver.config.blend > 1
+    step = np.zeros_like(targets.tips)
+    step[:, 1, 0] = 1e-3  # index tip, along x
+    moved = {}
+    for name, s in (("blend", solver), ("nearest", nearest)):
+        before, after = (hand.fingertips(s.solve(t))[:, 1] for t in (targets.tips, targets.tips + step))
+        moved[name] = np.linalg.norm(after - before, axis=-1)
+    assert (moved["blend"] < 1e-5).mean() < 0.05 < (moved["nearest"] < 1e-5).mean()
+    err = {name: np.median(np.linalg.norm(hand.fingertips(s.solve(targets.tips)) - targets.tips, axis=-1)) for name, s in (("blend", solver), ("nearest", nearest))}
+    assert err["blend"] < err["nearest"]
+
+
+def test_blend_leaves_out_neighbours_on_another_branch():
+    dist = np.array([[0.001, 0.002, 0.002]]) ** 2  # squared, as the kd-trees return them
+    joints = np.array([[[0.10, 0.20], [0.12, 0.22], [1.10, 0.20]]])  # the third: 1 rad away on joint 0
+    blended = blend_joints(dist, joints, gate_rad=0.4)
+    np.testing.assert_allclose(blended, [(4 * joints[0, 0] + joints[0, 1]) / 5], rtol=1e-3)
+    np.testing.assert_allclose(blend_joints(dist[:, :1], joints[:, :1], 0.4), joints[:, 0])  # k = 1: the nearest
+    np.testing.assert_allclose(blend_joints(np.zeros((1, 3)), joints, 0.4), [(joints[0, 0] + joints[0, 1]) / 2])  # exact hits stay finite
+
+
+def test_continuity_and_blending_are_exclusive():
+    with pytest.raises(AnyDexRTError, match="blend=1"):
+        SolverConfig(continuity_m=1e-3)
+    with pytest.raises(AnyDexRTError, match="at least 1"):
+        SolverConfig(blend=0)
+
+
 def test_single_frame_with_continuity_matches_batch(wuji):
     hand, table, targets = wuji
-    solver = FingerSolver(hand, table.q, table.tips, SolverConfig(continuity_m=1e-3))
+    solver = FingerSolver(hand, table.q, table.tips, SolverConfig(continuity_m=1e-3, blend=1))
     prev = solver.solve(targets.tips[5:10])
     batch = solver.solve(targets.tips[:5], q_init=prev)
     one = np.stack([solver.solve_one(t, p) for t, p in zip(targets.tips[:5], prev)])
