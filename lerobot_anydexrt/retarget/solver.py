@@ -96,6 +96,9 @@ class SolverConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> SolverConfig:
+        """A manifest's settings; one written before blending existed keeps its continuity rule (blend 1)."""
+        if "blend" not in data and data.get("continuity_m", 0.0) > 0:
+            data = {**data, "blend": 1}
         return cls(**data)
 
 

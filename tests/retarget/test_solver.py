@@ -110,6 +110,9 @@ def test_continuity_and_blending_are_exclusive():
         SolverConfig(continuity_m=1e-3)
     with pytest.raises(AnyDexRTError, match="at least 1"):
         SolverConfig(blend=0)
+    # a manifest from before blending: its continuity rule stands, blending off; a plain one gets the blend
+    assert SolverConfig.from_dict({"candidates": 8, "continuity_m": 1e-3}).blend == 1
+    assert SolverConfig.from_dict({"candidates": 8, "continuity_m": 0.0}) == SolverConfig()
 
 
 def test_single_frame_with_continuity_matches_batch(wuji):
