@@ -32,9 +32,12 @@ piecewise constant: 8-18 % of 5 mm perturbations left the robot tip where it was
 a pinch snapped to one template stepped between templates. Blending makes the answer continuous in the
 target; neighbours whose joints differ from the nearest one's by more than `blend_gate_rad` (another
 branch of the finger's reach: LEAP's pinch templates) are left out, since a mean across branches lands
-in neither. Measured (`benchmarks/bench_retargeter.py`, docs/retargeter.md) it raises end-to-end LMC on
-the hands with 2-3 DoF fingers and halves the target error; `blend = 1` is the paper's plain nearest
-neighbour.
+in neither (the thumb's table is redundant almost everywhere). Measured in a probe on held-out operators
+(seed 0; `benchmarks/bench_retargeter.py` tabulates it, docs/retargeter.md "Solver variants"): zero
+responses 13-18 % -> 1-4 %, end-to-end LMC +3 to +8 points on the five hands with multi-DoF fingers
+(Ability and Inspire, one DoF per finger, -1), target error down by a third on Wuji; 4 neighbours are
+within a point of 8 and ~5 us cheaper; the whole blend costs ~30 us per frame (docs/bench-latency.md).
+`blend = 1` is the paper's plain nearest neighbour.
 
 Optional damped least-squares IK iterations on each finger's own joints (`ik_iters`, off by default)
 refine the sample towards the target; clipped to the range the sample table covers, so a human-like
