@@ -74,7 +74,9 @@ class TrainConfig:
     hand_scales: tuple[float, ...] = (1.0,)
     robot_sampler: str = "human_like"
     robot_table_size: int = 100_000
-    contact_batch: int = 256
+    # 1024, not 256: with small batches the classifier's boundary moved with the seed, and with it the
+    # frames the pinch snap fires on (e2e LMC std over 5 seeds: Allegro 1.24 -> 0.33, Wuji 0.84 -> 0.45).
+    contact_batch: int = 1024
     contact_steps_per_step: int = 4
     # Augmentation of the classifier's batches (`contact_augmentation`): shift (metres per axis) and
     # scale (fraction) of each pair; the thumb-finger vector is always turned to a random direction.
