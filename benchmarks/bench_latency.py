@@ -21,6 +21,7 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import argparse  # noqa: E402
+import dataclasses  # noqa: E402
 import datetime  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
@@ -72,17 +73,6 @@ def stages(ours, frames: np.ndarray) -> dict[str, float]:
     return out
 
 
-def nearest_solver(ours):
-    """The artifact's solver with blending off (`blend=1`), on the same sample table."""
-    import dataclasses
-
-    from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.retarget.solver import FingerSolver
-
-    table = sample_table(ours.hand, sampler=ours.table.sampler, n=ours.table.n, seed=ours.table.seed)
-    return FingerSolver(ours.hand, table.q, table.tips, dataclasses.replace(ours.solver.config, blend=1))
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--artifact", required=True, help="trained artifact directory (`anydexrt train`)")
@@ -110,11 +100,11 @@ def main() -> None:
     ours.reset()
     w_ours, c_ours = timed(ours.retarget, frames, args.repeat)
     breakdown = stages(ours, frames)
-    blended = ours.solver
-    ours.solver = nearest_solver(ours)  # what the solver's blend costs: the paper's nearest sample alone
+    blended = ours.solver.config
+    ours.use_solver(dataclasses.replace(blended, blend=1))  # what the solver's blend costs: the paper's nearest sample alone
     ours.reset()
     w_nearest, c_nearest = timed(ours.retarget, frames, args.repeat)
-    ours.solver = blended
+    ours.use_solver(blended)
     w_peer, c_peer = timed(peer.step, frames[: args.peer_frames], 1)
     rows = {
         "AnyDexRT `Retargeter.retarget`": (w_ours, c_ours),

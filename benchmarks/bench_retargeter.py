@@ -55,10 +55,11 @@ from lerobot_anydexrt.settings import cache_dir  # noqa: E402
 
 HANDS = ("wuji", "ability", "allegro", "inspire", "leap", "shadow", "xhand")
 ROTATIONS = (-90.0, -45.0, 45.0, 90.0)
-IK_ITERS = (0, 1)  # the solver's optional damped IK steps, measured against none
+IK_ITERS = (1,)  # the solver's optional damped IK steps, measured against none (the default solver's row)
 # The solver's search options against its default (a blend of the nearest samples, `SolverConfig.blend`).
+DEFAULT_SOLVER = "blend (default)"
 SOLVER_VARIANTS = {
-    "blend (default)": {},
+    DEFAULT_SOLVER: {},
     "nearest sample (blend 1, the paper's)": {"blend": 1},
     "blend 8": {"blend": 8},
     "continuity 1 mm, 8 candidates": {"blend": 1, "continuity_m": 1e-3, "candidates": 8},
@@ -170,18 +171,11 @@ class Bench:
                 return cached
         r = self.retargeter(hand_name, seed, degrees)
         if r.solver.config != SolverConfig():  # an artifact cached before the solver defaults changed
-            r.solver = self.default_solver(r)
+            r.use_solver(SolverConfig())
         out = {**key, **self.evaluate(r, degrees, full=seed == 0 and not degrees)}
         path.write_text(json.dumps(out))
         log(f"{hand_name} seed {seed} rot {degrees:+.0f}: mapper LMC {out['mapper']['lmc']:.1f}, end-to-end LMC {out['e2e']['lmc']:.1f}")
         return out
-
-    def default_solver(self, r, **overrides):
-        from lerobot_anydexrt.hands.tables import sample_table
-        from lerobot_anydexrt.retarget.solver import FingerSolver, SolverConfig
-
-        table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
-        return FingerSolver(r.hand, table.q, table.tips, SolverConfig(**overrides))
 
     def evaluate(self, r, degrees: float, full: bool) -> dict:
         from lerobot_anydexrt.hands.tables import sample_table
@@ -207,16 +201,16 @@ class Bench:
             "probe_mapped": mapped[: self.args.spread_points].tolist(),
         }
         if full:
-            out |= self.full_figures(r, human, x, frames)
+            out |= self.full_figures(r, human, x, frames, e2e)
         return out
 
-    def full_figures(self, r, human, x, frames) -> dict:
+    def full_figures(self, r, human, x, frames, e2e) -> dict:
         from lerobot_anydexrt.hands.tables import sample_table
-        from lerobot_anydexrt.metrics import end_to_end, frame_to_frame_consistency, human_motion_directions, mapper_level, motion_consistency
+        from lerobot_anydexrt.metrics import end_to_end, human_motion_directions, mapper_level, motion_consistency
+        from lerobot_anydexrt.retarget.solver import SolverConfig
 
         dirs = human_motion_directions(x, human.fingertips, episodes=self.episodes)
         on_manifold = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames, directions=dirs)
-        f2f_rows = slice(0, self.args.f2f_frames)
         pinch = self.pinch_figures(r, human)
         fires = r.contact(human.fingertips).max(-1) > 0.5
         r.use_contact = False
@@ -226,42 +220,57 @@ class Bench:
         table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
         unmatched = {"mapper": motion_consistency(mapper_level(r.map_fingertips, table.tips, table.frames), raw.fingertips[self.pick], raw.frames[self.pick]).lmc,
                      "e2e": motion_consistency(end_to_end(r.retarget_batch, r.hand), raw.fingertips[self.pick], raw.frames[self.pick]).lmc}
+        known = {"lmc": e2e.lmc, "zero": float(e2e.zero_response.mean()), "lmc_no_snap": no_snap.lmc, "pinch": pinch["with"]["success"]}
         solvers = {}
         for name, overrides in SOLVER_VARIANTS.items():
-            r.solver = self.default_solver(r, **overrides)
-            pert = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
-            f2f = frame_to_frame_consistency(end_to_end(r.retarget_batch, r.hand), human.fingertips[f2f_rows], human.frames[f2f_rows])
-            r.use_contact = False
-            pert_no_snap = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
-            error = np.linalg.norm(r.hand.fingertips(r.retarget_batch(x)) - r.map_fingertips(x), axis=-1)
-            r.use_contact = True
-            r.reset()
-            q, times = [], []
-            for frame in human.fingertips[f2f_rows]:
-                start = time.thread_time_ns()
-                q.append(r.retarget(frame))
-                times.append(time.thread_time_ns() - start)
-            jump = np.abs(np.diff(np.stack(q), axis=0)).max(-1)
-            solvers[name] = {"lmc": pert.lmc, "zero": float(pert.zero_response.mean()), "lmc_no_snap": pert_no_snap.lmc,
-                             "target_error_mm": float(np.median(error) * 1000), "pinch": self.pinch_figures(r, human)["with"]["success"],
-                             "f2f_lmc": f2f.lmc, "f2f_zero": float(f2f.zero_response.mean()), "latency_us": float(np.median(times) / 1e3),
-                             "jump_median_rad": float(np.median(jump)), "jump_p99_rad": float(np.percentile(jump, 99))}
-        r.solver = self.default_solver(r)
+            r.use_solver(SolverConfig(**overrides))
+            solvers[name] = self.solver_figures(r, human, x, frames, known if not overrides else None)
+        r.use_solver(SolverConfig())
         return {"on_manifold": {"gmc": on_manifold.gmc, "lmc": on_manifold.lmc}, "pinch": pinch, "solvers": solvers,
                 "without_size_match": unmatched,
-                "ik": self.ik_figures(r, human, x, frames),
+                "ik": self.ik_figures(r, human, x, frames, solvers[DEFAULT_SOLVER]),
                 "e2e_no_snap": {"gmc": no_snap.gmc, "lmc": no_snap.lmc, "firing": float(fires[self.pick].mean())},
                 "peer_ours": self.peer_figures(lambda q, q0=None: r.retarget_batch(q, q0), r.hand),
                 "peer_ours_no_snap": self.peer_no_snap(r)}
 
-    def ik_figures(self, r, human, x, frames) -> dict:
-        """The solver's optional damped IK on top of the nearest sample (off by default): end-to-end LMC with
-        and without the snap, zero responses, distance of the solved tips to the mapped targets, latency."""
-        from lerobot_anydexrt.metrics import end_to_end, motion_consistency
+    def solver_figures(self, r, human, x, frames, known: dict | None = None) -> dict:
+        """End-to-end LMC with and without the snap, zero responses and pinch success (`known`: those of the
+        seed-0 evaluation, for the default solver), the distance of the solved tips to the mapped targets and,
+        on the test trajectory (stateful `retarget`), frame-to-frame LMC, joint jumps and time per frame."""
+        from lerobot_anydexrt.metrics import end_to_end, frame_to_frame_consistency, motion_consistency
 
-        out = {}
+        rows = slice(0, self.args.f2f_frames)
+        if known is None:
+            pert = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
+            known = {"lmc": pert.lmc, "zero": float(pert.zero_response.mean()), "pinch": self.pinch_figures(r, human)["with"]["success"]}
+            r.use_contact = False
+            known["lmc_no_snap"] = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames).lmc
+            r.use_contact = True
+        f2f = frame_to_frame_consistency(end_to_end(r.retarget_batch, r.hand), human.fingertips[rows], human.frames[rows])
+        r.use_contact = False
+        error = np.linalg.norm(r.hand.fingertips(r.retarget_batch(x)) - r.map_fingertips(x), axis=-1)
+        r.use_contact = True
+        r.reset()
+        q, times = [], []
+        for frame in human.fingertips[rows]:
+            start = time.thread_time_ns()
+            q.append(r.retarget(frame))
+            times.append(time.thread_time_ns() - start)
+        jump = np.abs(np.diff(np.stack(q), axis=0)).max(-1)
+        return {**known, "target_error_mm": float(np.median(error) * 1000), "f2f_lmc": f2f.lmc, "f2f_zero": float(f2f.zero_response.mean()),
+                "latency_us": float(np.median(times) / 1e3), "jump_median_rad": float(np.median(jump)), "jump_p99_rad": float(np.percentile(jump, 99))}
+
+    def ik_figures(self, r, human, x, frames, default: dict) -> dict:
+        """The solver's optional damped IK on top of its answer (off by default) against none (`default`, the
+        default solver's figures): end-to-end LMC with and without the snap, zero responses, distance of the
+        solved tips to the mapped targets, latency."""
+        from lerobot_anydexrt.metrics import end_to_end, motion_consistency
+        from lerobot_anydexrt.retarget.solver import SolverConfig
+
+        keys = ("lmc", "zero", "lmc_no_snap", "target_error_mm", "latency_us")
+        out = {"0": {k: default[k] for k in keys}}
         for iters in IK_ITERS:
-            r.solver = self.default_solver(r, ik_iters=iters)
+            r.use_solver(SolverConfig(ik_iters=iters))
             snap = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
             r.use_contact = False
             no_snap = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
@@ -275,7 +284,7 @@ class Bench:
                 times.append(time.thread_time_ns() - start)
             out[str(iters)] = {"lmc": snap.lmc, "zero": float(snap.zero_response.mean()), "lmc_no_snap": no_snap.lmc,
                                "target_error_mm": float(np.median(error) * 1000), "latency_us": float(np.median(times) / 1e3)}
-        r.solver = self.default_solver(r)
+        r.use_solver(SolverConfig())
         return out
 
     @staticmethod
@@ -543,7 +552,7 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         "`SolverConfig.ik_iters` damped least-squares steps per finger towards the mapped target (finite-difference "
         "Jacobian of the hand model). Target error: median distance of the solved fingertip to its mapped target; "
         "latency: median thread time of `Retargeter.retarget` (batch 1, one thread) on the first "
-        f"{args.ik_latency_frames} test frames.",
+        f"{args.ik_latency_frames} test frames (0 steps: the default solver's row above, {args.f2f_frames} frames).",
         "",
         "| hand | IK steps | e2e LMC | e2e LMC without snap | zero responses | target error mm | latency µs |",
         "|---|---|---|---|---|---|---|",

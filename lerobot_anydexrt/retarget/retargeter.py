@@ -135,12 +135,25 @@ class Retargeter:
         return factor
 
     # --- construction -----------------------------------------------------------------------------
-    @classmethod
-    def _assemble(cls, hand, tensors, human_norm, robot_norm, solver_config, table, templates, info, palm_length_m) -> Retargeter:
-        from lerobot_anydexrt.hands.tables import sample_table, table_key
+    @staticmethod
+    def _solver(hand: HandModel, table: TableRef, config: SolverConfig) -> FingerSolver:
+        from lerobot_anydexrt.hands.tables import sample_table
 
         samples = sample_table(hand, sampler=table.sampler, n=table.n, seed=table.seed)
-        solver = FingerSolver(hand, samples.q, samples.tips, solver_config)
+        return FingerSolver(hand, samples.q, samples.tips, config)
+
+    def use_solver(self, config: SolverConfig) -> None:
+        """Solve with other settings (blend, continuity, IK) over the same sample table; resets the state.
+
+        The pinch templates stay: they are built from the table, not from the settings."""
+        self.solver = self._solver(self.hand, self.table, config)
+        self.reset()
+
+    @classmethod
+    def _assemble(cls, hand, tensors, human_norm, robot_norm, solver_config, table, templates, info, palm_length_m) -> Retargeter:
+        from lerobot_anydexrt.hands.tables import table_key
+
+        solver = cls._solver(hand, table, solver_config)
         if templates is None:
             templates = PinchTemplates.build(solver)
         info = {**info, "table_key": table_key(hand, table.sampler, table.n, table.seed)}

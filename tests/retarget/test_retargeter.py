@@ -50,6 +50,24 @@ def test_retarget_is_stateful_and_reset_forgets(pair):
     np.testing.assert_allclose(stream[0], warm, atol=1e-5)
 
 
+def test_other_solver_settings_use_the_same_table_and_forget_the_state(pair):
+    from lerobot_anydexrt.retarget.solver import SolverConfig
+
+    r, _ = pair
+    x = human_frames(20, seed=3)
+    default = r.solver.config
+    blended = r.retarget_batch(x)
+    r.retarget(x[0])
+    r.use_solver(SolverConfig(blend=1))
+    try:
+        assert r._last is None and r.solver.config.blend == 1
+        nearest = r.retarget_batch(x)
+        assert not np.allclose(nearest, blended)
+    finally:
+        r.use_solver(default)
+    np.testing.assert_array_equal(r.retarget_batch(x), blended)
+
+
 def test_contact_switch_changes_only_pinching_frames(pair):
     r, _ = pair
     x = human_frames(200, seed=2)
