@@ -56,15 +56,11 @@ class HandReport:
             if roles.coupling is not None:
                 pip, dip, ratio = roles.coupling
                 coupling = f"{hand.joint_names[dip]} = {ratio:.3g} x {hand.joint_names[pip]}"
-            taper = ""
-            if roles.abduction_taper is not None:
-                mcp, left = roles.abduction_taper
-                taper = f" | abduction at full {hand.joint_names[mcp]} flexion {left:.0%}"
             last, prev = hand.frame_joints[finger]
             lines += [
                 f"  {finger}: tip link {hand.spec.fingers[finger].tip_link} at {np.round(tips[f] * 1000, 1).tolist()} mm (neutral)",
                 f"      joints {names(hand.finger_joints[finger])}",
-                f"      flexion {flexion} | abduction {names(roles.abduction)} | DIP coupling {coupling}{taper}",
+                f"      flexion {flexion} | abduction {names(roles.abduction)} | DIP coupling {coupling}",
                 f"      frame from last joint {last} and previous {prev}",
             ]
         lines += [f"  [{'ok' if c.passed else 'FAIL'}] {c.name}: {c.detail}" for c in self.checks]

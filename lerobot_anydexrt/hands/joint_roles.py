@@ -41,8 +41,6 @@ class FingerRoles:
     flexion_sign: tuple[int, ...]  # +1 where increasing the joint flexes, -1 where it extends
     abduction: tuple[int, ...]
     coupling: tuple[int, int, float] | None  # (pip, dip, ratio): DIP flexion = ratio * PIP flexion
-    # (mcp, fraction): abduction range left at full flexion of the first flexion joint; None: no narrowing
-    abduction_taper: tuple[int, float] | None = None
 
 
 def finger_roles(hand: HandModel) -> dict[str, FingerRoles]:
@@ -75,10 +73,7 @@ def finger_roles(hand: HandModel) -> dict[str, FingerRoles]:
         coupling = None
         if spec.coupling is not None and len(flexion) >= MIN_FLEXION_JOINTS_FOR_COUPLING:
             coupling = (flexion[-2], flexion[-1], spec.coupling)
-        taper = None
-        if abduction and flexion and spec.abduction_at_full_flexion < 1.0:
-            taper = (flexion[0], spec.abduction_at_full_flexion)
-        roles[finger] = FingerRoles(tuple(flexion), sign, tuple(abduction), coupling, taper)
+        roles[finger] = FingerRoles(tuple(flexion), sign, tuple(abduction), coupling)
     return roles
 
 

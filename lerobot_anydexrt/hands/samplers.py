@@ -58,8 +58,7 @@ def uniform(hand: HandModel, n: int, rng: np.random.Generator) -> np.ndarray:
 
 @register_sampler("human_like")
 def human_like(hand: HandModel, n: int, rng: np.random.Generator) -> np.ndarray:
-    """Flexion joints only between neutral and full flexion; DIP = ratio x PIP flexion where coupled;
-    abduction narrowing with MCP flexion where the roles taper it."""
+    """Flexion joints only between neutral and full flexion; DIP = ratio x PIP flexion where coupled."""
     lower, upper = hand.lower.copy(), hand.upper.copy()
     neutral = hand.neutral_q()
     for roles in hand.roles.values():
@@ -69,15 +68,6 @@ def human_like(hand: HandModel, n: int, rng: np.random.Generator) -> np.ndarray:
             else:
                 upper[joint] = neutral[joint]
     q = rng.uniform(lower, upper, size=(n, hand.dof))
-    for roles in hand.roles.values():
-        if roles.abduction_taper is None:
-            continue
-        mcp, left = roles.abduction_taper
-        sign = roles.flexion_sign[roles.flexion.index(mcp)]
-        full = (upper[mcp] - neutral[mcp]) if sign > 0 else (neutral[mcp] - lower[mcp])
-        flexed = np.clip(sign * (q[:, mcp] - neutral[mcp]) / max(full, 1e-9), 0.0, 1.0)
-        for joint in roles.abduction:
-            q[:, joint] = neutral[joint] + (q[:, joint] - neutral[joint]) * (1.0 - (1.0 - left) * flexed)
     for roles in hand.roles.values():
         if roles.coupling is None:
             continue

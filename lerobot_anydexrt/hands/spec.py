@@ -3,8 +3,7 @@
 A spec names the URDF, the root link and each finger's tip link; actuated joints, per-finger joint
 groups, mimic coupling and limits come from the URDF. Optional entries correct what cannot be read
 from it: a fixed base rotation into the shared frame convention, joints to hold still (e.g. a wrist),
-and per-finger overrides of the flexion / abduction joints, of the DIP/PIP coupling ratio and of how much
-abduction the human-like sampler allows a fully flexed finger.
+and per-finger overrides of the flexion / abduction joints and of the DIP/PIP coupling ratio.
 
 ```yaml
 name: myhand
@@ -16,7 +15,7 @@ fingers:
   thumb: {tip_link: thumb_tip}
   index: {tip_link: index_tip, tip_offset: [0, 0, 0.01], coupling: 0.667}
   middle: {tip_link: middle_tip, flexion_joints: [m1, m2, m3], abduction_joints: [m0]}
-  ring: {tip_link: ring_tip, coupling: false, abduction_at_full_flexion: 1.0}
+  ring: {tip_link: ring_tip, coupling: false}
   pinky: {tip_link: pinky_tip}      # 4-finger hands omit pinky
 ```
 """
@@ -39,14 +38,10 @@ from lerobot_anydexrt.frames import FINGERS
 
 # Human DIP flexion is about 2/3 of PIP flexion; the human-like sampler couples robot DIP joints so.
 DEFAULT_DIP_PIP_RATIO = 2.0 / 3.0
-# Non-thumb fingers: no abduction at full MCP flexion. LEAP's abduction joint sits after its MCP flexion
-# and swings a bent finger sideways, which no human finger does; those samples gave mapped points robot
-# frames the human motion cannot match (mapper LMC of LEAP's middle finger 81.8 -> 85.9, docs/retargeter.md).
-DEFAULT_ABDUCTION_AT_FULL_FLEXION = 0.0
 REQUIRED_FINGERS = FINGERS[:4]
 
 _TOP_KEYS = {"name", "urdf", "root_link", "fingers", "base_rotation", "fixed_joints"}
-_FINGER_KEYS = {"tip_link", "tip_offset", "flexion_joints", "abduction_joints", "coupling", "abduction_at_full_flexion"}
+_FINGER_KEYS = {"tip_link", "tip_offset", "flexion_joints", "abduction_joints", "coupling"}
 _HAND_DIR_VAR = re.compile(r"\$\{?" + settings.HAND_DIR_ENV + r"\}?")
 
 
@@ -60,10 +55,6 @@ class FingerSpec:
     abduction_joints: tuple[str, ...] | None = None
     # DIP/PIP flexion ratio of the human-like sampler (None: DIP sampled independently).
     coupling: float | None = None
-    # Fraction of the abduction range the human-like sampler leaves a finger whose MCP is fully flexed
-    # (it narrows linearly with MCP flexion). A human cannot spread a bent finger (the collateral
-    # ligaments tighten); 1.0 keeps the full range at any flexion, the thumb's default.
-    abduction_at_full_flexion: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -197,10 +188,6 @@ class _SpecReader:
             coupling = self._number(coupling, f"{key}.coupling")
             if not 0.0 < coupling <= 2.0:
                 raise self.fail(f"`{key}.coupling` is a DIP/PIP flexion ratio in (0, 2], got {coupling}; or use false.")
-        default_abduction = 1.0 if finger == "thumb" else DEFAULT_ABDUCTION_AT_FULL_FLEXION
-        abduction_left = self._number(value.get("abduction_at_full_flexion", default_abduction), f"{key}.abduction_at_full_flexion")
-        if not 0.0 <= abduction_left <= 1.0:
-            raise self.fail(f"`{key}.abduction_at_full_flexion` is a fraction of the abduction range in [0, 1], got {abduction_left}.")
         optional = lambda k: self._names(value[k], f"{key}.{k}") if value.get(k) is not None else None  # noqa: E731
         return FingerSpec(
             tip_link=self._string(value["tip_link"], f"{key}.tip_link"),
@@ -208,7 +195,6 @@ class _SpecReader:
             flexion_joints=optional("flexion_joints"),
             abduction_joints=optional("abduction_joints"),
             coupling=coupling,
-            abduction_at_full_flexion=abduction_left,
         )
 
     def _fixed_joints(self, value: Any) -> dict[str, float]:

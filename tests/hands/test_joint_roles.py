@@ -67,20 +67,9 @@ def test_spec_overrides_replace_the_derived_roles(write_spec):
     assert _names(hand, roles.flexion) == ["index_mcp", "index_pip"]  # put in proximal -> distal order
     assert roles.abduction == ()
     assert roles.coupling is None  # two flexion joints: nothing to couple
-    assert roles.abduction_taper is None  # no abduction joint left to narrow
     spec["fingers"]["index"]["flexion_joints"] = ["index_abd", "index_mcp", "index_pip"]
     roles = load_hand(write_spec(spec, name="three.yaml")).roles["index"]
     assert _names(hand, roles.coupling[:2]) == ["index_mcp", "index_pip"] and roles.coupling[2] == 0.5
-
-
-def test_abduction_narrows_with_the_first_flexion_joint_unless_the_spec_keeps_it(hands, write_spec):
-    leap = hands["leap"]
-    mcp, left = leap.roles["middle"].abduction_taper
-    assert leap.joint_names[mcp] == "5" and left == 0.0  # LEAP's abduction joint 4 sits after MCP flexion 5
-    assert leap.roles["thumb"].abduction_taper is None
-    spec = copy.deepcopy(TOY_SPEC)
-    spec["fingers"]["index"]["abduction_at_full_flexion"] = 1.0
-    assert load_hand(write_spec(spec, TOY_URDF)).roles["index"].abduction_taper is None
 
 
 def test_override_naming_a_joint_of_another_finger_is_an_error(write_spec):

@@ -59,19 +59,6 @@ def test_human_like_couples_dip_to_pip(hands):
     assert abs(np.corrcoef(q[:, abd], q[:, pip])[0, 1]) < 0.1
 
 
-def test_human_like_narrows_abduction_as_the_finger_flexes(hands):
-    hand = hands["leap"]
-    q = sample_joints(hand, "human_like", 20_000, seed=4)
-    neutral = hand.neutral_q()
-    mcp, _ = hand.roles["middle"].abduction_taper
-    abd = hand.roles["middle"].abduction[0]
-    flexed = (q[:, mcp] - neutral[mcp]) / (hand.upper[mcp] - neutral[mcp])
-    spread = np.abs(q[:, abd] - neutral[abd]) / max(hand.upper[abd] - neutral[abd], neutral[abd] - hand.lower[abd])
-    assert spread[flexed < 0.05].max() > 0.9  # a straight finger spreads fully
-    assert np.all(spread[flexed > 0.9] <= 0.1 + 1e-9)  # a bent one hardly at all
-    assert np.all(spread <= 1.0 - flexed + 1e-6)
-
-
 def test_same_seed_same_samples_other_seed_other_samples(hands):
     hand = hands["xhand"]
     a, b, c = (sample_joints(hand, "human_like", 100, seed=s) for s in (7, 7, 8))

@@ -31,8 +31,6 @@ def test_builtin_spec_reads_urdf_from_the_hand_asset_directory(tmp_path):
     assert spec.finger_names == ("thumb", "index", "middle", "ring", "pinky")
     assert spec.fingers["index"].coupling == pytest.approx(DEFAULT_DIP_PIP_RATIO)
     assert spec.fingers["thumb"].coupling is None
-    assert spec.fingers["index"].abduction_at_full_flexion == 0.0  # a bent human finger cannot spread
-    assert spec.fingers["thumb"].abduction_at_full_flexion == 1.0
     settings.set_hand_asset_dir(tmp_path)
     try:
         assert load_spec("wuji").urdf == tmp_path / "wuji" / "wuji_right_kinematics.urdf"
@@ -57,12 +55,12 @@ def test_relative_and_absolute_urdf_paths(write_spec, tmp_path):
 def test_overrides_are_read(write_spec):
     fingers = copy.deepcopy(TOY_SPEC["fingers"])
     fingers["index"].update(tip_offset=[0, 0, 0.005], flexion_joints=["index_pip", "index_mcp"], abduction_joints=["index_abd"], coupling=0.5)
-    fingers["middle"].update(coupling=False, abduction_at_full_flexion=0.25)
+    fingers["middle"]["coupling"] = False
     spec = load_spec(write_spec(_spec(fingers=fingers, base_rotation=[0, 0, 0.1], fixed_joints={"ring_pip": 0.0})))
     index = spec.fingers["index"]
     assert index.tip_offset == (0.0, 0.0, 0.005) and index.flexion_joints == ("index_pip", "index_mcp")
     assert index.abduction_joints == ("index_abd",) and index.coupling == 0.5
-    assert spec.fingers["middle"].coupling is None and spec.fingers["middle"].abduction_at_full_flexion == 0.25
+    assert spec.fingers["middle"].coupling is None
     assert spec.base_rotation == (0.0, 0.0, 0.1) and spec.fixed_joints == {"ring_pip": 0.0}
 
 
@@ -83,7 +81,6 @@ def test_fingerprint_ignores_file_locations_but_not_content(write_spec, tmp_path
         ({"fingers": {**TOY_SPEC["fingers"], "index": "index_tip"}}, "fingers.index"),
         ({"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "tip_offset": [0, 1]}}}, "fingers.index.tip_offset"),
         ({"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "coupling": 5}}}, "fingers.index.coupling"),
-        ({"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "abduction_at_full_flexion": 1.5}}}, "fingers.index.abduction_at_full_flexion"),
         ({"base_rotation": "up"}, "base_rotation"),
         ({"fixed_joints": {"ring_pip": "zero"}}, "fixed_joints.ring_pip"),
         ({"urdf": "$NO_SUCH_VARIABLE_ANYDEXRT/toy.urdf"}, "urdf"),
