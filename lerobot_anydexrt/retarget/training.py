@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
+from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 from tqdm.auto import tqdm
 
 from lerobot_anydexrt.errors import AnyDexRTError
@@ -78,6 +79,10 @@ class TrainConfig:
     # frames the pinch snap fires on (e2e LMC std over 5 seeds: Allegro 1.24 -> 0.33, Wuji 0.84 -> 0.45).
     contact_batch: int = 1024
     contact_steps_per_step: int = 4
+    # The classifier kept is an exponential moving average of its weights over the steps (decay per step;
+    # 0: the last step's weights). The last iterate's boundary carried the noise of its last batches, and
+    # with it the frames the pinch snap fires on moved with the seed.
+    contact_ema: float = 0.99
     # Augmentation of the classifier's batches (`contact_augmentation`): shift (metres per axis) and
     # scale (fraction) of each pair; the thumb-finger vector is always turned to a random direction.
     contact_shift_m: float = 0.03
@@ -100,6 +105,8 @@ class TrainConfig:
             raise AnyDexRTError(f"distance_group must be at least 2 rows, got {self.distance_group}.")
         if not self.lr > 0 or not 0 < self.lr_final_ratio <= 1:
             raise AnyDexRTError(f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and {self.lr_final_ratio}.")
+        if not 0 <= self.contact_ema < 1:
+            raise AnyDexRTError(f"contact_ema is a per-step decay in [0, 1), got {self.contact_ema}.")
         if not (0 <= self.contact_shift_m and 0 <= self.contact_scale < 1):
             raise AnyDexRTError(f"contact_shift_m must be >= 0 and contact_scale in [0, 1), got {self.contact_shift_m} and {self.contact_scale}.")
         lo, hi = self.motion_step_m
@@ -334,6 +341,7 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
     # The cosine decay is the mapper's; the classifier keeps the constant rate (decayed, it overfitted the
     # training operator: held-out pinch success 0.92 vs 0.94, false alarms twice as often).
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizers[0], _schedule(config))
+    averaged = AveragedModel(classifier, multi_avg_fn=get_ema_multi_avg_fn(config.contact_ema)) if classifier is not None else None
     history: list[dict[str, float]] = []
     bar = tqdm(total=config.total_steps, desc=f"train {hand_name}", unit="step", disable=not config.progress)
     for epoch in range(config.epochs):
@@ -352,6 +360,7 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
                     optimizers[1].zero_grad(set_to_none=True)
                     loss.backward()
                     optimizers[1].step()
+                    averaged.update_parameters(classifier)
                     bce += float(loss.detach()) / config.contact_steps_per_step
                 logged["contact"] = bce
             scheduler.step()
@@ -361,8 +370,11 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
             bar.set_postfix({k: f"{v:.3g}" for k, v in logged.items()}, refresh=False)
         history.append({"epoch": epoch + 1, **{k: v / config.steps_per_epoch for k, v in sums.items()}})
     bar.close()
-    for m in models:
-        m.eval()
+    if averaged is not None:
+        classifier = averaged.module
+    for m in (mapper, classifier):
+        if m is not None:
+            m.eval()
     return TrainedRetargeter(
         hand_name=hand_name,
         fingers=tuple(data.fingers),

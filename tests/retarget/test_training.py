@@ -126,3 +126,16 @@ def test_contact_augmentation_settings_change_the_classifier_and_are_checked():
     assert not torch.equal(on.contact.net.w0, off.contact.net.w0)
     with pytest.raises(AnyDexRTError, match="contact_scale"):
         _config(contact_scale=1.5)
+
+
+def test_the_classifier_kept_is_the_average_of_its_steps():
+    data = _data()
+    averaged = fit(data, _config())
+    last = fit(data, _config(contact_ema=0.0))  # decay 0: the last step's weights
+    # the classifier's steps are the same in both runs; only what is kept differs, and the mapper not at all
+    assert all(torch.equal(x, y) for x, y in zip(averaged.mapper.state_dict().values(), last.mapper.state_dict().values()))
+    assert not torch.equal(averaged.contact.net.w0, last.contact.net.w0)
+    assert averaged.history == last.history
+    for bad in (1.0, -0.1):
+        with pytest.raises(AnyDexRTError, match="contact_ema"):
+            _config(contact_ema=bad)
