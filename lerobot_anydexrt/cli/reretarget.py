@@ -21,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="retargeter artifact to use; default: the calibration of --teleop-id for HAND, else the simulated-operator default",
     )
     p.add_argument("--teleop-id", metavar="NAME", help="teleoperator id whose calibration (lerobot-calibrate) provides the retargeter")
-    p.add_argument("--operator-palm-m", type=float, metavar="M", help="the operator's palm length in metres, as --teleop.operator_palm_m while recording")
+    p.add_argument("--operator-palm-m", type=float, metavar="M", help="the operator's palm length in metres (default: the one recorded with the dataset, glove.palm_m)")
     p.add_argument("--repo-id", help="repo id of the new dataset (default: the source's, suffixed with the hand)")
     p.add_argument("--out", required=True, metavar="ROOT2", help="root folder of the new dataset (must not exist)")
     p.set_defaults(func=run)

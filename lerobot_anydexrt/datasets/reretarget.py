@@ -86,6 +86,23 @@ def glove_inputs(state: np.ndarray, names: list[str], episode_index: np.ndarray,
     return out
 
 
+def recorded_palm(state: np.ndarray, names: list[str]) -> float | None:
+    """The operator's palm length the recording's size match used (`glove.palm_m`), None when it used none
+    (or the dataset predates the key); one value for the whole dataset, which is replayed as one session."""
+    if keys.PALM_KEY not in names:
+        return None
+    values = state[:, names.index(keys.PALM_KEY)].astype(np.float64)
+    measured = values[values > 0]
+    if measured.size == 0:
+        return None
+    if np.ptp(measured) > 1e-6:
+        raise AnyDexRTError(
+            f"The episodes were recorded with operator palms of {1000 * measured.min():.1f}-{1000 * measured.max():.1f} mm "
+            "(several operators); re-retarget them apart or give one with --operator-palm-m."
+        )
+    return float(measured[0])
+
+
 def replay_hand_actions(
     inputs: np.ndarray,
     fps: float,
@@ -159,7 +176,7 @@ def reretarget_dataset(
 
     `safety`: the teleoperator safety settings of the recording session (default: the teleoperator's);
     `operator_palm_m`: the recording operator's palm length, to match their hand to the retargeter's
-    training hand (as `--teleop.operator_palm_m` did while recording).
+    training hand (default: the one the recording's size match used, `glove.palm_m`).
     """
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -177,9 +194,8 @@ def reretarget_dataset(
     action_names, state_names = src.meta.features[ACTION]["names"], src.meta.features[STATE]["names"]
     inputs = glove_inputs(columns[STATE], state_names, episode_index, episodes)
     new_keys = keys.hand_action_keys(load_hand(hand))
-    q = replay_hand_actions(
-        np.concatenate(inputs), float(src.fps), hand, Path(artifact) if artifact else None, teleop_id, safety, progress, operator_palm_m
-    )
+    palm = operator_palm_m if operator_palm_m is not None else recorded_palm(columns[STATE], state_names)
+    q = replay_hand_actions(np.concatenate(inputs), float(src.fps), hand, Path(artifact) if artifact else None, teleop_id, safety, progress, palm)
 
     old_keys = [n for n in action_names if n.startswith("hand.")]
     same_hand = old_keys == new_keys

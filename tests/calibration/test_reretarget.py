@@ -52,6 +52,21 @@ def test_same_hand_and_artifact_reproduce_the_recorded_actions(recorded, tmp_pat
     for end in ends[:-1]:
         assert np.all(np.diff(error[end : end + SETTLE_FRAMES]) <= 1e-6)  # the transient only decays
     np.testing.assert_array_equal(a["action"][:, :7], b["action"][:, :7])  # arm actions copied
+    # the session measured the operator's palm on its first glove frame, and the replay matched it
+    palm = a["observation.state"][:, src.meta.features["observation.state"]["names"].index(keys.PALM_KEY)]
+    assert palm[0] == 0.0 and 0.07 < palm[1] == palm.max() == palm[-1] < 0.12
+
+
+def test_the_recorded_palm_is_one_per_dataset():
+    from lerobot_anydexrt.datasets.reretarget import recorded_palm
+    from lerobot_anydexrt.errors import AnyDexRTError
+
+    names = ["glove.thumb.x", keys.PALM_KEY]
+    assert recorded_palm(np.array([[0.0, 0.0], [0.1, 0.09], [0.1, 0.09]]), names) == pytest.approx(0.09)
+    assert recorded_palm(np.zeros((3, 2)), names) is None  # not size-matched
+    assert recorded_palm(np.zeros((3, 1)), names[:1]) is None  # recorded before the key existed
+    with pytest.raises(AnyDexRTError, match="several operators"):
+        recorded_palm(np.array([[0.0, 0.09], [0.0, 0.08]]), names)
 
 
 def test_refuses_datasets_without_glove_stream_and_existing_output(recorded, tmp_path):

@@ -202,3 +202,54 @@ def test_the_operator_palm_scales_the_hand_to_the_retargeters_training_hand(monk
     assert stub.operator_palms == [0.082]
     with pytest.raises(TeleopConfigError, match="operator_palm_m"):
         AnyDexRTManusConfig(id="palm_test", glove="sim", tracker="none", operator_palm_m=82.0)  # millimetres
+
+
+def _keypoints(palm_m):
+    """21 MediaPipe keypoints: wrist at the origin, middle knuckle `palm_m` along z, fingertips as TIPS."""
+    kp = np.tile(np.linspace(0.0, 0.15, 4)[:, None] * [0.0, 0.0, 1.0], (6, 1))[:21] + 0.001
+    kp[0] = 0.0
+    kp[9] = [0.0, 0.0, palm_m]
+    kp[[4, 8, 12, 16, 20]] = TIPS
+    return kp
+
+
+@pytest.fixture
+def measuring(monkeypatch):
+    from lerobot_anydexrt.teleoperators.anydexrt_manus import anydexrt_manus
+
+    def make(**kw):
+        stub = StubRetargeter()
+        monkeypatch.setattr(anydexrt_manus, "load_retargeter", lambda *args: stub)
+        t = AnyDexRTManus(AnyDexRTManusConfig(id="palm_test", glove="sim", tracker="none", **kw))
+        t.hand = StubHand()
+        t.connect()
+        t.glove = ScriptedGlove()
+        return t, stub
+
+    return make
+
+
+def test_the_operator_palm_is_measured_once_on_the_first_trusted_frame(measuring):
+    t, stub = measuring()
+    try:
+        t.glove.put(np.full((21, 3), np.nan), 0)  # untrusted frames measure nothing
+        t.get_action()
+        for seq, palm in enumerate((0.09, 0.07), start=1):
+            t.glove.frame = GloveFrame(t.clock(), 0.0, seq, _keypoints(palm))
+            action = t.get_action()
+        assert stub.operator_palms == [None, pytest.approx(0.09)]  # None: as measured, until the glove is read
+        assert action[features.PALM_KEY] == pytest.approx(0.09)  # recorded, so a re-retargeting run can match it
+    finally:
+        t.disconnect()
+
+
+def test_no_size_match_and_an_implausible_palm_leave_the_hand_as_measured(measuring):
+    t, stub = measuring(size_match=False)
+    t.glove.frame = GloveFrame(t.clock(), 0.0, 1, _keypoints(0.09))
+    assert t.get_action()[features.PALM_KEY] == 0.0 and stub.operator_palms == [None]
+    t.disconnect()
+    t, stub = measuring()
+    t.glove.frame = GloveFrame(t.clock(), 0.0, 1, _keypoints(0.02))  # 20 mm: not a palm
+    assert t.get_action()[features.PALM_KEY] == 0.0 and stub.operator_palms == [None]
+    assert t.faults.count("glove.palm") == 1
+    t.disconnect()

@@ -9,7 +9,8 @@ keys here are flat `name -> float`. The contract with the `anydexrt_manus` teleo
   model, in `hand.joint_names` order).
 - Raw operator data: `get_action()` also returns every key of `echo_keys()`:
   `glove.<finger>.{x,y,z}` (the five human fingertips, metres, operator wrist frame, `FINGERS` order)
-  and `tracker.{x,y,z,qw,qx,qy,qz}` (the wrist tracker pose, metres, w-first quaternion). The stock
+  and `tracker.{x,y,z,qw,qx,qy,qz}` (the wrist tracker pose, metres, w-first quaternion), and
+  `glove.palm_m` (the operator's palm length the size match used, metres; 0: none). The stock
   record loop passes the whole teleop action to `robot.send_action` but stores only
   `robot.action_features` as `action`, so the robot keeps these values and returns them from the next
   `get_observation()`; they are recorded as `observation.state` slots and survive `lerobot-record`.
@@ -61,9 +62,13 @@ def tracker_keys() -> list[str]:
     return [f"tracker.{axis}" for axis in POSE_AXES]
 
 
+# The operator's palm length (metres) the teleoperator scaled their hand with; 0 when it did not.
+PALM_KEY = "glove.palm_m"
+
+
 def echo_keys() -> list[str]:
     """Operator data the teleoperator sends beside the action and the robot records as observations."""
-    return glove_keys() + tracker_keys()
+    return glove_keys() + tracker_keys() + [PALM_KEY]
 
 
 def action_keys(hand: HasJointNames) -> list[str]:

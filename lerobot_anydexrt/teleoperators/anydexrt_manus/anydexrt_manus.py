@@ -2,7 +2,7 @@
 
 Retargeting runs inside `get_action()` because LeRobot's stock record / teleoperate loops have no
 processor hook (see `docs/teleop-recording.md`). The action holds every `anydexrt_flexiv_wuji` action
-key plus the raw operator data (`glove.*` fingertips, `tracker.*` pose), which the robot echoes into
+key plus the raw operator data (`glove.*` fingertips and palm length, `tracker.*` pose), which the robot echoes into
 its observation so every recorded episode keeps the glove stream for later re-retargeting.
 
 The retargeter artifact is this teleoperator's calibration; it is a directory, not LeRobot's
@@ -60,6 +60,8 @@ class AnyDexRTManus(Teleoperator):
         self._hand_target: np.ndarray | None = None
         self._raw_tips = np.zeros((5, 3))
         self._raw_tracker = poses.IDENTITY_POSE.copy()
+        self._palm_m: float | None = None  # the palm the size match used
+        self._measure_palm = False
 
     # The calibration is the artifact directory (resolved in `connect`), never `{id}.json`.
     def _load_calibration(self, fpath: Path | None = None) -> None:
@@ -100,9 +102,15 @@ class AnyDexRTManus(Teleoperator):
     def load_retargeter(self) -> None:
         """Load this id's retargeter (building the simulated-operator default when there is none)."""
         self.retargeter = load_retargeter(self.config, self.calibration_dir, self.id, self.hand)
-        factor = self.retargeter.set_operator(self.config.operator_palm_m)
+        self._match_operator(self.config.operator_palm_m if self.config.size_match else None)
+        self._measure_palm = self.config.size_match and self.config.operator_palm_m is None
+
+    def _match_operator(self, palm_m: float | None) -> None:
+        """Scale the operator's hand to the retargeter's training hand (None: as measured)."""
+        factor = self.retargeter.set_operator(palm_m)
+        self._palm_m = palm_m
         if factor != 1.0:
-            logger.info("operator palm %.1f mm: hand scaled by %.3f to the retargeter's training hand", 1000 * self.config.operator_palm_m, factor)
+            logger.info("operator palm %.1f mm: hand scaled by %.3f to the retargeter's training hand", 1000 * palm_m, factor)
 
     def configure(self) -> None:
         """Nothing to configure on the glove side; kept for the LeRobot interface."""
@@ -129,6 +137,7 @@ class AnyDexRTManus(Teleoperator):
         self.glove, self.tracker = glove, tracker
         if self.retargeter is not None:
             self.retargeter.reset()
+            self._measure_palm = self.config.size_match and self.config.operator_palm_m is None  # perhaps another operator
         self.safety = SafetyPipeline(
             self.config.safety,
             self.hand.lower,
@@ -157,7 +166,7 @@ class AnyDexRTManus(Teleoperator):
             self._raw_tracker = sample.pose
             wrist = self.mounting.wrist_in_base(sample.pose)
         cmd = self.safety.step(self.clock(), hand_target, wrist, self.glove.age(), self.tracker.age())
-        values = chain(cmd.tcp.tolist(), cmd.hand_q.tolist(), self._raw_tips.ravel().tolist(), self._raw_tracker.tolist())
+        values = chain(cmd.tcp.tolist(), cmd.hand_q.tolist(), self._raw_tips.ravel().tolist(), self._raw_tracker.tolist(), [self._palm_m or 0.0])
         return dict(zip(self.action_features, values, strict=True))
 
     def _glove_target(self) -> np.ndarray | None:
@@ -174,6 +183,9 @@ class AnyDexRTManus(Teleoperator):
             self.faults.report(f"glove.{fault}", f"frame {frame.seq} rejected")
             self._hand_target = None
             return None
+        if self._measure_palm and frame.keypoints is not None:
+            self._measure_palm = False  # once per session: a scale that changed mid-stream would jump the hand
+            self._palm_from(frame.keypoints)
         try:
             q = np.asarray(self.retargeter.retarget(frame.fingertips), dtype=np.float64)
         except AnyDexRTError as exc:
@@ -185,6 +197,21 @@ class AnyDexRTManus(Teleoperator):
         self._raw_tips = frame.fingertips.copy()
         self._hand_target = q
         return q
+
+    def _palm_from(self, keypoints: np.ndarray) -> None:
+        """The size match from one trusted frame's wrist to middle knuckle; an implausible one is a fault."""
+        from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm, palm_length
+
+        palm = float(palm_length(keypoints))
+        if is_plausible_palm(palm):
+            self._match_operator(palm)
+        else:
+            lo, hi = PLAUSIBLE_PALM_M
+            self.faults.report(
+                "glove.palm",
+                f"the glove's palm measures {1000 * palm:.0f} mm, not {1000 * lo:.0f}-{1000 * hi:.0f}: the hand is not size-matched; "
+                "set --teleop.operator_palm_m",
+            )
 
     def send_feedback(self, feedback: dict[str, Any]) -> None:
         """The glove has no actuators; feedback is ignored."""

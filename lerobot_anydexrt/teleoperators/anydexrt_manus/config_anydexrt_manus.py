@@ -95,9 +95,11 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
     seed: int = 0
     # Error model of the sim glove (`lerobot_anydexrt.human.glove`): ideal, manus or noisy.
     glove_preset: str = "manus"
-    # The operator's palm (wrist to middle knuckle, metres): their hand is scaled to the retargeter's
-    # training hand (`Retargeter.set_operator`). Needed when the retargeter was trained on someone else's
-    # hand (the simulated-operator default, a colleague's calibration); unset: the hand as measured.
+    # The operator's hand is scaled to the retargeter's training hand (`Retargeter.set_operator`): a
+    # retargeter trained on someone else's hand (the simulated-operator default, a colleague's
+    # calibration) then fits them. Their palm (wrist to middle knuckle, metres) is measured on the first
+    # trusted glove frame with keypoints unless `operator_palm_m` gives it; `size_match=false` never scales.
+    size_match: bool = True
     operator_palm_m: float | None = None
 
     def __post_init__(self) -> None:
