@@ -439,7 +439,7 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         f"{bench.config(0).contact_steps_per_step} steps of {bench.config(0).contact_batch} per mapper step, class-balanced, on "
         f"augmented batches (shift {1000 * bench.config(0).contact_shift_m:.0f} mm, scale ±{100 * bench.config(0).contact_scale:.0f} %, "
         "thumb-finger vector turned at random; `retarget/contact_augmentation.py`), and the classifier kept is the moving average of its "
-        f"weights over the steps (decay {bench.config(0).contact_ema} per step, `TrainConfig.contact_ema`).",
+        f"weights with a time constant of {bench.config(0).contact_average:g} of its steps (decay {bench.config(0).contact_decay:g} per step, `TrainConfig.contact_average`).",
         "",
         "## Motion consistency, seed 0 (bar: mapper LMC ≥ 90; end-to-end LMC above dex-retargeting)",
         "",

@@ -117,7 +117,7 @@ def markdown(rows: list[dict], ablation: list[dict], lengths: list[dict], args: 
         f"to {config.lr * config.lr_final_ratio:g}, anchor batch {config.anchor_batch}, distance groups of "
         f"{config.distance_group}, hand sizes {list(config.hand_scales)}, {config.robot_sampler} table of {config.robot_table_size} "
         f"samples; the contact classifier takes {config.contact_steps_per_step} steps of {config.contact_batch} per mapper step, "
-        f"its weights averaged with decay {config.contact_ema} (included in the time). Training data: "
+        f"its weights averaged with decay {config.contact_decay:g} (included in the time). Training data: "
         f"simulated operator 0, {args.frames} glove frames of free motion, its own anchors (K0 = 5, P2 to 50 / 100), "
         "2000 labelled pinch poses. Mapper level, eps = 5 mm, random directions; each test operator's hand scaled to the "
         "training hand's palm length (the runtime's size match; see the script's docstring).",

@@ -79,10 +79,11 @@ class TrainConfig:
     # frames the pinch snap fires on (e2e LMC std over 5 seeds: Allegro 1.24 -> 0.33, Wuji 0.84 -> 0.45).
     contact_batch: int = 1024
     contact_steps_per_step: int = 4
-    # The classifier kept is an exponential moving average of its weights over the steps (decay per step;
-    # 0: the last step's weights). The last iterate's boundary carried the noise of its last batches, and
-    # with it the frames the pinch snap fires on moved with the seed.
-    contact_ema: float = 0.99
+    # The classifier kept is an exponential moving average of its weights whose time constant is this
+    # fraction of its steps (0: the last step's weights; 800 steps: decay 0.99). The last iterate's
+    # boundary carried the noise of its last batches, and with it the frames the pinch snap fires on moved
+    # with the seed; a fixed decay would average in the untrained start of a short run.
+    contact_average: float = 0.125
     # Augmentation of the classifier's batches (`contact_augmentation`): shift (metres per axis) and
     # scale (fraction) of each pair; the thumb-finger vector is always turned to a random direction.
     contact_shift_m: float = 0.03
@@ -105,8 +106,8 @@ class TrainConfig:
             raise AnyDexRTError(f"distance_group must be at least 2 rows, got {self.distance_group}.")
         if not self.lr > 0 or not 0 < self.lr_final_ratio <= 1:
             raise AnyDexRTError(f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and {self.lr_final_ratio}.")
-        if not 0 <= self.contact_ema < 1:
-            raise AnyDexRTError(f"contact_ema is a per-step decay in [0, 1), got {self.contact_ema}.")
+        if not 0 <= self.contact_average <= 1:
+            raise AnyDexRTError(f"contact_average is a fraction of the classifier's steps in [0, 1], got {self.contact_average}.")
         if not (0 <= self.contact_shift_m and 0 <= self.contact_scale < 1):
             raise AnyDexRTError(f"contact_shift_m must be >= 0 and contact_scale in [0, 1), got {self.contact_shift_m} and {self.contact_scale}.")
         lo, hi = self.motion_step_m
@@ -124,6 +125,12 @@ class TrainConfig:
     @property
     def total_steps(self) -> int:
         return self.epochs * self.steps_per_epoch
+
+    @property
+    def contact_decay(self) -> float:
+        """Per-step decay of the classifier's weight average (0: keep the last step's weights)."""
+        window = self.contact_average * self.total_steps * self.contact_steps_per_step
+        return 1.0 - 1.0 / window if window > 1 else 0.0
 
     def uses(self, term: str) -> bool:
         return term not in self.ablate
@@ -341,7 +348,7 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
     # The cosine decay is the mapper's; the classifier keeps the constant rate (decayed, it overfitted the
     # training operator: held-out pinch success 0.92 vs 0.94, false alarms twice as often).
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizers[0], _schedule(config))
-    averaged = AveragedModel(classifier, multi_avg_fn=get_ema_multi_avg_fn(config.contact_ema)) if classifier is not None else None
+    averaged = AveragedModel(classifier, multi_avg_fn=get_ema_multi_avg_fn(config.contact_decay)) if classifier is not None else None
     history: list[dict[str, float]] = []
     bar = tqdm(total=config.total_steps, desc=f"train {hand_name}", unit="step", disable=not config.progress)
     for epoch in range(config.epochs):

@@ -131,11 +131,13 @@ def test_contact_augmentation_settings_change_the_classifier_and_are_checked():
 def test_the_classifier_kept_is_the_average_of_its_steps():
     data = _data()
     averaged = fit(data, _config())
-    last = fit(data, _config(contact_ema=0.0))  # decay 0: the last step's weights
+    last = fit(data, _config(contact_average=0.0))  # the last step's weights
     # the classifier's steps are the same in both runs; only what is kept differs, and the mapper not at all
     assert all(torch.equal(x, y) for x, y in zip(averaged.mapper.state_dict().values(), last.mapper.state_dict().values()))
     assert not torch.equal(averaged.contact.net.w0, last.contact.net.w0)
     assert averaged.history == last.history
-    for bad in (1.0, -0.1):
-        with pytest.raises(AnyDexRTError, match="contact_ema"):
-            _config(contact_ema=bad)
+    assert TrainConfig().contact_decay == 0.99  # the default run: 200 steps x 4 classifier steps
+    assert TrainConfig(epochs=5).contact_decay < 0.97  # a short run averages over its own end only
+    for bad in (1.5, -0.1):
+        with pytest.raises(AnyDexRTError, match="contact_average"):
+            _config(contact_average=bad)
