@@ -103,7 +103,12 @@ class AnyDexRTManus(Teleoperator):
         """Load this id's retargeter (building the simulated-operator default when there is none)."""
         self.retargeter = load_retargeter(self.config, self.calibration_dir, self.id, self.hand)
         self._match_operator(self.config.operator_palm_m if self.config.size_match else None)
-        self._measure_palm = self.config.size_match and self.config.operator_palm_m is None
+        self._measure_palm = self._palm_from_glove
+
+    @property
+    def _palm_from_glove(self) -> bool:
+        """Whether the operator's palm is measured on the glove: size match on and no palm given."""
+        return self.config.size_match and self.config.operator_palm_m is None
 
     def _match_operator(self, palm_m: float | None) -> None:
         """Scale the operator's hand to the retargeter's training hand (None: as measured)."""
@@ -137,7 +142,7 @@ class AnyDexRTManus(Teleoperator):
         self.glove, self.tracker = glove, tracker
         if self.retargeter is not None:
             self.retargeter.reset()
-            self._measure_palm = self.config.size_match and self.config.operator_palm_m is None  # perhaps another operator
+            self._measure_palm = self._palm_from_glove  # perhaps another operator
         self.safety = SafetyPipeline(
             self.config.safety,
             self.hand.lower,
