@@ -102,7 +102,6 @@ def main() -> None:
     breakdown = stages(ours, frames)
     blended = ours.solver.config
     ours.use_solver(dataclasses.replace(blended, blend=1))  # what the solver's blend costs: the paper's nearest sample alone
-    ours.reset()
     w_nearest, c_nearest = timed(ours.retarget, frames, args.repeat)
     ours.use_solver(blended)
     w_peer, c_peer = timed(peer.step, frames[: args.peer_frames], 1)
