@@ -72,8 +72,10 @@ def run(args: argparse.Namespace) -> int:
 
         print(f"[4/4] lerobot-record: {args.episodes} episodes of {args.episode_s:g} s (sim glove, sim tracker, mock arm, mock {hand.name} hand)")
         # One dataset folder per run: lerobot-record never overwrites one, and a second `make demo` must work.
-        summary = record_demo(args.out / time.strftime("dataset-%Y%m%d-%H%M%S"), episodes=args.episodes, episode_s=args.episode_s)
+        root = args.out / time.strftime("dataset-%Y%m%d-%H%M%S")
+        summary = record_demo(root, episodes=args.episodes, episode_s=args.episode_s)
         print(json.dumps(summary, indent=2, default=str))
+        print(f"next: `anydexrt training-copy --dataset {root} --out {root}_train`, then lerobot-train on the copy (docs/teleop-recording.md)")
     return 0
 
 

@@ -21,7 +21,6 @@ What is kept and what is rewritten:
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -29,13 +28,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from tqdm.auto import tqdm
 
+from lerobot_anydexrt.datasets.copying import ACTION, STATE, dataset_features, read_recording, write_copy
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import SafetyConfig
 
-ACTION, STATE = "action", "observation.state"
 # Seconds past each frame time at which the replay reads the glove, so float rounding never hides a tick.
 _TICK_EPS_S = 1e-6
 
@@ -46,28 +45,6 @@ class ReretargetResult:
     hand: str
     episodes: int
     frames: int
-
-
-def _names(info: dict[str, Any], feature: str, root: Path) -> list[str]:
-    names = info.get("features", {}).get(feature, {}).get("names")
-    if not isinstance(names, list) or not names:
-        raise AnyDexRTError(f"Dataset {root} has no named `{feature}` feature; it was not recorded with the anydexrt_manus teleoperator.")
-    return names
-
-
-def _read_info(root: Path) -> dict[str, Any]:
-    path = root / "meta" / "info.json"
-    if not path.is_file():
-        raise AnyDexRTError(f"{root} is not a LeRobotDataset (no meta/info.json); pass the dataset's root folder.")
-    info = json.loads(path.read_text())
-    state = _names(info, STATE, root)
-    missing = [k for k in keys.glove_keys() if k not in state]
-    if missing:
-        raise AnyDexRTError(f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); only datasets recorded with --teleop.type=anydexrt_manus can be re-retargeted.")
-    action = _names(info, ACTION, root)
-    if [k for k in action if not k.startswith("hand.")] != keys.arm_action_keys():
-        raise AnyDexRTError(f"The actions of {root} are not arm TCP + hand joints of the anydexrt_flexiv_wuji robot; cannot rewrite them.")
-    return info
 
 
 def glove_inputs(state: np.ndarray, names: list[str], episode_index: np.ndarray, episodes: list[int]) -> list[np.ndarray]:
@@ -142,14 +119,11 @@ def replay_hand_actions(
 
 def _features(src_features: dict[str, Any], old_hand: list[str], new_hand: list[str]) -> dict[str, Any]:
     """The source's features with the hand slots of `action` (and, for a new hand, of the state) renamed."""
-    from lerobot.utils.constants import DEFAULT_FEATURES
-
-    out = {k: dict(v) for k, v in src_features.items() if k not in DEFAULT_FEATURES}
+    out = dict(src_features)
     for feature in (ACTION, STATE):
         names = [n for n in out[feature]["names"] if n not in old_hand]
         at = out[feature]["names"].index(old_hand[0])
-        out[feature]["names"] = names[:at] + new_hand + names[at:]
-        out[feature]["shape"] = (len(out[feature]["names"]),)
+        out[feature] = {**out[feature], "names": names[:at] + new_hand + names[at:], "shape": (len(names) + len(new_hand),)}
     return out
 
 
@@ -178,49 +152,35 @@ def reretarget_dataset(
     `operator_palm_m`: the recording operator's palm length, to match their hand to the retargeter's
     training hand (default: the one the recording's size match used, `glove.palm_m`).
     """
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
     from lerobot_anydexrt.hands import load_hand
 
-    root, out = Path(root).expanduser(), Path(out).expanduser()
-    if out.exists():
+    if Path(out).expanduser().exists():
         raise AnyDexRTError(f"The output dataset {out} already exists; choose a new --out folder.")
-    info = _read_info(root)
-    src = LeRobotDataset(info.get("repo_id") or "local/source", root=root)
-    table = src.hf_dataset.with_format("numpy")
-    columns = {k: np.asarray(table[k]) for k in (ACTION, STATE, "episode_index", "task_index")}
-    episode_index = columns["episode_index"]
-    episodes = sorted(int(e) for e in np.unique(episode_index))
-    action_names, state_names = src.meta.features[ACTION]["names"], src.meta.features[STATE]["names"]
-    inputs = glove_inputs(columns[STATE], state_names, episode_index, episodes)
-    new_keys = keys.hand_action_keys(load_hand(hand))
+    rec = read_recording(root, need="glove")
+    columns, episodes = rec.columns, rec.episodes
+    action_names, state_names = rec.names(ACTION), rec.names(STATE)
+    inputs = glove_inputs(columns[STATE], state_names, columns["episode_index"], episodes)
+    new_hand = load_hand(hand)
+    new_keys = keys.hand_action_keys(new_hand)
     palm = operator_palm_m if operator_palm_m is not None else recorded_palm(columns[STATE], state_names)
-    q = replay_hand_actions(np.concatenate(inputs), float(src.fps), hand, Path(artifact) if artifact else None, teleop_id, safety, progress, palm)
+    q = replay_hand_actions(np.concatenate(inputs), float(rec.dataset.fps), hand, Path(artifact) if artifact else None, teleop_id, safety, progress, palm)
 
+    # The replay ran the episodes in order as one session: row k of q is the k-th frame in that order, and
+    # a new hand's state is the command of the frame before (its neutral pose first).
+    order = np.concatenate([rec.episode_rows(e) for e in episodes])
+    command, previous = np.empty_like(q), np.empty_like(q)
+    command[order] = q
+    previous[order] = np.concatenate([new_hand.neutral_q()[None], q[:-1]])
     old_keys = [n for n in action_names if n.startswith("hand.")]
     same_hand = old_keys == new_keys
-    features = _features(src.meta.features, old_keys, new_keys)
-    dst = LeRobotDataset.create(
-        repo_id or f"{src.repo_id}_{Path(hand).stem}", src.fps, features, root=out, robot_type=src.meta.robot_type, use_videos=bool(src.meta.video_keys)
-    )
-    tasks = {int(i): str(t) for t, i in zip(src.meta.tasks.index, src.meta.tasks["task_index"])}
-    copied = [k for k in features if k not in (ACTION, STATE)]
-    numeric = {k: np.asarray(table[k]) for k in copied if k not in src.meta.camera_keys}
-    row = 0
-    previous = load_hand(hand).neutral_q()
-    for episode, ep_inputs in zip(episodes, inputs):
-        rows = np.flatnonzero(episode_index == episode)
-        if len(rows) != len(ep_inputs):
-            raise AnyDexRTError(f"Episode {episode} of {root} has {len(rows)} frames but {len(ep_inputs)} glove inputs; the dataset is inconsistent.")
-        for i in rows:
-            item = src[int(i)] if src.meta.camera_keys else {}
-            frame = {k: item[k].numpy() if k in src.meta.camera_keys else numeric[k][i] for k in copied}
-            frame[ACTION] = _replace(columns[ACTION][i], action_names, old_keys, q[row])
-            state = columns[STATE][i]
-            frame[STATE] = state.astype(np.float32) if same_hand else _replace(state, state_names, old_keys, previous)
-            frame["task"] = tasks[int(columns["task_index"][i])]
-            dst.add_frame(frame)
-            previous, row = q[row], row + 1
-        dst.save_episode()
-    dst.finalize()
-    return ReretargetResult(out, hand, len(episodes), row)
+
+    def rewrite(i: int) -> dict[str, np.ndarray]:
+        state = columns[STATE][i]
+        return {
+            ACTION: _replace(columns[ACTION][i], action_names, old_keys, command[i]),
+            STATE: state.astype(np.float32) if same_hand else _replace(state, state_names, old_keys, previous[i]),
+        }
+
+    features = _features(dataset_features(rec), old_keys, new_keys)
+    frames = write_copy(rec, out, repo_id or f"{rec.dataset.repo_id}_{Path(hand).stem}", features, rewrite, progress)
+    return ReretargetResult(Path(out).expanduser(), hand, len(episodes), frames)

@@ -68,11 +68,50 @@ def test_lerobot_replay_drives_the_mock_robot(recorded):
     ])
 
 
-def test_lerobot_train_runs_act_on_the_recording(recorded, tmp_path):
+@pytest.fixture(scope="module")
+def training_copy(recorded, tmp_path_factory):
+    from lerobot_anydexrt.cli import main
+
+    out = tmp_path_factory.mktemp("train") / "run1_train"
+    assert main(["training-copy", "--dataset", str(recorded["root"]), "--out", str(out)]) == 0
+    return out
+
+
+def test_training_copy_moves_the_operator_echo_out_of_the_state(recorded, training_copy, capsys):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from lerobot_anydexrt.cli import main
+    from lerobot_anydexrt.hands import load_hand
+
+    src = LeRobotDataset(DEMO_REPO_ID, root=recorded["root"])
+    dst = LeRobotDataset(DEMO_REPO_ID + "_train", root=training_copy)
+    robot_keys = [k for k in features.observation_keys(load_hand("wuji")) if k not in features.echo_keys()]
+    assert dst.meta.features["observation.state"]["names"] == robot_keys
+    assert dst.meta.features["observation.operator"]["names"] == features.echo_keys()
+    assert (dst.num_episodes, dst.num_frames) == (src.num_episodes, src.num_frames)
+    table = lambda ds: ds.hf_dataset.with_format("numpy")  # noqa: E731
+    a, b = table(src), table(dst)
+    names = src.meta.features["observation.state"]["names"]
+    robot, echo = [names.index(k) for k in robot_keys], [names.index(k) for k in features.echo_keys()]
+    state = np.stack(a["observation.state"])
+    np.testing.assert_array_equal(np.stack(b["observation.state"]), state[:, robot])
+    np.testing.assert_array_equal(np.stack(b["observation.operator"]), state[:, echo])
+    for key in ("action", "timestamp", "episode_index"):
+        np.testing.assert_array_equal(np.asarray(b[key]), np.asarray(a[key]))
+    # The statistics a policy normalises with are those of the slots it is given (LeRobot's writer).
+    np.testing.assert_allclose(dst.meta.stats["observation.state"]["mean"], state[:, robot].mean(axis=0), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(dst.meta.stats["observation.operator"]["max"], state[:, echo].max(axis=0), rtol=1e-6)
+    np.testing.assert_array_equal(dst[7]["observation.images.sim"].numpy(), src[7]["observation.images.sim"].numpy())
+    # The copy holds no echo in its state, so it cannot be copied again.
+    assert main(["training-copy", "--dataset", str(training_copy), "--out", str(training_copy.parent / "again")]) == 2
+    assert "has no operator echo" in capsys.readouterr().err
+
+
+def test_lerobot_train_runs_act_on_the_training_copy(training_copy, tmp_path):
     """ACT with a randomly initialised backbone (no download), a tiny transformer, 3 CPU steps, a checkpoint."""
     out = tmp_path / "act"
     run_script([
-        lerobot_script("lerobot-train"), f"--dataset.repo_id={DEMO_REPO_ID}", f"--dataset.root={recorded['root']}",
+        lerobot_script("lerobot-train"), f"--dataset.repo_id={DEMO_REPO_ID}_train", f"--dataset.root={training_copy}",
         "--policy.type=act", "--policy.device=cpu", "--policy.push_to_hub=false",
         "--policy.pretrained_backbone_weights=null", "--policy.chunk_size=10", "--policy.n_action_steps=10",
         "--policy.dim_model=64", "--policy.dim_feedforward=128", "--policy.n_encoder_layers=1",
