@@ -45,7 +45,8 @@ def calibration_figure(calibration: dict[str, Any], hand: str, path: Path) -> Pa
         ax.set_xlabel("misalignment (degrees)")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("LMC (%)")
-    axes[0][-1].legend(fontsize=7, loc="lower right")
+    if axes[0][-1].get_legend_handles_labels()[0]:  # nothing drawn yet in a partial run
+        axes[0][-1].legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -58,12 +59,14 @@ def stability_figure(table1: dict[str, Any], path: Path) -> Path:
     methods = [m for m in next(iter(table1.values())) if METHODS[m].stochastic]
     fig, ax = plt.subplots(figsize=(1.1 * len(hands) + 2.5, 3.4))
     width = 0.8 / max(len(methods), 1)
+    spread = [table1[h][m]["stability_mm"] for h in hands for m in methods]
     for i, m in enumerate(methods):
         values = [table1[h][m]["stability_mm"] for h in hands]
         x = np.arange(len(hands)) + (i - (len(methods) - 1) / 2) * width
         ax.bar(x, [np.nan if v is None else v for v in values], width, label=METHODS[m].label, color=f"C{i}")
     ax.set_xticks(np.arange(len(hands)), hands)
-    ax.set_yscale("log")
+    if any(v is not None and v > 0 for v in spread):  # none yet in a partial run with one seed done
+        ax.set_yscale("log")
     ax.set_ylabel("seed spread of retargeted tips (mm)")
     ax.set_title("Stability over training seeds (deterministic methods: 0)")
     ax.grid(alpha=0.3, axis="y")

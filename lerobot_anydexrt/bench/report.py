@@ -115,10 +115,18 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
                 "mapped extent): its rows are a smoke reading, not a fair measure of GeoRT." if size.geort_steps < FULL.geort_steps else ""), ""]
             if quick else []
         ),  # fmt: skip
+        *(
+            [f"> **Partial run: {run['tasks_done']} of {run['tasks']} tasks done** (the run was given a time budget). "
+             "Tables show the tasks done (`n` counts the seeds of each cell); cells of tasks not run yet are empty, and "
+             "the ordering checks cover only what is there. The same command resumes from the cache.", ""]
+            if run.get("tasks_done", run["tasks"]) < run["tasks"] else []
+        ),  # fmt: skip
         f"Command: `{run['command']}`  ",
         f"Date: {run['date']}; wall time of this invocation {run['wall_seconds'] / 60:.1f} min ({run['tasks_run']} task(s) run, "
         f"{run['tasks_cached']} from the cache); the {run['tasks']} tasks took {run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
-        f"Machine: {run['machine']['processor']}, {run['machine']['cpu_count']} logical CPUs, torch threads {run['machine']['torch_threads']}, "
+        f"Machine: {run['machine']['processor']}, {run['machine']['cpu_count']} logical CPUs, "
+        + (f"{run['jobs']} tasks at once (worker processes sharing the threads), " if run.get("jobs", 1) > 1 else f"torch threads {run['machine']['torch_threads']}, ")
+        + 
         f"training on {run.get('training_device', 'cpu')} (evaluation and timing on the CPU); "
         f"1-minute load average {run['load'][0]:.1f} / {run['load'][1]:.1f} at the start / end of this invocation"
         + (f", {min(run['task_load']):.1f}-{max(run['task_load']):.1f} at the end of the tasks" if run["task_load"] else "")

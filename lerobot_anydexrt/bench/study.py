@@ -20,6 +20,7 @@ class StudyResult:
     page: Path
     summary: dict[str, Any]
     results: dict[TaskKey, dict[str, Any]]
+    planned: int  # tasks of the full plan (more than `results` after a time budget ran out)
 
     @property
     def failed(self) -> list[dict[str, Any]]:
@@ -36,10 +37,14 @@ def run_study(
     real_data: str | Path | None = None,
     progress: bool = True,
     device: str = "cpu",
+    jobs: int = 1,
+    stop_after_s: float | None = None,
 ) -> StudyResult:
     """Run every task of `size` for `hands` x `methods` not yet in `cache_root`, then write `out/benchmarks.md`.
 
     `device`: where the learning methods train ("cuda" on a GPU machine); evaluation and timing stay on the CPU.
+    `jobs`: tasks run at once; `stop_after_s`: no task starts after this many seconds, and the page is written
+    from the tasks done so far, marked partial (the same command later resumes).
     """
     cache = ResultCache(cache_root)
     runner = Runner(size, cache, real_data, progress=progress, device=device)
@@ -47,11 +52,13 @@ def run_study(
     info = report.run_info(command, hands, methods, runner.tests, None if real_data is None else str(real_data), device)
     cached = sum(cache.get(t.key) is not None for t in tasks)
     start = time.perf_counter()
-    results = runner.run(tasks)
+    info["jobs"] = jobs
+    results = runner.run(tasks, jobs, stop_after_s)
     info |= {
         "wall_seconds": time.perf_counter() - start,
         "tasks": len(tasks),
-        "tasks_run": len(tasks) - cached,
+        "tasks_done": len(results),
+        "tasks_run": len(results) - cached,
         "tasks_cached": cached,
         "task_seconds": sum(r.get("wall_seconds", 0.0) for r in results.values()),
         "task_load": [r["load"] for r in results.values() if "load" in r],
@@ -59,4 +66,4 @@ def run_study(
     info["load"].append(os.getloadavg()[0])
     summary = summarise(results, hands, methods, size)
     page = report.write(summary, results, info, size, out, {h: runner.hand(h) for h in hands})
-    return StudyResult(page, summary, results)
+    return StudyResult(page, summary, results, len(tasks))

@@ -30,6 +30,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--hand-dir", metavar="DIR", help="folder holding the hands' URDFs (default: $ANYDEXRT_HAND_DIR)")
     p.add_argument("--cache", metavar="DIR", help="per-task result cache (default: ANYDEXRT_CACHE_DIR/bench/<size>); delete it after changing the code")
     p.add_argument("--device", choices=DEVICES, default="cpu", help="where AnyDexRT and GeoRT train: cpu (default) or cuda; evaluation and timing stay on the CPU")
+    p.add_argument("--jobs", type=int, default=1, metavar="N", help="tasks run at once, in N processes sharing the CPU threads (default 1)")
+    p.add_argument("--stop-after", type=float, metavar="MIN", help="start no task after MIN minutes and write the page from the tasks done (marked partial); the same command resumes")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -59,15 +61,24 @@ def run(args: argparse.Namespace) -> int:
     methods = [method(m).name for m in (args.methods or METHODS)]
     if args.real_data is not None and not Path(args.real_data).is_file():
         raise AnyDexRTError(f"--real-data {args.real_data} is not a file; give a recording or leave the option out.")
+    if args.jobs < 1:
+        raise AnyDexRTError(f"--jobs must be at least 1, got {args.jobs}.")
+    if args.stop_after is not None and not args.stop_after > 0:
+        raise AnyDexRTError(f"--stop-after is a positive number of minutes, got {args.stop_after}.")
     check_device(args.device)
     device = args.device
     # Results trained on a GPU differ in rounding from CPU ones: each device keeps its own cache.
     suffix = "" if device == "cpu" else f"-{device}"
     cache = Path(args.cache) if args.cache else cache_dir() / "bench" / f"{size.name}-{size.fingerprint()}-{code_fingerprint()}{suffix}"
     command = shlex.join(["anydexrt", "bench", *_argv(args)])
-    study = run_study(size, hands, methods, Path(args.out), cache, command, args.real_data, progress=not args.no_progress, device=device)
+    stop_after_s = None if args.stop_after is None else 60.0 * args.stop_after
+    study = run_study(
+        size, hands, methods, Path(args.out), cache, command, args.real_data, progress=not args.no_progress, device=device,
+        jobs=args.jobs, stop_after_s=stop_after_s,
+    )  # fmt: skip
     page, summary, failed = study.page, study.summary, study.failed
-    print(f"wrote {page} ({len(study.results)} tasks, {len(failed)} failed; cache {cache})")
+    done = f"{len(study.results)} tasks" + (f" of {study.planned}: partial, rerun to resume" if len(study.results) < study.planned else "")
+    print(f"wrote {page} ({done}, {len(failed)} failed; cache {cache})")
     for check in summary["ordering"]:
         print(f"  {'holds' if check['holds'] else 'DOES NOT HOLD'}: {check['claim']}")
     return 1 if failed else 0
@@ -81,7 +92,7 @@ def _argv(args: argparse.Namespace) -> list[str]:
             out += [flag, *value]
     if args.device != "cpu":
         out += ["--device", args.device]
-    for flag, value in (("--seeds", args.seeds), ("--hand-dir", args.hand_dir), ("--real-data", args.real_data), ("--out", args.out)):
+    for flag, value in (("--seeds", args.seeds), ("--jobs", args.jobs if args.jobs > 1 else None), ("--hand-dir", args.hand_dir), ("--real-data", args.real_data), ("--out", args.out)):
         if value is not None:
             out += [flag, str(value)]
     return out

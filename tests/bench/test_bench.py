@@ -152,3 +152,42 @@ def test_tiny_study_writes_the_page_and_resumes_from_the_cache(tmp_path):
     rerun = json.loads((out / "benchmarks.json").read_text())["run"]
     assert rerun["tasks_run"] == 0 and rerun["tasks_cached"] == len(first.results)
     assert again.summary["table1"] == first.summary["table1"]
+
+
+def test_tasks_run_in_worker_processes_give_the_serial_results(tmp_path):
+    """`--jobs 2`: the same numbers as one process with the same thread count, each cached once."""
+    import os
+
+    import torch
+
+    from lerobot_anydexrt.bench.runner import Runner
+
+    size = replace(TINY, seeds=1)
+    tasks = plan(["wuji"], ["anydexrt", "optimization-vector"], size, real=False)[:2]
+    threads = torch.get_num_threads()
+    torch.set_num_threads(max(1, (os.cpu_count() or 1) // 2))
+    try:
+        serial = Runner(size, ResultCache(tmp_path / "serial"), progress=False).run(tasks)
+    finally:
+        torch.set_num_threads(threads)
+    parallel = Runner(size, ResultCache(tmp_path / "parallel"), progress=False).run(tasks, jobs=2)
+    for task in tasks:
+        a, b = serial[task.key], parallel[task.key]
+        assert "error" not in b, b
+        assert (a["end_to_end"], a.get("mapper")) == (b["end_to_end"], b.get("mapper"))
+        assert ResultCache(tmp_path / "parallel").get(task.key) == json.loads(json.dumps(b))
+
+
+def test_a_run_out_of_time_writes_a_partial_page_and_resumes(tmp_path):
+    """`--stop-after`: no task starts after the budget; the page says what is missing; the next run finishes."""
+    from lerobot_anydexrt.bench.study import run_study
+
+    size = replace(TINY, seeds=1)
+    out, cache = tmp_path / "docs", tmp_path / "cache"
+    methods = ["anydexrt", "optimization-vector"]
+    partial = run_study(size, ["wuji"], methods, out, cache, "anydexrt bench --tiny", progress=False, stop_after_s=0.0)
+    assert partial.results == {} and partial.planned == len(plan(["wuji"], methods, size, real=False))
+    assert f"Partial run: 0 of {partial.planned} tasks done" in partial.page.read_text()
+    done = run_study(size, ["wuji"], methods, out, cache, "anydexrt bench --tiny", progress=False)
+    assert len(done.results) == done.planned and not done.failed
+    assert "Partial run" not in done.page.read_text()
