@@ -2,8 +2,9 @@
 
 A hash of the source that computes retargeting results (hand models, human data, metrics, the method,
 the baselines and the benchmark), so caches of benchmark results and of the teleoperator's default
-retargeter are never reused after that code changes. The LeRobot devices, the CLI and the docs are
-left out: changing them changes no result.
+retargeter are never reused after that code changes. The LeRobot devices, the CLI, the docs and the
+benchmark's presentation (its page, figures, summary arithmetic and cache files, all rebuilt from cached
+results) are left out: changing them changes no result, and a study that takes hours keeps its cache.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from pathlib import Path
 
 # The parts of the package whose code decides a benchmark number (not the LeRobot devices or the CLI).
 _RESULT_CODE = ("frames.py", "hands", "human", "metrics", "retarget", "baselines", "bench")
+_PRESENTATION = ("bench/report.py", "bench/figures.py", "bench/summary.py", "bench/study.py", "bench/cache.py")
 
 
 @cache
@@ -24,6 +26,7 @@ def code_fingerprint() -> str:
     for part in _RESULT_CODE:
         files = [root / part] if part.endswith(".py") else sorted((root / part).rglob("*"))
         for path in files:
-            if path.is_file() and path.suffix in (".py", ".yaml"):
-                digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+            name = path.relative_to(root).as_posix()
+            if path.is_file() and path.suffix in (".py", ".yaml") and name not in _PRESENTATION:
+                digest.update(name.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()[:12]

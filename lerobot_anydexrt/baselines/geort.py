@@ -28,6 +28,7 @@ import math
 import time
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import numpy as np
@@ -72,7 +73,9 @@ LOSS_TERMS: tuple[str, ...] = tuple(f.name for f in fields(LossWeights))
 class GeoRTConfig:
     """Training length and optimiser settings (steps are optimiser steps, not epochs)."""
 
-    steps: int = 3000
+    # Converged by then on the benchmark's protocol (held-out LMC, `benchmarks/bench_geort_length.py`,
+    # docs/bench-geort-length.md); 3000 steps cost 3x the time for the same scores.
+    steps: int = 1000
     lr: float = 1e-4
     batch: int = 2048
     seed: int = 0
@@ -311,10 +314,14 @@ def _fit_fk(model: GeoRT, q: torch.Tensor, tips: torch.Tensor, config: GeoRTConf
     model.fk_error_mm = (1000.0 * error).tolist()
 
 
-def _fit_ik(model: GeoRT, human: torch.Tensor, robot: torch.Tensor, config: GeoRTConfig, gen: torch.Generator, progress: bool) -> None:
+def _fit_ik(
+    model: GeoRT, human: torch.Tensor, robot: torch.Tensor, config: GeoRTConfig, gen: torch.Generator, progress: bool,
+    on_step: Callable[[int, GeoRT], None] | None = None,
+) -> None:
     """Train the IK through the frozen FK on GeoRT's weighted objective, logging every term per step.
 
-    human: frames (N, F, 3); robot: fingertip samples (F, M, 3) for the Chamfer term.
+    human: frames (N, F, 3); robot: fingertip samples (F, M, 3) for the Chamfer term; `on_step(step, model)`
+    is called after each optimiser step (1-based), e.g. to score checkpoints of one run.
     """
     device, batch = config.device, config.batch
     per_finger = human.transpose(0, 1)  # (F, N, 3)
@@ -324,7 +331,7 @@ def _fit_ik(model: GeoRT, human: torch.Tensor, robot: torch.Tensor, config: GeoR
     model.history = {name: [] for name in (*LOSS_TERMS, "total")}
     finger = torch.arange(len(model.fingers), device=device)[:, None]
     bar = tqdm(range(config.steps), desc=f"GeoRT IK {model.hand_name}", disable=not progress, leave=False)
-    for _ in bar:
+    for step in bar:
         rows = torch.randint(human.shape[0], (len(model.fingers), batch), generator=gen, device=device)
         x = per_finger[finger, rows]  # each finger resampled independently
         r = torch.randint(robot.shape[1], (len(model.fingers), CHAMFER_ROBOT_SAMPLES), generator=gen, device=device)
@@ -342,6 +349,8 @@ def _fit_ik(model: GeoRT, human: torch.Tensor, robot: torch.Tensor, config: GeoR
         for name, value in zip(model.history, logged):
             model.history[name].append(value)
         bar.set_postfix(loss=f"{logged[-1]:.3f}", refresh=False)
+        if on_step is not None:
+            on_step(step + 1, model)
 
 
 def train_geort(
@@ -350,12 +359,13 @@ def train_geort(
     config: GeoRTConfig = GeoRTConfig(),
     samples: JointSamples | None = None,
     progress: bool = True,
+    on_step: Callable[[int, GeoRT], None] | None = None,
 ) -> GeoRT:
     """Train GeoRT for `hand` on human fingertips (N, 5, 3) in the shared wrist frame (metres).
 
     `samples` are the uniform joint samples for the neural FK and the Chamfer targets; by default the
     hand's cached `sample_table(hand, "uniform", n=config.fk_samples, seed=config.seed)`. The same
-    config and data give the same model.
+    config and data give the same model. `on_step(step, model)` runs after each IK step.
     """
     human = checked("the human fingertips", human_tips, (None, len(FINGERS), 3))
     init = torch.Generator().manual_seed(config.seed)
@@ -372,7 +382,7 @@ def train_geort(
     robot = as_tensor(tips).transpose(0, 1)  # (F, M, 3)
     _fit_fk(model, as_tensor(q), robot, config, gen, progress)
     fk_done = time.perf_counter()
-    _fit_ik(model, as_tensor(human[:, : len(model.fingers)]), robot, config, gen, progress)
+    _fit_ik(model, as_tensor(human[:, : len(model.fingers)]), robot, config, gen, progress, on_step)
     model.train_seconds = {"fk": fk_done - start, "ik": time.perf_counter() - fk_done}
     if not all(math.isfinite(v) for v in model.history["total"]):
         raise AnyDexRTError("GeoRT training diverged (non-finite loss); check the human data is in metres.")

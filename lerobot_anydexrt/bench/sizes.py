@@ -12,6 +12,8 @@ import hashlib
 import json
 from dataclasses import asdict, dataclass, replace
 
+from lerobot_anydexrt.baselines.geort import GeoRTConfig
+
 
 @dataclass(frozen=True)
 class BenchSize:
@@ -59,7 +61,7 @@ FULL = BenchSize(
     pinch_frames=200,
     latency_frames=300,
     anydexrt_steps=200,
-    geort_steps=3000,
+    geort_steps=GeoRTConfig().steps,
     geort_batch=2048,
     geort_fk_steps=2000,
     geort_fk_samples=100_000,

@@ -242,3 +242,12 @@ def test_bad_input_is_one_clear_error(trained: GeoRT):
         train_geort(bad, _human(), SMALL, samples=_uniform(ToyHand(), 100, 0), progress=False)
     with pytest.raises(AnyDexRTError, match="steps"):
         GeoRTConfig(steps=0)
+
+
+def test_on_step_sees_every_ik_step_of_the_run():
+    """The checkpoint hook (`benchmarks/bench_geort_length.py`): 1-based steps, the model as trained so far."""
+    hand, config = ToyHand(), dataclasses.replace(SMALL, steps=4, fk_steps=10)
+    seen = []
+    model = train_geort(hand, _human(), config, samples=_uniform(hand, config.fk_samples, config.seed), progress=False,
+                        on_step=lambda step, m: seen.append((step, len(m.history["total"]))))
+    assert seen == [(1, 1), (2, 2), (3, 3), (4, 4)] and len(model.history["total"]) == 4
