@@ -88,8 +88,15 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 def _ordering_lines(checks: list[dict[str, Any]]) -> list[str]:
     lines = []
     for c in checks:
-        verdict = "**holds**" if c["holds"] else "**does not hold**"
-        detail = "" if c["holds"] else f" (fails: {', '.join(c['fails_on'])})"
+        missing = c.get("not_measured", [])
+        if c["fails_on"]:
+            verdict, detail = "**does not hold**", f" (fails: {', '.join(c['fails_on'])})"
+        elif not c.get("measured", True):
+            verdict, detail = "**not measured yet**", ""
+        elif missing:
+            verdict, detail = "**holds where measured**", f" (not measured yet: {', '.join(missing)})"
+        else:
+            verdict, detail = "**holds**", ""
         extra = ""
         if "ratios" in c:
             extra = "; ratios: " + ", ".join(f"{METHODS[k].label if k in METHODS else k} {'n/a' if v is None else f'{v:.1f}×'}" for k, v in c["ratios"].items())

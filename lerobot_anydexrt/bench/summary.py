@@ -150,24 +150,29 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
     t1 = summary["table1"]
     peers = [p for p in (LEARNED_PEER, OPTIMIZATION_PEER) if p in methods]
     for level, label in (("lmc", "end to end"), ("mapper_lmc", "mapper level (a peer without a mapper: its end-to-end LMC)")):
-        failed = []
+        failed, missing = [], []
         for h in hands:
             ours = _lmc(t1[h]["anydexrt"], level)
             for p in peers:
                 theirs = _lmc(t1[h][p], level)
                 theirs = _lmc(t1[h][p], "lmc") if theirs is None else theirs
-                if ours is None or theirs is None or ours <= theirs:
-                    failed.append(f"{h} vs {METHODS[p].label}")
-        checks.append({"claim": f"AnyDexRT's LMC above both baselines on every hand, {label}", "holds": not failed, "fails_on": failed})
+                pair = f"{h} vs {METHODS[p].label}"
+                if ours is None or theirs is None:
+                    missing.append(pair)
+                elif ours <= theirs:
+                    failed.append(pair)
+        checks.append(_check(f"AnyDexRT's LMC above both baselines on every hand, {label}", failed, missing, len(hands) * len(peers)))
     if LEARNED_PEER in methods:
-        failed, ratios = [], {}
+        failed, missing, ratios = [], [], {}
         for h in hands:
             ours, theirs = t1[h]["anydexrt"]["stability_mm"], t1[h][LEARNED_PEER]["stability_mm"]
             ratio = None if not ours or theirs is None else theirs / ours
             ratios[h] = ratio
-            if ratio is None or ratio < ORDER_OF_MAGNITUDE:
+            if ratio is None:
+                missing.append(h)
+            elif ratio < ORDER_OF_MAGNITUDE:
                 failed.append(h)
-        checks.append({"claim": "AnyDexRT's seed spread of retargeted positions an order of magnitude below GeoRT's", "holds": not failed, "fails_on": failed, "ratios": ratios})
+        checks.append(_check("AnyDexRT's seed spread of retargeted positions an order of magnitude below GeoRT's", failed, missing, len(hands)) | {"ratios": ratios})
     for axis, per_method in summary["calibration"].items():
         drops = {}
         for m, levels in per_method.items():
@@ -176,16 +181,22 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
             rotated = [v for d, v in curve.items() if d != "0.0" and v is not None]
             drops[m] = None if base is None or not rotated else float(base - min(rotated))
         ours = drops.get("anydexrt")
-        flat = ours is not None and ours <= FLAT_LMC_POINTS
-        peers_drop = [m for m in drops if m != "anydexrt" and drops[m] is not None and ours is not None and drops[m] > ours]
-        checks.append({
-            "claim": f"AnyDexRT's end-to-end LMC flat (within {FLAT_LMC_POINTS:g} points) under rotations about {axis} while the baselines drop",
-            "holds": flat and len(peers_drop) == len(drops) - 1, "largest_drop": drops,
-            "fails_on": ([] if flat else ["AnyDexRT not flat"]) + [METHODS[m].label for m in drops if m != "anydexrt" and m not in peers_drop],
-        })  # fmt: skip
+        missing = [METHODS[m].label for m, v in drops.items() if v is None]
+        failed = ([] if ours is None or ours <= FLAT_LMC_POINTS else ["AnyDexRT not flat"]) + [
+            METHODS[m].label for m, v in drops.items() if m != "anydexrt" and None not in (v, ours) and v <= ours
+        ]  # fmt: skip
+        claim = f"AnyDexRT's end-to-end LMC flat (within {FLAT_LMC_POINTS:g} points) under rotations about {axis} while the baselines drop"
+        checks.append(_check(claim, failed, missing, len(drops)) | {"largest_drop": drops})
     t2 = summary["table2"]
     ours = t2["anydexrt"]["hz_median"]
     ratios = {p: (None if ours is None or t2[p]["hz_median"] is None else ours / t2[p]["hz_median"]) for p in methods if p != "anydexrt"}
-    failed = [METHODS[p].label for p, r in ratios.items() if r is None or r <= 1]
-    checks.append({"claim": "AnyDexRT's per-frame speed ahead of every baseline", "holds": not failed, "fails_on": failed, "ratios": ratios})
+    failed = [METHODS[p].label for p, r in ratios.items() if r is not None and r <= 1]
+    missing = [METHODS[p].label for p, r in ratios.items() if r is None]
+    checks.append(_check("AnyDexRT's per-frame speed ahead of every baseline", failed, missing, len(ratios)) | {"ratios": ratios})
     return checks
+
+
+def _check(claim: str, failed: list[str], missing: list[str], compared: int) -> dict[str, Any]:
+    """One claim over `compared` comparisons: it holds when none fails and none is missing (a partial run
+    leaves cells empty); `measured` is False when every one is missing."""
+    return {"claim": claim, "holds": not failed and not missing, "fails_on": failed, "not_measured": missing, "measured": len(missing) < compared}

@@ -80,7 +80,11 @@ def run(args: argparse.Namespace) -> int:
     done = f"{len(study.results)} tasks" + (f" of {study.planned}: partial, rerun to resume" if len(study.results) < study.planned else "")
     print(f"wrote {page} ({done}, {len(failed)} failed; cache {cache})")
     for check in summary["ordering"]:
-        print(f"  {'holds' if check['holds'] else 'DOES NOT HOLD'}: {check['claim']}")
+        verdict = (
+            "DOES NOT HOLD" if check["fails_on"] else "not measured yet" if not check["measured"]
+            else "holds where measured" if check["not_measured"] else "holds"
+        )  # fmt: skip
+        print(f"  {verdict}: {check['claim']}")
     return 1 if failed else 0
 
 

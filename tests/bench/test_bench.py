@@ -187,7 +187,10 @@ def test_a_run_out_of_time_writes_a_partial_page_and_resumes(tmp_path):
     methods = ["anydexrt", "optimization-vector"]
     partial = run_study(size, ["wuji"], methods, out, cache, "anydexrt bench --tiny", progress=False, stop_after_s=0.0)
     assert partial.results == {} and partial.planned == len(plan(["wuji"], methods, size, real=False))
-    assert f"Partial run: 0 of {partial.planned} tasks done" in partial.page.read_text()
+    page = partial.page.read_text()
+    assert f"Partial run: 0 of {partial.planned} tasks done" in page
+    assert all(not c["measured"] for c in partial.summary["ordering"]) and "**holds**" not in page
     done = run_study(size, ["wuji"], methods, out, cache, "anydexrt bench --tiny", progress=False)
     assert len(done.results) == done.planned and not done.failed
     assert "Partial run" not in done.page.read_text()
+    assert all(c["measured"] and not c["not_measured"] for c in done.summary["ordering"])
