@@ -73,8 +73,8 @@ LOSS_TERMS: tuple[str, ...] = tuple(f.name for f in fields(LossWeights))
 class GeoRTConfig:
     """Training length and optimiser settings (steps are optimiser steps, not epochs)."""
 
-    # Converged by then on the benchmark's protocol (held-out LMC, `benchmarks/bench_geort_length.py`,
-    # docs/bench-geort-length.md); 3000 steps cost 3x the time for the same scores.
+    # Its held-out scores stop improving by then on the benchmark's protocol (`benchmarks/bench_geort_length.py`,
+    # docs/bench-geort-length.md: Wuji LMC the same at 3000 steps, LEAP's lower), at a third of 3000 steps' time.
     steps: int = 1000
     lr: float = 1e-4
     batch: int = 2048
