@@ -130,7 +130,7 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         ),  # fmt: skip
         f"Command: `{run['command']}`  ",
         f"Date: {run['date']}; wall time of this invocation {run['wall_seconds'] / 60:.1f} min ({run['tasks_run']} task(s) run, "
-        f"{run['tasks_cached']} from the cache); the {run['tasks']} tasks took {run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
+        f"{run['tasks_cached']} from the cache); the {run.get('tasks_done', run['tasks'])} tasks done took {run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
         f"Machine: {run['machine']['processor']}, {run['machine']['cpu_count']} logical CPUs, "
         + (f"{run['jobs']} tasks at once (worker processes sharing the threads), " if run.get("jobs", 1) > 1 else f"torch threads {run['machine']['torch_threads']}, ")
         + 

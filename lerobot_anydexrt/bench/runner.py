@@ -178,7 +178,7 @@ class Runner:
         # spawn, not fork: torch's thread pools do not survive a fork. At most `jobs` tasks are in flight, so
         # tasks start in plan order and the deadline is checked before each.
         with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_start_worker, initargs=setup) as pool:
-            running = {pool.submit(_run_in_worker, t): t for t in itertools.islice(pending, jobs)}
+            running = {pool.submit(_run_in_worker, t): t for t in itertools.islice(pending, jobs if in_time() else 0)}
             while running:
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in done:

@@ -185,7 +185,7 @@ def test_a_run_out_of_time_writes_a_partial_page_and_resumes(tmp_path):
     size = replace(TINY, seeds=1)
     out, cache = tmp_path / "docs", tmp_path / "cache"
     methods = ["anydexrt", "optimization-vector"]
-    partial = run_study(size, ["wuji"], methods, out, cache, "anydexrt bench --tiny", progress=False, stop_after_s=0.0)
+    partial = run_study(size, ["wuji"], methods, out, cache, "anydexrt bench --tiny", progress=False, stop_after_s=0.0, jobs=2)
     assert partial.results == {} and partial.planned == len(plan(["wuji"], methods, size, real=False))
     page = partial.page.read_text()
     assert f"Partial run: 0 of {partial.planned} tasks done" in page
