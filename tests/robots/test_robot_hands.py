@@ -43,7 +43,7 @@ def test_robot_drives_each_hand(tmp_path, channel, hand_kind, backend):
         assert [sent[k] for k in keys] == pytest.approx(target)
         for _ in range(200):
             q = np.array([robot.get_observation()[k] for k in keys])
-            if np.allclose(q, target, atol=1e-3):
+            if np.allclose(q, target, rtol=0.0, atol=1e-3):  # the tolerance the assert below checks
                 break
             robot.send_action(act)
             time.sleep(0.005)
