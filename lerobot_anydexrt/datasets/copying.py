@@ -52,6 +52,14 @@ def _names(info: dict[str, Any], feature: str, root: Path) -> list[str]:
     return names
 
 
+def require_new_output(out: str | Path) -> Path:
+    """`out` as a path, after checking nothing is there: a copy never writes into an existing dataset."""
+    path = Path(out).expanduser()
+    if path.exists():
+        raise AnyDexRTError(f"The output dataset {path} already exists; choose a new --out folder.")
+    return path
+
+
 def read_recording(root: str | Path, need: str) -> Recording:
     """The dataset at `root`, after checking it holds the recorded echo keys `need` asks for: "glove" (the
     raw fingertips) or "echo" (every operator slot)."""
@@ -92,9 +100,7 @@ def write_copy(
     count. `rewrite(i)` gives the rewritten features of source row i; every other feature is copied."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    out = Path(out).expanduser()
-    if out.exists():
-        raise AnyDexRTError(f"The output dataset {out} already exists; choose a new --out folder.")
+    out = require_new_output(out)
     src = recording.dataset
     sample = rewrite(0)
     copied = [k for k in features if k not in sample]

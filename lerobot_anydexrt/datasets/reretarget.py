@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from lerobot_anydexrt.datasets.copying import ACTION, STATE, dataset_features, read_recording, write_copy
+from lerobot_anydexrt.datasets.copying import ACTION, STATE, dataset_features, read_recording, require_new_output, write_copy
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
 
@@ -154,8 +154,7 @@ def reretarget_dataset(
     """
     from lerobot_anydexrt.hands import load_hand
 
-    if Path(out).expanduser().exists():
-        raise AnyDexRTError(f"The output dataset {out} already exists; choose a new --out folder.")
+    require_new_output(out)  # before the replay, which takes a while
     rec = read_recording(root, need="glove")
     columns, episodes = rec.columns, rec.episodes
     action_names, state_names = rec.names(ACTION), rec.names(STATE)

@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from lerobot_anydexrt.datasets.copying import STATE, dataset_features, read_recording, write_copy
-from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
 
 OPERATOR = "observation.operator"
@@ -35,8 +34,6 @@ class TrainingCopyResult:
 def training_copy(root: str | Path, out: str | Path, repo_id: str | None = None, progress: bool = True) -> TrainingCopyResult:
     """Write the recording at `root` to `out` with the operator echo moved from `observation.state` to
     `observation.operator`."""
-    if Path(out).expanduser().exists():
-        raise AnyDexRTError(f"The output dataset {out} already exists; choose a new --out folder.")
     rec = read_recording(root, need="echo")
     features = dataset_features(rec)
     names = rec.names(STATE)

@@ -105,6 +105,11 @@ def test_training_copy_moves_the_operator_echo_out_of_the_state(recorded, traini
     # The copy holds no echo in its state, so it cannot be copied again.
     assert main(["training-copy", "--dataset", str(training_copy), "--out", str(training_copy.parent / "again")]) == 2
     assert "has no operator echo" in capsys.readouterr().err
+    # An existing output folder is refused, and left as it was.
+    before = sorted(p.relative_to(training_copy) for p in training_copy.rglob("*"))
+    assert main(["training-copy", "--dataset", str(recorded["root"]), "--out", str(training_copy)]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert sorted(p.relative_to(training_copy) for p in training_copy.rglob("*")) == before
 
 
 def test_lerobot_train_runs_act_on_the_training_copy(training_copy, tmp_path):
