@@ -150,18 +150,10 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
     t1 = summary["table1"]
     peers = [p for p in (LEARNED_PEER, OPTIMIZATION_PEER) if p in methods]
     for level, label in (("lmc", "end to end"), ("mapper_lmc", "mapper level (a peer without a mapper: its end-to-end LMC)")):
-        failed, missing = [], []
-        for h in hands:
-            ours = _lmc(t1[h]["anydexrt"], level)
-            for p in peers:
-                theirs = _lmc(t1[h][p], level)
-                theirs = _lmc(t1[h][p], "lmc") if theirs is None else theirs
-                pair = f"{h} vs {METHODS[p].label}"
-                if ours is None or theirs is None:
-                    missing.append(pair)
-                elif ours <= theirs:
-                    failed.append(pair)
-        checks.append(_check(f"AnyDexRT's LMC above both baselines on every hand, {label}", failed, missing, len(hands) * len(peers)))
+        checks.append(_above_peers(t1, hands, peers, level, f"AnyDexRT's LMC above both baselines on every hand, {label}"))
+    if summary["real"]:  # not a claim of the paper: the same comparison on the real recording
+        real = summary["real"]
+        checks.append(_above_peers(real, list(real), peers, "lmc", "The same on the real recording (real-data check), end to end"))
     if LEARNED_PEER in methods:
         failed, missing, ratios = [], [], {}
         for h in hands:
@@ -194,6 +186,22 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
     missing = [METHODS[p].label for p, r in ratios.items() if r is None]
     checks.append(_check("AnyDexRT's per-frame speed ahead of every baseline", failed, missing, len(ratios)) | {"ratios": ratios})
     return checks
+
+
+def _above_peers(table: dict[str, Any], hands: list[str], peers: list[str], level: str, claim: str) -> dict[str, Any]:
+    """AnyDexRT's `level` LMC above each peer's on each hand of `table` (a peer without that level: its end-to-end LMC)."""
+    failed, missing = [], []
+    for h in hands:
+        ours = _lmc(table[h]["anydexrt"], level)
+        for p in peers:
+            theirs = _lmc(table[h][p], level)
+            theirs = _lmc(table[h][p], "lmc") if theirs is None else theirs
+            pair = f"{h} vs {METHODS[p].label}"
+            if ours is None or theirs is None:
+                missing.append(pair)
+            elif ours <= theirs:
+                failed.append(pair)
+    return _check(claim, failed, missing, len(hands) * len(peers))
 
 
 def _check(claim: str, failed: list[str], missing: list[str], compared: int) -> dict[str, Any]:

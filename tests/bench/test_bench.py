@@ -67,6 +67,31 @@ def test_stability_is_the_seed_spread_of_positions():
     assert stability_mm([{"positions": base.tolist()}]) is None  # one seed has no spread
 
 
+def test_ordering_states_where_a_claim_fails_and_checks_the_real_recording_too():
+    from lerobot_anydexrt.bench.summary import ordering
+
+    def cell(lmc, mapper=None, spread=1.0):
+        return {"lmc": {"mean": lmc}, "mapper_lmc": {"mean": mapper}, "stability_mm": spread}
+
+    methods = ["anydexrt", "geort", "optimization-vector"]
+    row = lambda ours, geort, opt: {"anydexrt": cell(ours, 90.0, 1.0), "geort": cell(geort, geort, 5.0), "optimization-vector": cell(opt)}  # noqa: E731
+    summary = {
+        "table1": {"wuji": row(80.0, 60.0, 70.0), "leap": row(70.0, 40.0, 20.0)},
+        "real": {"wuji": row(64.0, 48.0, 66.0)},
+        "calibration": {},
+        "table2": {m: {"hz_median": hz} for m, hz in zip(methods, (5000.0, 2000.0, 100.0))},
+    }
+    checks = ordering(summary, ["wuji", "leap"], methods)
+    check = lambda words: next(c for c in checks if words in c["claim"])  # noqa: E731
+    assert check("every hand, end to end")["holds"] and check("every hand, mapper level")["holds"]
+    real = check("real recording")
+    assert real["fails_on"] == ["wuji vs Optimization (vector)"] and not real["holds"] and real["measured"]
+    spread = check("seed spread")
+    assert spread["fails_on"] == ["wuji", "leap"] and spread["ratios"] == {"wuji": 5.0, "leap": 5.0}
+    summary["real"] = {}  # no real-data run: no such check
+    assert not any("real" in c["claim"] for c in ordering(summary, ["wuji", "leap"], methods))
+
+
 def test_cli_rejects_an_unknown_hand(capsys):
     assert main(["bench", "--quick", "--hands", "no-such-hand"]) == 2
     assert "no-such-hand" in capsys.readouterr().err
