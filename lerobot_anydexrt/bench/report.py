@@ -106,6 +106,21 @@ def _ordering_lines(checks: list[dict[str, Any]]) -> list[str]:
     return lines + [""]
 
 
+# Fewer pinch frames than this in the real recording's scored part make its pinch success an anecdote, not a rate.
+_FEW_PINCH_FRAMES = 20
+
+
+def _real_pinch_note(real: dict[str, Any]) -> str:
+    counts = {c["pinch_n"]["mean"] for row in real.values() for c in row.values()} - {None}
+    if not counts:
+        return "Pinch frames scored: not measured yet."
+    n, most = int(min(counts)), int(max(counts))
+    note = f"Pinch frames scored: {n}" + ("" if n == most else f" to {most}") + " (the same recording for every hand)"
+    if n < _FEW_PINCH_FRAMES:
+        note += "; with so few, these pinch figures are single observations, not rates (Table 1's pinch success is the measure)"
+    return note + "."
+
+
 def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figure_names: dict[str, str]) -> str:
     hands, methods = run["hands"], run["methods"]
     labels = [METHODS[m].label for m in methods]
@@ -259,12 +274,16 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             f"## Real-data check: `{run['real_data']}`",
             "",
             "Trained on the first 80 % of the recording (anchors: the simulated operator's carried into its space; contact poses: "
-            "the simulated operator's), scored on the last 20 %. GMC / LMC end to end; mapper LMC; coverage %; pinch success % (n "
-            "frames with a thumb-finger distance < 1.5 cm in the recording).",
+            "the simulated operator's), scored on the last 20 %. End to end, GMC / LMC (%), and the mapper LMC of the methods with a mapper:",
             "",
-            *_table(["hand / method", "GMC / LMC", "mapper LMC", "coverage", "pinch (n)"], [
-                [f"{h} / {METHODS[m].label}", _pair(c, "gmc", "lmc"), _num(c["mapper_lmc"]), _num(c["coverage"], 1, 100),
-                 f"{_num(c['pinch_success'], 0, 100)} ({_num(c['pinch_n'], 0)})"] for h, row in real.items() for m, c in row.items()]),
+            *_table(["hand", *labels, *[f"{METHODS[m].label} mapper LMC" for m in mapped]],
+                    [[h, *[_pair(row[m], "gmc", "lmc") for m in methods], *[_num(row[m]["mapper_lmc"]) for m in mapped]] for h, row in real.items()]),
+            "Coverage (%) / pinch success (%) on the recording's own pinch frames (thumb-finger distance < 1.5 cm):",
+            "",
+            *_table(["hand", *labels], [[h, *[f"{_num(row[m]['coverage'], 1, 100)} / {_num(row[m]['pinch_success'], 0, 100)}" for m in methods]]
+                                        for h, row in real.items()]),
+            _real_pinch_note(real),
+            "",
         ]  # fmt: skip
     lines += ["## Fingertip clouds", "", *[f"![{h}]({name})" for h, name in figure_names.items() if h in hands], ""]
     lines += ["## The published ordering, checked on these numbers", "", *_ordering_lines(summary["ordering"])]
