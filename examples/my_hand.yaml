@@ -15,3 +15,7 @@ fingers:
   middle: {tip_link: right_finger3_tip_link}
   ring: {tip_link: right_finger4_tip_link}
   pinky: {tip_link: right_finger5_tip_link}   # a 4-finger hand omits pinky
+# Optional per finger, for the human-like robot samples and anchors:
+#   coupling: 0.667            DIP = ratio x PIP flexion (default 2/3 on fingers; false: independent)
+#   abduction_limit_deg: 30    abduction either side of neutral (default 30 on fingers; false: the URDF's range)
+#   flexion_joints: [...], abduction_joints: [...]   when the roles read from the URDF are wrong

@@ -56,11 +56,12 @@ class HandReport:
             if roles.coupling is not None:
                 pip, dip, ratio = roles.coupling
                 coupling = f"{hand.joint_names[dip]} = {ratio:.3g} x {hand.joint_names[pip]}"
+            limit = "" if roles.abduction_limit is None or not roles.abduction else f" (human-like within +-{np.degrees(roles.abduction_limit):.0f} deg)"
             last, prev = hand.frame_joints[finger]
             lines += [
                 f"  {finger}: tip link {hand.spec.fingers[finger].tip_link} at {np.round(tips[f] * 1000, 1).tolist()} mm (neutral)",
                 f"      joints {names(hand.finger_joints[finger])}",
-                f"      flexion {flexion} | abduction {names(roles.abduction)} | DIP coupling {coupling}",
+                f"      flexion {flexion} | abduction {names(roles.abduction)}{limit} | DIP coupling {coupling}",
                 f"      frame from last joint {last} and previous {prev}",
             ]
         lines += [f"  [{'ok' if c.passed else 'FAIL'}] {c.name}: {c.detail}" for c in self.checks]

@@ -41,6 +41,7 @@ class FingerRoles:
     flexion_sign: tuple[int, ...]  # +1 where increasing the joint flexes, -1 where it extends
     abduction: tuple[int, ...]
     coupling: tuple[int, int, float] | None  # (pip, dip, ratio): DIP flexion = ratio * PIP flexion
+    abduction_limit: float | None = None  # radians either side of neutral in human-like poses (None: URDF range)
 
 
 def finger_roles(hand: HandModel) -> dict[str, FingerRoles]:
@@ -73,7 +74,8 @@ def finger_roles(hand: HandModel) -> dict[str, FingerRoles]:
         coupling = None
         if spec.coupling is not None and len(flexion) >= MIN_FLEXION_JOINTS_FOR_COUPLING:
             coupling = (flexion[-2], flexion[-1], spec.coupling)
-        roles[finger] = FingerRoles(tuple(flexion), sign, tuple(abduction), coupling)
+        limit = None if spec.abduction_limit_deg is None else float(np.radians(spec.abduction_limit_deg))
+        roles[finger] = FingerRoles(tuple(flexion), sign, tuple(abduction), coupling, limit)
     return roles
 
 

@@ -2,8 +2,9 @@
 
 `uniform` covers the URDF limits. `human_like` is the one the retargeter needs (see
 `notes/method-findings.md`): uniform samples hyperextend PIP/DIP joints, which flips the palmar axis
-of many nearest-sample fingertip frames; keeping flexion joints on their flexing side and coupling DIP
-to PIP like a human finger makes those frames match the human ones. Both hold fixed joints still.
+of many nearest-sample fingertip frames; keeping flexion joints on their flexing side, abduction within
+a human range and coupling DIP to PIP like a human finger makes those frames match the human ones. Both
+hold fixed joints still.
 """
 
 from __future__ import annotations
@@ -56,9 +57,9 @@ def uniform(hand: HandModel, n: int, rng: np.random.Generator) -> np.ndarray:
     return _hold_fixed(hand, rng.uniform(hand.lower, hand.upper, size=(n, hand.dof)))
 
 
-@register_sampler("human_like")
-def human_like(hand: HandModel, n: int, rng: np.random.Generator) -> np.ndarray:
-    """Flexion joints only between neutral and full flexion; DIP = ratio x PIP flexion where coupled."""
+def human_like_limits(hand: HandModel) -> tuple[np.ndarray, np.ndarray]:
+    """Joint limits (D,) of human-like poses: flexion joints between neutral and full flexion, abduction
+    joints within their finger's `abduction_limit` of neutral (the spec's `abduction_limit_deg`)."""
     lower, upper = hand.lower.copy(), hand.upper.copy()
     neutral = hand.neutral_q()
     for roles in hand.roles.values():
@@ -67,6 +68,18 @@ def human_like(hand: HandModel, n: int, rng: np.random.Generator) -> np.ndarray:
                 lower[joint] = neutral[joint]
             else:
                 upper[joint] = neutral[joint]
+        if roles.abduction_limit is not None:
+            for joint in roles.abduction:
+                lower[joint] = max(lower[joint], min(neutral[joint] - roles.abduction_limit, upper[joint]))
+                upper[joint] = min(upper[joint], max(neutral[joint] + roles.abduction_limit, lower[joint]))
+    return lower, upper
+
+
+@register_sampler("human_like")
+def human_like(hand: HandModel, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Uniform within `human_like_limits`; DIP = ratio x PIP flexion where coupled."""
+    lower, upper = human_like_limits(hand)
+    neutral = hand.neutral_q()
     q = rng.uniform(lower, upper, size=(n, hand.dof))
     for roles in hand.roles.values():
         if roles.coupling is None:

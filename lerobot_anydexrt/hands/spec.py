@@ -3,7 +3,8 @@
 A spec names the URDF, the root link and each finger's tip link; actuated joints, per-finger joint
 groups, mimic coupling and limits come from the URDF. Optional entries correct what cannot be read
 from it: a fixed base rotation into the shared frame convention, joints to hold still (e.g. a wrist),
-and per-finger overrides of the flexion / abduction joints and of the DIP/PIP coupling ratio.
+and per-finger overrides of the flexion / abduction joints, of the DIP/PIP coupling ratio and of how far
+the human-like sampler abducts a finger.
 
 ```yaml
 name: myhand
@@ -15,7 +16,7 @@ fingers:
   thumb: {tip_link: thumb_tip}
   index: {tip_link: index_tip, tip_offset: [0, 0, 0.01], coupling: 0.667}
   middle: {tip_link: middle_tip, flexion_joints: [m1, m2, m3], abduction_joints: [m0]}
-  ring: {tip_link: ring_tip, coupling: false}
+  ring: {tip_link: ring_tip, coupling: false, abduction_limit_deg: 20}   # or false: the URDF's range
   pinky: {tip_link: pinky_tip}      # 4-finger hands omit pinky
 ```
 """
@@ -38,10 +39,14 @@ from lerobot_anydexrt.frames import FINGERS
 
 # Human DIP flexion is about 2/3 of PIP flexion; the human-like sampler couples robot DIP joints so.
 DEFAULT_DIP_PIP_RATIO = 2.0 / 3.0
+# A human finger abducts about 20-30 degrees either way at the MCP; the human-like sampler and the lateral
+# anchors keep a finger's (not the thumb's) abduction within this of neutral. LEAP's +-60 degree joints
+# otherwise fill the table with sideways poses no operator makes (mapper LMC 87.0 -> 90.9 with the limit).
+DEFAULT_ABDUCTION_LIMIT_DEG = 30.0
 REQUIRED_FINGERS = FINGERS[:4]
 
 _TOP_KEYS = {"name", "urdf", "root_link", "fingers", "base_rotation", "fixed_joints"}
-_FINGER_KEYS = {"tip_link", "tip_offset", "flexion_joints", "abduction_joints", "coupling"}
+_FINGER_KEYS = {"tip_link", "tip_offset", "flexion_joints", "abduction_joints", "coupling", "abduction_limit_deg"}
 _HAND_DIR_VAR = re.compile(r"\$\{?" + settings.HAND_DIR_ENV + r"\}?")
 
 
@@ -55,6 +60,8 @@ class FingerSpec:
     abduction_joints: tuple[str, ...] | None = None
     # DIP/PIP flexion ratio of the human-like sampler (None: DIP sampled independently).
     coupling: float | None = None
+    # Largest abduction either side of neutral in human-like poses, degrees (None: the URDF's range).
+    abduction_limit_deg: float | None = None
 
 
 @dataclass(frozen=True)
@@ -188,6 +195,14 @@ class _SpecReader:
             coupling = self._number(coupling, f"{key}.coupling")
             if not 0.0 < coupling <= 2.0:
                 raise self.fail(f"`{key}.coupling` is a DIP/PIP flexion ratio in (0, 2], got {coupling}; or use false.")
+        default_limit = None if finger == "thumb" else DEFAULT_ABDUCTION_LIMIT_DEG
+        limit = value.get("abduction_limit_deg", default_limit)
+        if limit is False or limit is None:
+            limit = None
+        else:
+            limit = self._number(limit, f"{key}.abduction_limit_deg")
+            if not 0.0 < limit <= 180.0:
+                raise self.fail(f"`{key}.abduction_limit_deg` is degrees either side of neutral in (0, 180], got {limit}; or use false.")
         optional = lambda k: self._names(value[k], f"{key}.{k}") if value.get(k) is not None else None  # noqa: E731
         return FingerSpec(
             tip_link=self._string(value["tip_link"], f"{key}.tip_link"),
@@ -195,6 +210,7 @@ class _SpecReader:
             flexion_joints=optional("flexion_joints"),
             abduction_joints=optional("abduction_joints"),
             coupling=coupling,
+            abduction_limit_deg=limit,
         )
 
     def _fixed_joints(self, value: Any) -> dict[str, float]:

@@ -32,7 +32,7 @@ from lerobot_anydexrt.hands.samplers import get_sampler, sample_joints
 log = logging.getLogger(__name__)
 
 # Bump when samplers or the table layout change, so old cache files are not reused.
-TABLE_FORMAT = 1
+TABLE_FORMAT = 2
 BUILD_CHUNK = 10_000
 
 

@@ -4,7 +4,8 @@ For each finger and anchor type, joint configurations are generated along a traj
 t in [0, 1] and their fingertips computed with forward kinematics, so each interpolated human anchor
 (same finger, type and t) gets its robot partner:
 
-- lateral rotation: the finger's abduction joints swept across their limits, flexion at neutral;
+- lateral rotation: the finger's abduction joints swept across their human-like range (the URDF limits
+  within the spec's `abduction_limit_deg`, as in the sample table), flexion at neutral;
 - bending: abduction at neutral, flexion joints from straight to bent with beta_1 = beta_2 = lambda beta_3
   (the last of three or more flexion joints gets beta / lambda), beta = t * pi / 2 as in the human P1,
   clipped to the joint limits. For the thumb this is the robot thumb's bending trajectory that the
@@ -12,6 +13,10 @@ t in [0, 1] and their fingertips computed with forward kinematics, so each inter
 
 Which joints flex or abduct comes from `hand.roles` (derived from the joint axes, overridable in the
 hand spec). Joints shared by several fingers (a wrist or palm joint) stay at neutral, as in the solver.
+A finger with no lateral joint of its own (the 1-DoF fingers of Inspire, Ability, XHand's middle to
+pinky) gets no lateral pairs: every robot partner of its human sweep would be the same point, and the
+term would fold the operator's lateral motion onto it (mapper LMC on Inspire 89.0 -> 91.9 without those
+pairs, docs/retargeter.md).
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.hands.samplers import human_like_limits
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.human.anchors import AnchorSet
@@ -38,6 +44,7 @@ class _Roles(Protocol):
     flexion: tuple[int, ...]
     flexion_sign: tuple[int, ...]
     abduction: tuple[int, ...]
+    abduction_limit: float | None
 
 
 class AnchorHand(Protocol):
@@ -63,6 +70,12 @@ def shared_joints(hand: AnchorHand) -> set[int]:
     return {j for j, c in counts.items() if c > 1}
 
 
+def anchor_kinds(hand: AnchorHand, finger: str) -> tuple[str, ...]:
+    """The anchor types that pair `finger` with its robot: lateral needs an abduction joint of its own."""
+    own_abduction = set(hand.roles[finger].abduction) - shared_joints(hand)
+    return ANCHOR_KINDS if own_abduction else (BENDING,)
+
+
 def _check(hand: AnchorHand, finger: str, kind: str, t: np.ndarray) -> np.ndarray:
     if finger not in hand.fingers:
         raise AnyDexRTError(f"The hand has no finger '{finger}'; it has {', '.join(hand.fingers)}.")
@@ -83,9 +96,10 @@ def anchor_configurations(
     shared = shared_joints(hand)
     q = np.tile(hand.neutral_q(), (t.size, 1))
     if kind == LATERAL:
+        lower, upper = human_like_limits(hand)
         for j in roles.abduction:
             if j not in shared:
-                q[:, j] = hand.lower[j] + t * (hand.upper[j] - hand.lower[j])
+                q[:, j] = lower[j] + t * (upper[j] - lower[j])
         return q
     flexion = [(j, s) for j, s in zip(roles.flexion, roles.flexion_sign) if j not in shared]
     beta = t * bend_max
@@ -115,7 +129,8 @@ def robot_anchor_tips(
 
 
 def anchor_pairs(hand: AnchorHand, anchors: AnchorSet) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Paired anchors per robot finger: human tips (K, 3) and robot tips (K, 3), lateral then bending.
+    """Paired anchors per robot finger: human tips (K, 3) and robot tips (K, 3), lateral then bending
+    (bending only for a finger without a lateral joint, `anchor_kinds`).
 
     The human side is interpolated (P2: K = 50 lateral, 100 bending); each interpolated anchor's t picks
     its robot partner on the same finger's trajectory of the same type (P3). The robot bends with the
@@ -126,6 +141,7 @@ def anchor_pairs(hand: AnchorHand, anchors: AnchorSet) -> tuple[list[np.ndarray]
     dense = anchors.interpolated()
     human, robot = [], []
     for f, finger in enumerate(hand.fingers):
-        human.append(np.concatenate([dense.tips(kind)[f] for kind in ANCHOR_KINDS]))
-        robot.append(np.concatenate([robot_anchor_tips(hand, finger, kind, dense.t[kind][f], lam) for kind in ANCHOR_KINDS]))
+        kinds = anchor_kinds(hand, finger)
+        human.append(np.concatenate([dense.tips(kind)[f] for kind in kinds]))
+        robot.append(np.concatenate([robot_anchor_tips(hand, finger, kind, dense.t[kind][f], lam) for kind in kinds]))
     return human, robot

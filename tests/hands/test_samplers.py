@@ -1,4 +1,4 @@
-"""Joint samplers: limits, no hyperextension, DIP coupling, fixed joints, reproducibility, registry."""
+"""Joint samplers: limits, no hyperextension, abduction range, DIP coupling, fixed joints, reproducibility, registry."""
 
 from __future__ import annotations
 
@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from lerobot_anydexrt.errors import AnyDexRTError
-from lerobot_anydexrt.hands.samplers import SAMPLERS, register_sampler, sample_joints
+from lerobot_anydexrt.hands.samplers import SAMPLERS, human_like_limits, register_sampler, sample_joints
+from lerobot_anydexrt.hands.spec import DEFAULT_ABDUCTION_LIMIT_DEG
 
 N = 2000
 
@@ -39,6 +40,24 @@ def test_human_like_never_hyperextends_a_flexion_joint(hands):
                 flexion = sign * (q[:, joint] - neutral[joint])
                 assert flexion.min() >= -1e-12, (hand.name, hand.joint_names[joint])
                 assert flexion.max() > 0.5 * max(hand.upper[joint] - neutral[joint], neutral[joint] - hand.lower[joint]), hand.joint_names[joint]
+
+
+def test_human_like_keeps_finger_abduction_within_a_human_range(hands):
+    limit = np.radians(DEFAULT_ABDUCTION_LIMIT_DEG)
+    leap = hands["leap"]  # +-60 degree abduction joints
+    q = sample_joints(leap, "human_like", N, seed=4)
+    for finger in ("index", "middle", "ring"):
+        (abd,) = leap.roles[finger].abduction
+        assert leap.roles[finger].abduction_limit == pytest.approx(limit)
+        assert np.abs(q[:, abd]).max() <= limit + 1e-12 and np.ptp(q[:, abd]) > 1.9 * limit
+    thumb = list(leap.roles["thumb"].abduction)  # the thumb keeps its URDF range
+    assert leap.roles["thumb"].abduction_limit is None
+    np.testing.assert_array_equal(human_like_limits(leap)[1][thumb], leap.upper[thumb])
+    wuji = hands["wuji"]  # +-21 degrees: already human, unchanged
+    lower, upper = human_like_limits(wuji)
+    abd = [j for f in wuji.fingers for j in wuji.roles[f].abduction]
+    np.testing.assert_array_equal(lower[abd], wuji.lower[abd])
+    np.testing.assert_array_equal(upper[abd], wuji.upper[abd])
 
 
 def test_human_like_couples_dip_to_pip(hands):

@@ -9,7 +9,7 @@ import pytest
 from lerobot_anydexrt import settings
 from lerobot_anydexrt.errors import AnyDexRTError, HandSpecError
 from lerobot_anydexrt.hands import HandSpec, load_hand, load_spec
-from lerobot_anydexrt.hands.spec import DEFAULT_DIP_PIP_RATIO
+from lerobot_anydexrt.hands.spec import DEFAULT_ABDUCTION_LIMIT_DEG, DEFAULT_DIP_PIP_RATIO
 
 from .conftest import SHARED_HANDS, TOY_SPEC, TOY_URDF
 
@@ -55,12 +55,15 @@ def test_relative_and_absolute_urdf_paths(write_spec, tmp_path):
 def test_overrides_are_read(write_spec):
     fingers = copy.deepcopy(TOY_SPEC["fingers"])
     fingers["index"].update(tip_offset=[0, 0, 0.005], flexion_joints=["index_pip", "index_mcp"], abduction_joints=["index_abd"], coupling=0.5)
-    fingers["middle"]["coupling"] = False
+    fingers["middle"].update(coupling=False, abduction_limit_deg=False)
+    fingers["ring"]["abduction_limit_deg"] = 15
     spec = load_spec(write_spec(_spec(fingers=fingers, base_rotation=[0, 0, 0.1], fixed_joints={"ring_pip": 0.0})))
     index = spec.fingers["index"]
     assert index.tip_offset == (0.0, 0.0, 0.005) and index.flexion_joints == ("index_pip", "index_mcp")
     assert index.abduction_joints == ("index_abd",) and index.coupling == 0.5
-    assert spec.fingers["middle"].coupling is None
+    assert spec.fingers["middle"].coupling is None and spec.fingers["middle"].abduction_limit_deg is None
+    assert spec.fingers["ring"].abduction_limit_deg == 15.0
+    assert spec.fingers["thumb"].abduction_limit_deg is None and index.abduction_limit_deg == DEFAULT_ABDUCTION_LIMIT_DEG
     assert spec.base_rotation == (0.0, 0.0, 0.1) and spec.fixed_joints == {"ring_pip": 0.0}
 
 
@@ -81,6 +84,7 @@ def test_fingerprint_ignores_file_locations_but_not_content(write_spec, tmp_path
         ({"fingers": {**TOY_SPEC["fingers"], "index": "index_tip"}}, "fingers.index"),
         ({"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "tip_offset": [0, 1]}}}, "fingers.index.tip_offset"),
         ({"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "coupling": 5}}}, "fingers.index.coupling"),
+        ({"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "abduction_limit_deg": -5}}}, "fingers.index.abduction_limit_deg"),
         ({"base_rotation": "up"}, "base_rotation"),
         ({"fixed_joints": {"ring_pip": "zero"}}, "fixed_joints.ring_pip"),
         ({"urdf": "$NO_SUCH_VARIABLE_ANYDEXRT/toy.urdf"}, "urdf"),

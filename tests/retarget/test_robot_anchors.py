@@ -8,7 +8,9 @@ from lerobot_anydexrt.hands import load_hand
 from lerobot_anydexrt.retarget.robot_anchors import (
     BENDING,
     LATERAL,
+    ANCHOR_KINDS,
     anchor_configurations,
+    anchor_kinds,
     anchor_pairs,
     robot_anchor_tips,
     shared_joints,
@@ -99,11 +101,27 @@ def test_one_dof_finger_bends(wuji):
     assert np.linalg.norm(tips[-1] - tips[0]) > 0.03
 
 
+def test_fingers_without_a_lateral_joint_get_bending_pairs_only():
+    from lerobot_anydexrt.human.anchors import human_anchors
+    from lerobot_anydexrt.human.operator import SimulatedOperator
+
+    inspire = load_hand("inspire")  # 1-DoF fingers; the thumb has its yaw joint
+    assert anchor_kinds(inspire, "thumb") == ANCHOR_KINDS
+    assert anchor_kinds(inspire, "index") == (BENDING,)
+    anchors = human_anchors(SimulatedOperator.create(0), np.random.default_rng(0))
+    human, robot = anchor_pairs(inspire, anchors)
+    assert [len(r) for r in robot] == [150, 100, 100, 100, 100]
+    bending = anchors.interpolated().tips(BENDING)
+    np.testing.assert_allclose(human[1], bending[1])
+    np.testing.assert_allclose(robot[1], robot_anchor_tips(inspire, "index", BENDING, anchors.interpolated().t[BENDING][1]))
+
+
 @dataclass
 class _Roles:
     flexion: tuple
     flexion_sign: tuple
     abduction: tuple
+    abduction_limit: float | None = None
 
 
 class _ToyHand:
@@ -132,6 +150,8 @@ def test_shared_joints_stay_neutral_and_signs_are_followed():
     np.testing.assert_allclose(lat[:, 2], [-0.5, 0.5])
     # the toy tip's y is joint 1, which the index lateral sweep does not move: no flip, t as given
     np.testing.assert_allclose(robot_anchor_tips(hand, "index", LATERAL, np.array([0.0, 1.0]))[:, 2], [-0.5, 0.5])
+    # the toy thumb has no abduction joint: no lateral pairs for it
+    assert anchor_kinds(hand, "thumb") == (BENDING,) and anchor_kinds(hand, "index") == ANCHOR_KINDS
 
 
 def test_bad_requests_raise(wuji):
