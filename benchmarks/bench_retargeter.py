@@ -414,6 +414,24 @@ def verdicts(results: dict, peers: dict, args: argparse.Namespace) -> list[str]:
     ]
 
 
+def hand_rules(bench: Bench, hands: list[str]) -> str:
+    """The sentence naming where the robot anchors and the human-like table differ from the URDF's full range."""
+    from lerobot_anydexrt.hands.samplers import human_like_limits
+    from lerobot_anydexrt.retarget.robot_anchors import LATERAL, anchor_kinds
+
+    bending_only, limited = [], []
+    for name in hands:
+        hand = bench.hand(name)
+        lower, upper = human_like_limits(hand)
+        bending_only += [f"{name} {f}" for f in hand.fingers if LATERAL not in anchor_kinds(hand, f)]
+        limited += [f"{name} {f}" for f in hand.fingers if any(lower[j] > hand.lower[j] or upper[j] < hand.upper[j] for j in hand.roles[f].abduction)]
+    return (
+        f"Robot anchors: bending only on fingers without a lateral joint ({', '.join(bending_only) or 'none'}); finger abduction in the "
+        f"human-like table and the lateral anchors within the spec's `abduction_limit_deg` of neutral, narrower than the URDF on "
+        f"{', '.join(limited) or 'no finger'} (`hands/samplers.human_like_limits`)."
+    )
+
+
 def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, started: float, load: tuple) -> str:
     lines = [
         "# The retargeter against issue 3's quality bar (held-out simulated operators)",
@@ -439,7 +457,8 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         f"{bench.config(0).contact_steps_per_step} steps of {bench.config(0).contact_batch} per mapper step, class-balanced, on "
         f"augmented batches (shift {1000 * bench.config(0).contact_shift_m:.0f} mm, scale ±{100 * bench.config(0).contact_scale:.0f} %, "
         "thumb-finger vector turned at random; `retarget/contact_augmentation.py`), and the classifier kept is the moving average of its "
-        f"weights with a time constant of {bench.config(0).contact_average:g} of its steps (decay {bench.config(0).contact_decay:g} per step, `TrainConfig.contact_average`).",
+        f"weights with a time constant of {bench.config(0).contact_average:g} of its steps (decay {bench.config(0).contact_decay:g} per step, `TrainConfig.contact_average`). "
+        + hand_rules(bench, args.hands),
         "",
         "## Motion consistency, seed 0 (bar: mapper LMC ≥ 90; end-to-end LMC above dex-retargeting)",
         "",
