@@ -147,6 +147,15 @@ class _SpecReader:
             raise self.fail(f"`{key}` must be a finite number, got {value!r}.")
         return float(value)
 
+    def _optional_number(self, value: Any, key: str, high: float, meaning: str) -> float | None:
+        """A number in (0, high], or None for `false` / null (the setting switched off)."""
+        if value is False or value is None:
+            return None
+        number = self._number(value, key)
+        if not 0.0 < number <= high:
+            raise self.fail(f"`{key}` is {meaning} in (0, {high:g}], got {number:g}; or use false.")
+        return number
+
     def _vector(self, value: Any, key: str) -> tuple[float, float, float]:
         if not isinstance(value, (list, tuple)) or len(value) != 3:
             raise self.fail(f"`{key}` must be a list of three numbers [x, y, z], got {value!r}.")
@@ -188,21 +197,11 @@ class _SpecReader:
             raise self.fail(f"`{key}` must be a mapping with at least `tip_link`, got {value!r}.")
         self._no_unknown(value, _FINGER_KEYS, key)
         default_coupling = None if finger == "thumb" else DEFAULT_DIP_PIP_RATIO
-        coupling = value.get("coupling", default_coupling)
-        if coupling is False or coupling is None:
-            coupling = None
-        else:
-            coupling = self._number(coupling, f"{key}.coupling")
-            if not 0.0 < coupling <= 2.0:
-                raise self.fail(f"`{key}.coupling` is a DIP/PIP flexion ratio in (0, 2], got {coupling}; or use false.")
+        coupling = self._optional_number(value.get("coupling", default_coupling), f"{key}.coupling", 2.0, "a DIP/PIP flexion ratio")
         default_limit = None if finger == "thumb" else DEFAULT_ABDUCTION_LIMIT_DEG
-        limit = value.get("abduction_limit_deg", default_limit)
-        if limit is False or limit is None:
-            limit = None
-        else:
-            limit = self._number(limit, f"{key}.abduction_limit_deg")
-            if not 0.0 < limit <= 180.0:
-                raise self.fail(f"`{key}.abduction_limit_deg` is degrees either side of neutral in (0, 180], got {limit}; or use false.")
+        limit = self._optional_number(
+            value.get("abduction_limit_deg", default_limit), f"{key}.abduction_limit_deg", 180.0, "degrees either side of neutral"
+        )
         optional = lambda k: self._names(value[k], f"{key}.{k}") if value.get(k) is not None else None  # noqa: E731
         return FingerSpec(
             tip_link=self._string(value["tip_link"], f"{key}.tip_link"),
