@@ -55,3 +55,20 @@ def test_a_users_artifact_error_is_not_papered_over(tmp_path, fake_build, monkey
     with pytest.raises(ArtifactError, match="another hand"):
         artifact.load_retargeter(config, tmp_path, "op", hand=None)
     assert fake_build == []
+
+
+def test_a_calibration_that_no_longer_loads_names_the_retrain_command(tmp_path, fake_build, monkeypatch):
+    from lerobot_anydexrt.calibration import store
+
+    config = AnyDexRTManusConfig(id="alice")
+    calibrated = store.artifact_dir(store.calibration_folder(tmp_path, "alice"), config.hand)
+    calibrated.mkdir(parents=True)
+    (calibrated / MANIFEST_FILE).write_text("{}")
+
+    def load(path, hand=None):
+        raise ArtifactError("The solver table no longer matches; re-train the retargeter.")
+
+    monkeypatch.setattr(Retargeter, "load", staticmethod(load))
+    with pytest.raises(ArtifactError, match=f"anydexrt train --from-calibration alice --hand {config.hand}"):
+        artifact.load_retargeter(config, tmp_path, "alice", hand=None)
+    assert fake_build == [] and (calibrated / MANIFEST_FILE).is_file()

@@ -75,7 +75,7 @@ def load_retargeter(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_i
 
     A cached simulated-operator default that no longer loads (written by an older version of the
     package, or for a changed hand model) is rebuilt once; a user's own artifact or calibration never is:
-    its error reaches the user.
+    its error reaches the user, for a calibration with the command that re-trains it from its captures.
     """
     from lerobot_anydexrt.retarget import Retargeter
 
@@ -83,6 +83,11 @@ def load_retargeter(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_i
     try:
         return Retargeter.load(path, hand=hand)
     except ArtifactError as exc:
+        if config.artifact is None and path == store.artifact_dir(store.calibration_folder(calibration_dir, teleop_id), config.hand):
+            raise ArtifactError(
+                f"{exc} It belongs to the calibration of {teleop_id!r}: `anydexrt train --from-calibration {teleop_id} "
+                f"--hand {config.hand}` re-trains it from the stored captures (no glove needed)."
+            ) from None
         if path != default_artifact_dir(config.hand, config.glove_preset, config.seed):
             raise
         logger.warning("The cached default retargeter in %s no longer loads (%s); rebuilding it.", path, exc)
