@@ -45,6 +45,11 @@ def default_artifact_dir(hand: str, glove_preset: str, seed: int) -> Path:
     return cache_dir() / "teleop-default" / f"{Path(hand).stem}-{glove_preset}-seed{seed}-{code_fingerprint()}"
 
 
+def calibrated_artifact_dir(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None) -> Path:
+    """Where `lerobot-calibrate` stores this teleop id's retargeter for the configured hand."""
+    return store.artifact_dir(store.calibration_folder(calibration_dir, teleop_id), config.hand)
+
+
 def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None) -> Path:
     """The artifact directory to load; builds and caches the simulated-operator default when needed."""
     from lerobot_anydexrt.retarget.artifact import MANIFEST_FILE
@@ -56,7 +61,7 @@ def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_
                 f"No retargeter artifact at {path} (no {MANIFEST_FILE}); train one with `anydexrt train` or drop --teleop.artifact."
             )
         return path
-    calibrated = store.artifact_dir(store.calibration_folder(calibration_dir, teleop_id), config.hand)
+    calibrated = calibrated_artifact_dir(config, calibration_dir, teleop_id)
     if (calibrated / MANIFEST_FILE).is_file():
         return calibrated
     default = default_artifact_dir(config.hand, config.glove_preset, config.seed)
@@ -83,7 +88,7 @@ def load_retargeter(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_i
     try:
         return Retargeter.load(path, hand=hand)
     except ArtifactError as exc:
-        if config.artifact is None and path == store.artifact_dir(store.calibration_folder(calibration_dir, teleop_id), config.hand):
+        if config.artifact is None and path == calibrated_artifact_dir(config, calibration_dir, teleop_id):
             raise ArtifactError(
                 f"{exc} It belongs to the calibration of {teleop_id!r}: `anydexrt train --from-calibration {teleop_id} "
                 f"--hand {config.hand}` re-trains it from the stored captures (no glove needed)."
