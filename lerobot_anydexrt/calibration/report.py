@@ -22,6 +22,7 @@ import numpy as np
 
 from lerobot_anydexrt.calibration import store
 from lerobot_anydexrt.frames import FINGERS, palm_normal_from_keypoints
+from lerobot_anydexrt.retarget.normalization import principal_box
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.calibration.flow import Captures
@@ -64,8 +65,8 @@ def _plt():
 
 
 def _extent(points: np.ndarray) -> float:
-    """Largest per-axis range of a cloud (N, 3), the normalisation's own measure."""
-    return float(np.ptp(points, axis=0).max()) if len(points) else 0.0
+    """Largest range of a cloud (N, 3) along its principal axes, the normalisation's own measure."""
+    return float(principal_box(points[:, None])[1].max()) if len(points) else 0.0
 
 
 def frame_check(keypoints: np.ndarray) -> dict[str, float]:

@@ -1,10 +1,17 @@
 """Per-finger normalisation of fingertip clouds into [-1, 1] without distortion (paper, appendix B).
 
 Each finger's cloud is centred on the middle of its bounding box and divided by half of its *largest*
-per-axis range, so the widest axis spans exactly [-1, 1] and the others keep their proportions. One
-scalar per finger keeps directions unchanged (the motion loss and LMC compare directions) and stays
-finite when a finger's samples have zero range on some axis (an Inspire finger moves in a plane): a
-per-axis scale would divide by zero there.
+range, so the widest axis spans exactly [-1, 1] and the others keep their proportions. One scalar per
+finger keeps directions unchanged (the motion loss and LMC compare directions) and stays finite when a
+finger's samples have zero range on some axis (an Inspire finger moves in a plane): a per-axis scale
+would divide by zero there.
+
+The box and the ranges are taken along the cloud's *principal axes*, not the sensor's x, y, z (the
+paper's and issue 3's wording, "largest per-axis range"). Sensor axes make the statistics depend on how
+the glove frame happens to be turned: rotate a cloud 45 deg about y and its largest x / y / z range
+grows, so the map shrinks (2-3 mm on Inspire) and end-to-end LMC moved by up to 2.3 points
+(docs/retargeter.md at 8c4ef7c). Principal axes turn with the cloud, so a rotated recording gets the
+same centre (rotated) and the same scale. The data itself is only shifted and scaled, never rotated.
 
 Human and robot spaces get one `Normalizer` each; the mapper works between the two normalised spaces.
 """
@@ -23,6 +30,21 @@ Array = TypeVar("Array", np.ndarray, torch.Tensor)
 
 # A finger whose cloud is smaller than this (metres) along every axis cannot be normalised.
 MIN_EXTENT_M = 1e-6
+
+
+def principal_box(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each finger's bounding box along its principal axes: centre (F, 3) in the cloud's frame, ranges (F, 3).
+
+    The ranges come in no fixed order; both are the same for a rotated copy of the cloud (centre rotated).
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    mean = pts.mean(axis=0)
+    centred = pts - mean
+    # Columns of `axes` (F, 3, 3) are each finger's principal axes; `along` holds the points in them.
+    _, axes = np.linalg.eigh(np.einsum("nfi,nfj->fij", centred, centred))
+    along = np.einsum("nfi,fij->nfj", centred, axes)
+    lo, hi = along.min(axis=0), along.max(axis=0)
+    return mean + np.einsum("fij,fj->fi", axes, (lo + hi) / 2.0), hi - lo
 
 
 @dataclass(frozen=True)
@@ -56,13 +78,13 @@ class Normalizer:
             raise AnyDexRTError(f"Fingertip points must have shape (N, F, 3) with N > 0, got {pts.shape}.")
         if not np.all(np.isfinite(pts)):
             raise AnyDexRTError("Fingertip points contain NaN or infinite values; clean the data before training.")
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        extent = (hi - lo).max(axis=-1)
+        center, ranges = principal_box(pts)
+        extent = ranges.max(axis=-1)
         flat = np.flatnonzero(extent < MIN_EXTENT_M)
         if flat.size:
             which = names[flat[0]] if names is not None else f"number {flat[0]}"
             raise AnyDexRTError(f"Finger {which} does not move in the data (all its fingertips coincide), so it cannot be normalised.")
-        return cls(center=(lo + hi) / 2.0, scale=extent / 2.0)
+        return cls(center=center, scale=extent / 2.0)
 
     def _stats(self, like: Array) -> tuple[Array, Array]:
         if isinstance(like, torch.Tensor):
