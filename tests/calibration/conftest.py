@@ -46,9 +46,6 @@ def calibrated(tmp_path_factory):
 FPS = 30
 EPISODES = (36, 30)
 REPO = "local/rerun"
-# The recording session's safety settings: the engage gate is opened wide because the tiny test
-# calibration maps poorly; a replay must use the same settings as the recording.
-SAFETY = dict(engage_max_joint_error_rad=10.0)
 
 
 @pytest.fixture(scope="session")
@@ -70,10 +67,9 @@ def recorded(calibrated, tmp_path_factory):
 
     from lerobot_anydexrt.calibration.sim import VirtualClock
     from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import AnyDexRTFlexivWuji, AnyDexRTFlexivWujiConfig
-    from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import SafetyConfig
 
     teleop_src, folder = calibrated
-    teleop = make_teleop(teleop_src.calibration_dir, "op1", safety=SafetyConfig(**SAFETY))
+    teleop = make_teleop(teleop_src.calibration_dir, "op1")
     clock = VirtualClock()
     teleop.clock = clock
     robot = AnyDexRTFlexivWuji(AnyDexRTFlexivWujiConfig(id="rec_robot"))

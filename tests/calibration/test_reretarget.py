@@ -8,7 +8,7 @@ import pytest
 from lerobot_anydexrt.calibration import store
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
 
-from .conftest import EPISODES, REPO, SAFETY
+from .conftest import EPISODES, REPO
 
 # Frames after an episode's last action within which the smoothing transient of the held input decays
 # (smoothing_alpha 0.5 halves it every frame).
@@ -30,7 +30,7 @@ def test_same_hand_and_artifact_reproduce_the_recorded_actions(recorded, tmp_pat
 
     root, folder = recorded
     out = tmp_path / "same"
-    result = reretarget_dataset(root, "wuji", out, artifact=store.artifact_dir(folder, "wuji"), safety=SafetyConfig(**SAFETY), progress=False)
+    result = reretarget_dataset(root, "wuji", out, artifact=store.artifact_dir(folder, "wuji"), safety=SafetyConfig(), progress=False)
     assert (result.episodes, result.frames) == (len(EPISODES), sum(EPISODES))
     src, a = _table(root)
     dst, b = _table(out)
@@ -125,7 +125,7 @@ def test_the_operator_palm_of_the_recording_changes_the_replayed_hand(recorded):
     palm = Retargeter.load(artifact).palm_length_m
     assert palm is not None  # a calibration knows its operator's hand
     inputs = np.tile(np.array([[0.03, 0.06, 0.08], [0.01, 0.03, 0.17], [0.01, 0.0, 0.18], [0.01, -0.02, 0.17], [0.01, -0.04, 0.15]]), (40, 1, 1))
-    replay = lambda p: replay_hand_actions(inputs, 30.0, "wuji", artifact, None, SafetyConfig(**SAFETY), False, operator_palm_m=p)  # noqa: E731
+    replay = lambda p: replay_hand_actions(inputs, 30.0, "wuji", artifact, None, SafetyConfig(), False, operator_palm_m=p)  # noqa: E731
     same, smaller = replay(palm), replay(0.8 * palm)
     np.testing.assert_allclose(same, replay(None), atol=1e-9)  # the operator's own hand: nothing to scale
     assert np.abs(smaller - same).max() > 1e-3

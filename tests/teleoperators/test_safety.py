@@ -50,11 +50,26 @@ def test_manual_engage_when_auto_is_off():
     assert pipe.state is State.WAITING
 
 
-def test_gate_refuses_a_hand_far_from_the_robot_hand():
-    pipe = make(engage_delay_s=0.0, engage_max_joint_error_rad=0.5)
-    run(pipe, 20, np.array([0.9, 0, 0, 0]))
+def test_first_engage_moves_from_home_under_the_velocity_limit():
+    # No operator's hand retargets exactly to the home pose, so the first engage is not pose-gated.
+    pipe = make(engage_delay_s=0.05, engage_max_joint_error_rad=0.5, smoothing_alpha=1.0, max_joint_vel=2.0)
+    prev = pipe.command.hand_q
+    for i in range(20):
+        cmd = pipe.step(i * DT, np.array([0.9, 0, 0, 0]), WRIST, 0, 0)
+        assert np.max(np.abs(cmd.hand_q - prev)) <= 2.0 * DT + 1e-9
+        prev = cmd.hand_q
+    assert pipe.state is State.ENGAGED and pipe.faults.count("safety.engage_refused") == 0
+    assert 0.2 < cmd.hand_q[0] < 0.9  # on its way, at 2 rad/s
+
+
+def test_gate_refuses_to_re_engage_far_from_where_the_hand_was_left():
+    pipe = make(engage_delay_s=0.0, engage_max_joint_error_rad=0.5, smoothing_alpha=1.0)
+    run(pipe, 20, np.zeros(D))
+    pipe.disengage()
+    run(pipe, 20, np.array([0.9, 0, 0, 0]), t0=1.0)
     assert pipe.state is State.WAITING and pipe.faults.count("safety.engage_refused") == 20
-    run(pipe, 2, np.array([0.4, 0, 0, 0]), t0=1.0)
+    assert np.all(pipe.command.hand_q == 0)
+    run(pipe, 2, np.array([0.4, 0, 0, 0]), t0=2.0)
     assert pipe.state is State.ENGAGED
 
 

@@ -32,7 +32,8 @@ class SafetyConfig:
     # Freshness watchdog: stale glove or tracker -> hold the last command; longer -> stop (re-engage).
     hold_after_s: float = 0.1
     stop_after_s: float = 0.5
-    # Engage gate: engage after inputs were fresh this long, and only near the robot hand's pose.
+    # Engage gate: engage after inputs were fresh this long; re-engage (after a stop or disengage) only
+    # with the retargeted hand this near the pose the robot hand was left in.
     auto_engage: bool = True
     engage_delay_s: float = 0.5
     engage_max_joint_error_rad: float = 0.8

@@ -83,6 +83,8 @@ class SafetyPipeline:
         self._fresh_since: float | None = None
         self._last_time: float | None = None
         self._engage_requested = cfg.auto_engage
+        # The pose gate applies once the hand has followed the operator (see `_try_engage`).
+        self._followed = False
 
     @property
     def command(self) -> Command:
@@ -141,13 +143,20 @@ class SafetyPipeline:
         if not self._engage_requested or now - self._fresh_since < self.cfg.engage_delay_s:
             return
         assert hand_target is not None and wrist is not None
+        # Re-engaging (after a stop or a disengage) needs the operator near the pose the hand was left in,
+        # which may be holding an object. The first engage has no such pose: the home pose is not one an
+        # operator's hand retargets to (Wuji: the relaxed thumb bends the thumb IP 1.0-1.2 rad from it),
+        # so the hand moves from home to the operator under the smoothing and velocity limits.
         gap = float(np.max(np.abs(np.clip(hand_target, self.lower, self.upper) - self._cmd.hand_q)))
-        if gap > self.cfg.engage_max_joint_error_rad:
-            self.faults.report("safety.engage_refused", f"hand pose {gap:.2f} rad from the robot hand; match the robot hand pose to engage")
+        if self._followed and gap > self.cfg.engage_max_joint_error_rad:
+            self.faults.report(
+                "safety.engage_refused", f"hand pose {gap:.2f} rad from where the robot hand was left; match that pose to re-engage"
+            )
             return
         self.clutch.anchor(wrist, self._cmd.tcp)
         self._smooth = self._cmd
         self.state = State.ENGAGED
+        self._followed = True
         logger.info("teleop engaged")
 
     def _follow(self, now: float, hand_target: np.ndarray, wrist: np.ndarray) -> Command:
