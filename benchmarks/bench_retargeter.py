@@ -453,7 +453,9 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         f"{', '.join(f'{f:.3f}' for f in bench.size_factors)}), for every method alike; the last section shows it off.",
         "",
         f"Defaults that matter here: the recording is trained at hand sizes {list(bench.config(0).hand_scales)} "
-        f"(`TrainConfig.hand_scales`; other operators are matched in size instead); the contact classifier is trained on the recording's own pinch labels with "
+        f"(`TrainConfig.hand_scales`; other operators are matched in size instead), each human sample moved by Gaussian noise of "
+        f"{bench.config(0).input_jitter:g} of its finger's half range at every step (`TrainConfig.input_jitter`), each finger "
+        "normalised in its cloud's principal axes (`retarget/normalization.py`); the contact classifier is trained on the recording's own pinch labels with "
         f"{bench.config(0).contact_steps_per_step} steps of {bench.config(0).contact_batch} per mapper step, class-balanced, on "
         f"augmented batches (shift {1000 * bench.config(0).contact_shift_m:.0f} mm, scale ±{100 * bench.config(0).contact_scale:.0f} %, "
         "thumb-finger vector turned at random; `retarget/contact_augmentation.py`), and the classifier kept is the moving average of its "

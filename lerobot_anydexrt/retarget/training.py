@@ -67,6 +67,12 @@ class TrainConfig:
     distance_group: int = 64
     # Length range (metres) of the random perturbation of each sample for the motion loss.
     motion_step_m: tuple[float, float] = (0.001, 0.01)
+    # Std of Gaussian noise added to each human sample at every step, in normalised units (a fraction of
+    # the finger's half range, so the same for every hand). Another operator's fingertips lie outside the
+    # recording's cloud (LEAP middle: median 14 mm from it), where an unregularised map extrapolates
+    # differently for every seed; trained on the cloud's neighbourhood it does not (docs/retargeter.md:
+    # LEAP mapped-tip spread over 5 seeds 2.26 -> 1.96 mm at 0.12, mapper LMC std 0.28 -> 0.11).
+    input_jitter: float = 0.12
     # Copies of the recording at other hand sizes (scaled about the wrist). Off by default: the runtime
     # scales each operator's hand to the training hand's palm length instead (`human.hand_size`), which
     # held-out operators score better with than with copies at 0.8-1.2 (`docs/retargeter.md`, the size
@@ -106,6 +112,8 @@ class TrainConfig:
             raise AnyDexRTError(f"distance_group must be at least 2 rows, got {self.distance_group}.")
         if not self.lr > 0 or not 0 < self.lr_final_ratio <= 1:
             raise AnyDexRTError(f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and {self.lr_final_ratio}.")
+        if not 0 <= self.input_jitter < 1:
+            raise AnyDexRTError(f"input_jitter is a fraction of the finger's half range in [0, 1), got {self.input_jitter}.")
         if not 0 <= self.contact_average <= 1:
             raise AnyDexRTError(f"contact_average is a fraction of the classifier's steps in [0, 1], got {self.contact_average}.")
         if not (0 <= self.contact_shift_m and 0 <= self.contact_scale < 1):
@@ -144,6 +152,7 @@ class TrainConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
+        data = {"input_jitter": 0.0, **data}  # manifests written before the setting trained without it
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
@@ -295,6 +304,8 @@ class _Trainer:
         fingers = torch.arange(n_f, device=self.device)[:, None]
         rows = self._randint(self.x.shape[1], (n_f, b))
         x, frames_h = self.x[fingers, rows], self.frames[fingers, rows]
+        if cfg.input_jitter:
+            x = x + cfg.input_jitter * self._randn(n_f, b, 3)
         parts = [x]
         if cfg.uses("motion"):
             lo, hi = cfg.motion_step_m

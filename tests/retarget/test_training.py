@@ -141,3 +141,13 @@ def test_the_classifier_kept_is_the_average_of_its_steps():
     for bad in (1.5, -0.1):
         with pytest.raises(AnyDexRTError, match="contact_average"):
             _config(contact_average=bad)
+
+
+def test_input_jitter_changes_the_mapper_is_checked_and_old_manifests_read_as_off():
+    data = _data()
+    on, off = fit(data, _config()), fit(data, _config(input_jitter=0.0))
+    assert not torch.equal(on.mapper.net.w0, off.mapper.net.w0)
+    with pytest.raises(AnyDexRTError, match="input_jitter"):
+        _config(input_jitter=-0.1)
+    written_before = {k: v for k, v in TrainConfig().to_dict().items() if k != "input_jitter"}
+    assert TrainConfig.from_dict(written_before).input_jitter == 0.0
