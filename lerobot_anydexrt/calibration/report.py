@@ -22,7 +22,7 @@ import numpy as np
 
 from lerobot_anydexrt.calibration import store
 from lerobot_anydexrt.frames import FINGERS, palm_normal_from_keypoints
-from lerobot_anydexrt.retarget.normalization import principal_box
+from lerobot_anydexrt.retarget.normalization import bounding_box
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.calibration.flow import Captures
@@ -66,7 +66,7 @@ def _plt():
 
 def _extent(points: np.ndarray) -> float:
     """Largest range of a cloud (N, 3) along its principal axes, the normalisation's own measure."""
-    return float(principal_box(points[:, None])[1].max()) if len(points) else 0.0
+    return float(bounding_box(points[:, None])[1].max()) if len(points) else 0.0
 
 
 def frame_check(keypoints: np.ndarray) -> dict[str, float]:

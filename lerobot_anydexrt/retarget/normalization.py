@@ -32,12 +32,16 @@ Array = TypeVar("Array", np.ndarray, torch.Tensor)
 MIN_EXTENT_M = 1e-6
 
 
-def principal_box(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each finger's bounding box along its principal axes: centre (F, 3) in the cloud's frame, ranges (F, 3).
+def bounding_box(points: np.ndarray, principal_axes: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Each finger's bounding box of a cloud (N, F, 3): centre (F, 3) in the cloud's frame, ranges (F, 3).
 
-    The ranges come in no fixed order; both are the same for a rotated copy of the cloud (centre rotated).
+    Along each finger's principal axes (ranges in no fixed order; the same for a rotated copy of the
+    cloud, whose centre turns with it), or with `principal_axes=False` along the frame's x, y, z.
     """
     pts = np.asarray(points, dtype=np.float64)
+    if not principal_axes:
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        return (lo + hi) / 2.0, hi - lo
     mean = pts.mean(axis=0)
     centred = pts - mean
     # Columns of `axes` (F, 3, 3) are each finger's principal axes; `along` holds the points in them.
@@ -71,14 +75,15 @@ class Normalizer:
         return self.center.shape[0]
 
     @classmethod
-    def fit(cls, points: np.ndarray, names: tuple[str, ...] | None = None) -> Normalizer:
-        """Fit on a cloud (N, F, 3); `names` only improve the error for a degenerate finger."""
+    def fit(cls, points: np.ndarray, names: tuple[str, ...] | None = None, principal_axes: bool = True) -> Normalizer:
+        """Fit on a cloud (N, F, 3); `names` only improve the error for a degenerate finger; the box is
+        taken along the principal axes unless `principal_axes=False` (see `bounding_box`)."""
         pts = np.asarray(points, dtype=np.float64)
         if pts.ndim != 3 or pts.shape[-1] != 3 or pts.shape[0] == 0:
             raise AnyDexRTError(f"Fingertip points must have shape (N, F, 3) with N > 0, got {pts.shape}.")
         if not np.all(np.isfinite(pts)):
             raise AnyDexRTError("Fingertip points contain NaN or infinite values; clean the data before training.")
-        center, ranges = principal_box(pts)
+        center, ranges = bounding_box(pts, principal_axes)
         extent = ranges.max(axis=-1)
         flat = np.flatnonzero(extent < MIN_EXTENT_M)
         if flat.size:

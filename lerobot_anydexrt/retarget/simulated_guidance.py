@@ -36,8 +36,15 @@ def simulated_free_motion(op: SimulatedOperator, glove: SimulatedGlove, n: int, 
 
 
 def transfer(points: np.ndarray, source_cloud: np.ndarray, target_cloud: np.ndarray) -> np.ndarray:
-    """Fingertips (..., F, 3) from the space of `source_cloud` (N, F, 3) into that of `target_cloud` (M, F, 3)."""
-    return Normalizer.fit(target_cloud).denormalize(Normalizer.fit(source_cloud).normalize(points))
+    """Fingertips (..., F, 3) from the space of `source_cloud` (N, F, 3) into that of `target_cloud` (M, F, 3).
+
+    Boxes along the wrist frame's axes, not the principal axes the mapper's normalisation uses: two
+    differently shaped clouds share the wrist-frame convention, not their principal axes (simulated
+    anchors carried into a real MediaPipe recording: Wuji end-to-end LMC 64.1 this way, 61.5 with
+    principal axes; `docs/benchmarks.md`'s real-data check).
+    """
+    source, target = (Normalizer.fit(c, principal_axes=False) for c in (source_cloud, target_cloud))
+    return target.denormalize(source.normalize(points))
 
 
 def _operator_and_cloud(seed: int) -> tuple[SimulatedOperator, SimulatedGlove, HumanData, np.random.Generator]:

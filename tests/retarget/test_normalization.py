@@ -3,7 +3,7 @@ import pytest
 import torch
 
 from lerobot_anydexrt.errors import AnyDexRTError
-from lerobot_anydexrt.retarget.normalization import Normalizer, principal_box
+from lerobot_anydexrt.retarget.normalization import Normalizer, bounding_box
 
 
 def _cloud(seed=0, n=500, f=5):
@@ -20,7 +20,7 @@ def test_largest_principal_range_spans_unit_interval_without_distortion():
     pts = _cloud()
     norm = Normalizer.fit(pts)
     out = norm.normalize(pts)
-    np.testing.assert_allclose(principal_box(out)[1].max(-1), 2.0, atol=1e-12)
+    np.testing.assert_allclose(bounding_box(out)[1].max(-1), 2.0, atol=1e-12)
     # the box along the principal axes is centred: its corners lie within the unit cube turned with the cloud
     assert np.abs(out).max() <= np.sqrt(3.0) + 1e-12
     # one scale per finger: every distance within a finger shrinks by the same factor (no distortion)
@@ -87,11 +87,11 @@ def test_dict_round_trip_is_plain_json():
         Normalizer.from_dict({"centre": []})
 
 
-def test_principal_box_of_a_turned_cuboid_is_the_cuboid():
+def test_bounding_box_of_a_turned_cuboid_is_the_cuboid():
     # a regular grid filling the cuboid, so its principal axes are exactly the cuboid's edges
     sides = np.array([0.06, 0.02, 0.01])
     grid = np.array(np.meshgrid(*[np.linspace(-0.5, 0.5, 5)] * 3, indexing="ij")).reshape(3, -1).T * sides
     cloud = grid @ _rotation_y(35.0).T + np.array([0.01, -0.02, 0.1])
-    center, ranges = principal_box(cloud[:, None])
+    center, ranges = bounding_box(cloud[:, None])
     np.testing.assert_allclose(center[0], [0.01, -0.02, 0.1], atol=1e-12)
     np.testing.assert_allclose(np.sort(ranges[0]), np.sort(sides), atol=1e-12)

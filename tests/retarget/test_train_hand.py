@@ -68,6 +68,19 @@ def test_transfer_maps_one_cloud_onto_the_other():
     np.testing.assert_allclose(transfer(source[:10], source, target), target[:10], atol=1e-12)
 
 
+def test_transfer_matches_the_clouds_boxes_in_the_wrist_frame():
+    # Two differently shaped clouds share the wrist frame's axes, not their principal axes.
+    from lerobot_anydexrt.retarget.normalization import bounding_box
+
+    rng = np.random.default_rng(1)
+    u = rng.uniform(0, 1, (2000, 5, 3))
+    source = np.stack([u[..., 0], u[..., 1] * 0.3, u[..., 2] * u[..., 0]], -1) * 0.05  # a wedge
+    target = rng.uniform(-1, 1, (2000, 5, 3)) * [0.03, 0.02, 0.04] + 0.1
+    wrist_centre, _ = bounding_box(source, principal_axes=False)
+    assert np.abs(bounding_box(source)[0] - wrist_centre).max() > 1e-3  # the wedge's two boxes differ
+    np.testing.assert_allclose(transfer(wrist_centre, source, target), bounding_box(target, principal_axes=False)[0], atol=1e-12)
+
+
 def test_simulated_guidance_lands_in_the_users_space(session):
     human = session[0]
     lo, hi = human.fingertips.min(0), human.fingertips.max(0)
