@@ -70,8 +70,9 @@ class TrainConfig:
     # Std of Gaussian noise added to each human sample at every step, in normalised units (a fraction of
     # the finger's half range, so the same for every hand). Another operator's fingertips lie outside the
     # recording's cloud (LEAP middle: median 14 mm from it), where an unregularised map extrapolates
-    # differently for every seed; trained on the cloud's neighbourhood it does not (docs/retargeter.md:
-    # LEAP mapped-tip spread over 5 seeds 2.26 -> 1.96 mm at 0.12, mapper LMC std 0.28 -> 0.11).
+    # differently for every seed; trained on the cloud's neighbourhood it does so less (docs/retargeter.md
+    # at 62ee08e -> 20a5dfd, 5 seeds: LEAP mapped-tip spread 2.26 -> 2.09 mm, Allegro mapper LMC std
+    # 0.58 -> 0.34, Shadow e2e std 0.52 -> 0.21; Allegro e2e std 0.50 -> 0.72). 0.2 did no better on LEAP.
     input_jitter: float = 0.12
     # Copies of the recording at other hand sizes (scaled about the wrist). Off by default: the runtime
     # scales each operator's hand to the training hand's palm length instead (`human.hand_size`), which
