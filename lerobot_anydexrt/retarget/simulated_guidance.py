@@ -39,9 +39,9 @@ def transfer(points: np.ndarray, source_cloud: np.ndarray, target_cloud: np.ndar
     """Fingertips (..., F, 3) from the space of `source_cloud` (N, F, 3) into that of `target_cloud` (M, F, 3).
 
     Boxes along the wrist frame's axes, not the principal axes the mapper's normalisation uses: two
-    differently shaped clouds share the wrist-frame convention, not their principal axes (simulated
-    anchors carried into a real MediaPipe recording: Wuji end-to-end LMC 64.1 this way, 61.5 with
-    principal axes; `docs/benchmarks.md`'s real-data check).
+    differently shaped clouds share the wrist-frame convention, not their principal axes (the real-data
+    task of `anydexrt bench` at full size, simulated anchors carried into the MediaPipe recording: Wuji
+    end-to-end LMC 64.1 this way, 61.5 with principal axes, 2026-12-18).
     """
     source, target = (Normalizer.fit(c, principal_axes=False) for c in (source_cloud, target_cloud))
     return target.denormalize(source.normalize(points))
