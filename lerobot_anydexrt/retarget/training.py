@@ -55,7 +55,11 @@ class TrainConfig:
     # Not the paper's 1e-4: in the 30 s budget (200 steps) a constant 1e-4 left Wuji's anchors 24 mm off
     # and the map shrunk (mapper LMC 74 on a held-out operator), while 1e-3 decayed to 5e-5 converges to
     # ~2 mm anchor error (LMC 80-92); 1e-4 needs ~600 steps, 3x the time (`notes/method-findings.md`).
-    lr: float = 1e-3
+    # 2e-3 rather than 1e-3: converged further in the same steps, each seed's map lands closer to the
+    # others' (held-out operators, 5 seeds, LEAP and Allegro: mapped-tip spread 2.09 -> 1.85 and
+    # 1.66 -> 1.48 mm, Allegro e2e LMC std 0.72 -> 0.36, anchor error -1 mm; mapper LMC -0.4 / -0.8),
+    # as 300 steps at 1e-3 did (1.82 / 1.47 mm) at 1.5x the time. Applies to the classifier too.
+    lr: float = 2e-3
     # Cosine decay of the mapper's learning rate to lr * lr_final_ratio over the run (1.0: constant).
     lr_final_ratio: float = 0.05
     seed: int = 0
