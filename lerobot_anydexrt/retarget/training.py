@@ -56,9 +56,11 @@ class TrainConfig:
     # and the map shrunk (mapper LMC 74 on a held-out operator), while 1e-3 decayed to 5e-5 converges to
     # ~2 mm anchor error (LMC 80-92); 1e-4 needs ~600 steps, 3x the time (`notes/method-findings.md`).
     # 2e-3 rather than 1e-3: converged further in the same steps, each seed's map lands closer to the
-    # others' (held-out operators, 5 seeds, LEAP and Allegro: mapped-tip spread 2.09 -> 1.85 and
-    # 1.66 -> 1.48 mm, Allegro e2e LMC std 0.72 -> 0.36, anchor error -1 mm; mapper LMC -0.4 / -0.8),
-    # as 300 steps at 1e-3 did (1.82 / 1.47 mm) at 1.5x the time. Applies to the classifier too.
+    # others' (docs/retargeter.md at e5be0a8 -> 6458d36, held-out operators, 5 seeds: mapped-tip spread
+    # down on all seven hands, LEAP 2.09 -> 1.85 mm; Allegro e2e LMC std 0.72 -> 0.36; anchor error
+    # ~1 mm lower; mapper LMC 0.4-0.8 lower), as 300 steps at 1e-3 did in a probe at 1.5x the time. The
+    # classifier's rate too: kept at 1e-3 in a probe, the real recording's e2e LMC moved by -1.4 / +2.9
+    # (`anydexrt bench`'s real-data task at full / quick size), no consistent direction.
     lr: float = 2e-3
     # Cosine decay of the mapper's learning rate to lr * lr_final_ratio over the run (1.0: constant).
     lr_final_ratio: float = 0.05
