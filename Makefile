@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export ANYDEXRT_HAND_DIR ?= $(abspath ../shared/hands)
 export OMP_WAIT_POLICY ?= PASSIVE
 
-.PHONY: demo test install clean bench
+.PHONY: demo test lint install clean bench
 
 $(PY):
 	@PY312=$$(scripts/find-python312.sh) && echo "creating $(VENV) with $$PY312" && $$PY312 -m venv $(VENV)
@@ -23,6 +23,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q tests
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check --fix .
+	$(VENV)/bin/ruff format .
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -51,11 +51,23 @@ def scores_by_step(hand_name: str, seed: int, steps: int) -> list[dict]:
             s = evaluate(fitted, hand, tests, FULL, full=False)
         model.train()
         losses = {name: values[-1] for name, values in model.history.items()}
-        rows.append({"hand": hand_name, "seed": seed, "step": step, "e2e_gmc": s["end_to_end"]["gmc"], "e2e_lmc": s["end_to_end"]["lmc"],
-                     "mapper_lmc": s["mapper"]["lmc"], "losses": losses, "seconds": time.perf_counter() - start})
+        rows.append(
+            {
+                "hand": hand_name,
+                "seed": seed,
+                "step": step,
+                "e2e_gmc": s["end_to_end"]["gmc"],
+                "e2e_lmc": s["end_to_end"]["lmc"],
+                "mapper_lmc": s["mapper"]["lmc"],
+                "losses": losses,
+                "seconds": time.perf_counter() - start,
+            }
+        )
         print(json.dumps(rows[-1]), flush=True)
 
-    config = GeoRTConfig(steps=steps, batch=FULL.geort_batch, fk_steps=FULL.geort_fk_steps, fk_samples=FULL.geort_fk_samples, seed=seed)
+    config = GeoRTConfig(
+        steps=steps, batch=FULL.geort_batch, fk_steps=FULL.geort_fk_steps, fk_samples=FULL.geort_fk_samples, seed=seed
+    )
     train_geort(hand, train.human.fingertips, config, progress=False, on_step=score)
     return rows
 
@@ -78,8 +90,10 @@ def markdown(rows: list[dict], args: argparse.Namespace) -> str:
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        lines.append(f"| {r['hand']} | {r['seed']} | {r['step']} | {r['e2e_gmc']:.1f} | {r['e2e_lmc']:.1f} | {r['mapper_lmc']:.1f} | "
-                     f"{r['losses']['direction']:.4f} | {r['losses']['chamfer']:.4f} | {r['seconds']:.0f} |")
+        lines.append(
+            f"| {r['hand']} | {r['seed']} | {r['step']} | {r['e2e_gmc']:.1f} | {r['e2e_lmc']:.1f} | {r['mapper_lmc']:.1f} | "
+            f"{r['losses']['direction']:.4f} | {r['losses']['chamfer']:.4f} | {r['seconds']:.0f} |"
+        )
     lines += ["", f"The benchmark trains GeoRT for `GeoRTConfig.steps` = {GeoRTConfig().steps} IK steps.", ""]
     return "\n".join(lines)
 

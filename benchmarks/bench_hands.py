@@ -42,10 +42,27 @@ def run(n: int) -> list[dict]:
         table, build_s, build_cpu = _timed(lambda: sample_table(hand, "human_like", n=n, seed=0))
         cached, read_s, read_cpu = _timed(lambda: sample_table(hand, "human_like", n=n, seed=0))
         assert (cached.tips == table.tips).all()
-        _, multi_s, multi_cpu = _timed(lambda: build_table(hand, "human_like", n=n, seed=0, threads=torch.get_num_threads()))
-        rows.append(dict(hand=name, dof=hand.dof, load=load_s, build=build_s, build_cpu=build_cpu, read=read_s, read_cpu=read_cpu, multi=multi_s, multi_cpu=multi_cpu))
-        print(f"{name:8s} load {load_s:.2f} s  build {build_s:.2f} s (cpu {build_cpu:.2f})  cached {read_s:.3f} s  "
-              f"build on {torch.get_num_threads()} threads {multi_s:.2f} s (cpu {multi_cpu:.2f})", flush=True)
+        _, multi_s, multi_cpu = _timed(
+            lambda: build_table(hand, "human_like", n=n, seed=0, threads=torch.get_num_threads())
+        )
+        rows.append(
+            dict(
+                hand=name,
+                dof=hand.dof,
+                load=load_s,
+                build=build_s,
+                build_cpu=build_cpu,
+                read=read_s,
+                read_cpu=read_cpu,
+                multi=multi_s,
+                multi_cpu=multi_cpu,
+            )
+        )
+        print(
+            f"{name:8s} load {load_s:.2f} s  build {build_s:.2f} s (cpu {build_cpu:.2f})  cached {read_s:.3f} s  "
+            f"build on {torch.get_num_threads()} threads {multi_s:.2f} s (cpu {multi_cpu:.2f})",
+            flush=True,
+        )
     return rows
 
 

@@ -52,8 +52,12 @@ def stages(ours, frames: np.ndarray) -> dict[str, float]:
     from lerobot_anydexrt.retarget.retargeter import _check_frame
 
     solver = ours.solver
-    names = ("input check", "mapper + classifier (FrameNet)", f"kd-tree query ({solver.k} nearest per finger)",
-             "joints: blend of the nearest rows" if solver.k > 1 else "joints from table rows")
+    names = (
+        "input check",
+        "mapper + classifier (FrameNet)",
+        f"kd-tree query ({solver.k} nearest per finger)",
+        "joints: blend of the nearest rows" if solver.k > 1 else "joints from table rows",
+    )
     times = np.zeros((len(frames), len(names)))
     for i, frame in enumerate(frames):
         t0 = time.thread_time_ns()
@@ -101,7 +105,9 @@ def main() -> None:
     w_ours, c_ours = timed(ours.retarget, frames, args.repeat)
     breakdown = stages(ours, frames)
     blended = ours.solver.config
-    ours.use_solver(dataclasses.replace(blended, blend=1))  # what the solver's blend costs: the paper's nearest sample alone
+    ours.use_solver(
+        dataclasses.replace(blended, blend=1)
+    )  # what the solver's blend costs: the paper's nearest sample alone
     w_nearest, c_nearest = timed(ours.retarget, frames, args.repeat)
     ours.use_solver(blended)
     w_peer, c_peer = timed(peer.step, frames[: args.peer_frames], 1)
@@ -129,13 +135,18 @@ def main() -> None:
         "",
         "| method | wall median (µs) | wall p95 (µs) | thread CPU median (µs) | frames timed |",
         "|---|---|---|---|---|",
-        *[f"| {name} | {np.median(w):.1f} | {np.percentile(w, 95):.1f} | {np.median(c):.1f} | {w.size} |" for name, (w, c) in rows.items()],
+        *[
+            f"| {name} | {np.median(w):.1f} | {np.percentile(w, 95):.1f} | {np.median(c):.1f} | {w.size} |"
+            for name, (w, c) in rows.items()
+        ],
         "",
         f"AnyDexRT is **{ratio:.0f}×** faster than dex-retargeting (ratio of wall medians; {ratio_cpu:.0f}× in thread CPU time), "
         f"same frames, same run. Target: median ≤ 100 µs per frame: this run {verdict} it ({np.median(w_ours):.0f} µs wall).",
         "",
         f"The pinch snap ran on {100 * fires.mean():.0f} % of the frames: wall median {np.median(w_ours[fires]):.1f} µs on those, "
-        f"{np.median(w_ours[~fires]):.1f} µs on the others." if fires.any() else "The pinch snap ran on none of the frames.",
+        f"{np.median(w_ours[~fires]):.1f} µs on the others."
+        if fires.any()
+        else "The pinch snap ran on none of the frames.",
         "",
         "Where AnyDexRT's frame goes (thread CPU median per stage, stages run in pipeline order):",
         "",

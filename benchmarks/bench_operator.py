@@ -33,15 +33,26 @@ def _write(out_dir: Path, operator: int, n: int, sampler: str) -> None:
     from lerobot_anydexrt.cli import main
 
     path = out_dir / f"{sampler}-{operator}.npz"
-    args = ["operator", "--out", str(path), "--n", str(n), "--seed", "0", "--operator", str(operator), "--sampler", sampler]
+    args = [
+        "operator",
+        "--out",
+        str(path),
+        "--n",
+        str(n),
+        "--seed",
+        "0",
+        "--operator",
+        str(operator),
+        "--sampler",
+        sampler,
+    ]
     if main(args) != 0:
         raise SystemExit(f"anydexrt {' '.join(args)} failed")
 
 
 def run(n: int, operators: int, pinch_n: int) -> dict:
-    from lerobot_anydexrt.human.data import load_human
-
     import lerobot_anydexrt.cli.operator  # noqa: F401  imports outside the timing
+    from lerobot_anydexrt.human.data import load_human
 
     per_operator = n // operators
     with tempfile.TemporaryDirectory(prefix="bench-operator-") as tmp:
@@ -50,8 +61,16 @@ def run(n: int, operators: int, pinch_n: int) -> dict:
         written = sum(len(load_human(out / f"trajectory-{k}.npz")) for k in range(operators))
         size_mb = sum(p.stat().st_size for p in out.glob("trajectory-*.npz")) / 1e6
         pinch_wall, pinch_cpu = _timed(lambda: _write(out, 0, pinch_n, "pinch"))
-    return dict(written=written, operators=operators, wall=wall, cpu=cpu, size_mb=size_mb,
-                pinch_n=pinch_n, pinch_wall=pinch_wall, pinch_cpu=pinch_cpu)
+    return dict(
+        written=written,
+        operators=operators,
+        wall=wall,
+        cpu=cpu,
+        size_mb=size_mb,
+        pinch_n=pinch_n,
+        pinch_wall=pinch_wall,
+        pinch_cpu=pinch_cpu,
+    )
 
 
 def report(r: dict, command: str) -> str:
@@ -59,29 +78,31 @@ def report(r: dict, command: str) -> str:
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     ok = r["wall"] < TARGET_S
-    return "\n".join([
-        "# Simulated operator: writing human data",
-        "",
-        f"`anydexrt operator` (trajectory sampler at 120 Hz, glove preset `manus`, seed 0), {r['operators']} operators "
-        f"of {r['written'] // r['operators']:,} samples each: fingertips, keypoints, frames, labels, true fingertips, "
-        "timestamps, written to `.npz` (read back afterwards, untimed, to check the count).",
-        "",
-        "| job | samples | wall (s) | CPU (s) | target |",
-        "|---|---|---|---|---|",
-        f"| {r['operators']} operators, trajectory | {r['written']:,} | {r['wall']:.2f} | {r['cpu']:.2f} | "
-        f"< {TARGET_S:g} s: {'met' if ok else 'MISSED'} |",
-        f"| labelled pinch set (half pinches solved by least squares), 1 operator | {r['pinch_n']:,} | "
-        f"{r['pinch_wall']:.2f} | {r['pinch_cpu']:.2f} | - |",
-        "",
-        f"Files: {r['size_mb']:.1f} MB for the {r['written']:,} trajectory samples (float32).",
-        "",
-        f"- command: `{command}`",
-        f"- machine: {platform.platform()}, {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-        f"numpy {numpy.__version__}, Python {platform.python_version()}",
-        f"- load average at the end of the run: {load:.2f} (other jobs share these cores)",
-        f"- date: {datetime.datetime.now().astimezone().isoformat(timespec='seconds')}",
-        "",
-    ])
+    return "\n".join(
+        [
+            "# Simulated operator: writing human data",
+            "",
+            f"`anydexrt operator` (trajectory sampler at 120 Hz, glove preset `manus`, seed 0), {r['operators']} operators "
+            f"of {r['written'] // r['operators']:,} samples each: fingertips, keypoints, frames, labels, true fingertips, "
+            "timestamps, written to `.npz` (read back afterwards, untimed, to check the count).",
+            "",
+            "| job | samples | wall (s) | CPU (s) | target |",
+            "|---|---|---|---|---|",
+            f"| {r['operators']} operators, trajectory | {r['written']:,} | {r['wall']:.2f} | {r['cpu']:.2f} | "
+            f"< {TARGET_S:g} s: {'met' if ok else 'MISSED'} |",
+            f"| labelled pinch set (half pinches solved by least squares), 1 operator | {r['pinch_n']:,} | "
+            f"{r['pinch_wall']:.2f} | {r['pinch_cpu']:.2f} | - |",
+            "",
+            f"Files: {r['size_mb']:.1f} MB for the {r['written']:,} trajectory samples (float32).",
+            "",
+            f"- command: `{command}`",
+            f"- machine: {platform.platform()}, {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
+            f"numpy {numpy.__version__}, Python {platform.python_version()}",
+            f"- load average at the end of the run: {load:.2f} (other jobs share these cores)",
+            f"- date: {datetime.datetime.now().astimezone().isoformat(timespec='seconds')}",
+            "",
+        ]
+    )
 
 
 def main() -> int:

@@ -94,7 +94,9 @@ def rotated(human, anchors, degrees: float):
 
     if not degrees:
         return human, anchors
-    return rotate_y(human, degrees), None if anchors is None else anchors.rotated(Rotation.from_euler("y", degrees, degrees=True))
+    return rotate_y(human, degrees), None if anchors is None else anchors.rotated(
+        Rotation.from_euler("y", degrees, degrees=True)
+    )
 
 
 # --- one trained retargeter -------------------------------------------------------------------------
@@ -174,7 +176,9 @@ class Bench:
             r.use_solver(SolverConfig())
         out = {**key, **self.evaluate(r, degrees, full=seed == 0 and not degrees)}
         path.write_text(json.dumps(out))
-        log(f"{hand_name} seed {seed} rot {degrees:+.0f}: mapper LMC {out['mapper']['lmc']:.1f}, end-to-end LMC {out['e2e']['lmc']:.1f}")
+        log(
+            f"{hand_name} seed {seed} rot {degrees:+.0f}: mapper LMC {out['mapper']['lmc']:.1f}, end-to-end LMC {out['e2e']['lmc']:.1f}"
+        )
         return out
 
     def evaluate(self, r, degrees: float, full: bool) -> dict:
@@ -190,11 +194,23 @@ class Bench:
         mapped = r.map_fingertips(x)
         _, train_anchors = rotated(self.train_human, self.train_anchors, degrees)
         h_anchor, r_anchor = anchor_pairs(r.hand, train_anchors)
-        anchor_err = [float(np.linalg.norm(r.map_fingertips(np.pad(h[:, None], ((0, 0), (f, 4 - f), (0, 0))))[:, f] - a, axis=-1).mean() * 1000)
-                      for f, (h, a) in enumerate(zip(h_anchor, r_anchor))]
+        anchor_err = [
+            float(
+                np.linalg.norm(
+                    r.map_fingertips(np.pad(h[:, None], ((0, 0), (f, 4 - f), (0, 0))))[:, f] - a, axis=-1
+                ).mean()
+                * 1000
+            )
+            for f, (h, a) in enumerate(zip(h_anchor, r_anchor))
+        ]
         out = {
             "mapper": {"gmc": mapper.gmc, "lmc": mapper.lmc, "per_finger_lmc": mapper.per_finger_lmc.tolist()},
-            "e2e": {"gmc": e2e.gmc, "lmc": e2e.lmc, "per_finger_lmc": e2e.per_finger_lmc.tolist(), "zero": e2e.zero_response.tolist()},
+            "e2e": {
+                "gmc": e2e.gmc,
+                "lmc": e2e.lmc,
+                "per_finger_lmc": e2e.per_finger_lmc.tolist(),
+                "zero": e2e.zero_response.tolist(),
+            },
             "mapped_extent_mm": (np.ptp(mapped, axis=0).max(-1) * 1000).tolist(),
             "robot_extent_mm": (np.ptp(table.tips, axis=0).max(-1) * 1000).tolist(),
             "anchor_error_mm": anchor_err,
@@ -218,20 +234,37 @@ class Bench:
         r.use_contact = True
         raw = self.test_human_unmatched
         table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
-        unmatched = {"mapper": motion_consistency(mapper_level(r.map_fingertips, table.tips, table.frames), raw.fingertips[self.pick], raw.frames[self.pick]).lmc,
-                     "e2e": motion_consistency(end_to_end(r.retarget_batch, r.hand), raw.fingertips[self.pick], raw.frames[self.pick]).lmc}
-        known = {"lmc": e2e.lmc, "zero": float(e2e.zero_response.mean()), "lmc_no_snap": no_snap.lmc, "pinch": pinch["with"]["success"]}
+        unmatched = {
+            "mapper": motion_consistency(
+                mapper_level(r.map_fingertips, table.tips, table.frames),
+                raw.fingertips[self.pick],
+                raw.frames[self.pick],
+            ).lmc,
+            "e2e": motion_consistency(
+                end_to_end(r.retarget_batch, r.hand), raw.fingertips[self.pick], raw.frames[self.pick]
+            ).lmc,
+        }
+        known = {
+            "lmc": e2e.lmc,
+            "zero": float(e2e.zero_response.mean()),
+            "lmc_no_snap": no_snap.lmc,
+            "pinch": pinch["with"]["success"],
+        }
         solvers = {}
         for name, overrides in SOLVER_VARIANTS.items():
             r.use_solver(SolverConfig(**overrides))
             solvers[name] = self.solver_figures(r, human, x, frames, known if not overrides else None)
         r.use_solver(SolverConfig())
-        return {"on_manifold": {"gmc": on_manifold.gmc, "lmc": on_manifold.lmc}, "pinch": pinch, "solvers": solvers,
-                "without_size_match": unmatched,
-                "ik": self.ik_figures(r, human, x, frames, solvers[DEFAULT_SOLVER]),
-                "e2e_no_snap": {"gmc": no_snap.gmc, "lmc": no_snap.lmc, "firing": float(fires[self.pick].mean())},
-                "peer_ours": self.peer_figures(lambda q, q0=None: r.retarget_batch(q, q0), r.hand),
-                "peer_ours_no_snap": self.peer_no_snap(r)}
+        return {
+            "on_manifold": {"gmc": on_manifold.gmc, "lmc": on_manifold.lmc},
+            "pinch": pinch,
+            "solvers": solvers,
+            "without_size_match": unmatched,
+            "ik": self.ik_figures(r, human, x, frames, solvers[DEFAULT_SOLVER]),
+            "e2e_no_snap": {"gmc": no_snap.gmc, "lmc": no_snap.lmc, "firing": float(fires[self.pick].mean())},
+            "peer_ours": self.peer_figures(lambda q, q0=None: r.retarget_batch(q, q0), r.hand),
+            "peer_ours_no_snap": self.peer_no_snap(r),
+        }
 
     def solver_figures(self, r, human, x, frames, known: dict | None = None) -> dict:
         """End-to-end LMC with and without the snap, zero responses and pinch success (`known`: those of the
@@ -242,11 +275,17 @@ class Bench:
         rows = slice(0, self.args.f2f_frames)
         if known is None:
             pert = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames)
-            known = {"lmc": pert.lmc, "zero": float(pert.zero_response.mean()), "pinch": self.pinch_figures(r, human)["with"]["success"]}
+            known = {
+                "lmc": pert.lmc,
+                "zero": float(pert.zero_response.mean()),
+                "pinch": self.pinch_figures(r, human)["with"]["success"],
+            }
             r.use_contact = False
             known["lmc_no_snap"] = motion_consistency(end_to_end(r.retarget_batch, r.hand), x, frames).lmc
             r.use_contact = True
-        f2f = frame_to_frame_consistency(end_to_end(r.retarget_batch, r.hand), human.fingertips[rows], human.frames[rows])
+        f2f = frame_to_frame_consistency(
+            end_to_end(r.retarget_batch, r.hand), human.fingertips[rows], human.frames[rows]
+        )
         r.use_contact = False
         error = np.linalg.norm(r.hand.fingertips(r.retarget_batch(x)) - r.map_fingertips(x), axis=-1)
         r.use_contact = True
@@ -257,8 +296,15 @@ class Bench:
             q.append(r.retarget(frame))
             times.append(time.thread_time_ns() - start)
         jump = np.abs(np.diff(np.stack(q), axis=0)).max(-1)
-        return {**known, "target_error_mm": float(np.median(error) * 1000), "f2f_lmc": f2f.lmc, "f2f_zero": float(f2f.zero_response.mean()),
-                "latency_us": float(np.median(times) / 1e3), "jump_median_rad": float(np.median(jump)), "jump_p99_rad": float(np.percentile(jump, 99))}
+        return {
+            **known,
+            "target_error_mm": float(np.median(error) * 1000),
+            "f2f_lmc": f2f.lmc,
+            "f2f_zero": float(f2f.zero_response.mean()),
+            "latency_us": float(np.median(times) / 1e3),
+            "jump_median_rad": float(np.median(jump)),
+            "jump_p99_rad": float(np.percentile(jump, 99)),
+        }
 
     def ik_figures(self, r, human, x, frames, default: dict) -> dict:
         """The solver's optional damped IK on top of its answer (off by default) against none (`default`, the
@@ -282,8 +328,13 @@ class Bench:
                 start = time.thread_time_ns()
                 r.retarget(frame)
                 times.append(time.thread_time_ns() - start)
-            out[str(iters)] = {"lmc": snap.lmc, "zero": float(snap.zero_response.mean()), "lmc_no_snap": no_snap.lmc,
-                               "target_error_mm": float(np.median(error) * 1000), "latency_us": float(np.median(times) / 1e3)}
+            out[str(iters)] = {
+                "lmc": snap.lmc,
+                "zero": float(snap.zero_response.mean()),
+                "lmc_no_snap": no_snap.lmc,
+                "target_error_mm": float(np.median(error) * 1000),
+                "latency_us": float(np.median(times) / 1e3),
+            }
         r.use_solver(SolverConfig())
         return out
 
@@ -297,20 +348,29 @@ class Bench:
         truth, measured = human.true_fingertips, human.fingertips
         gap = np.linalg.norm(truth[:, 1 : r.n_fingers] - truth[:, :1], axis=-1)
         pinching = np.flatnonzero((gap < 0.015).any(-1))
-        reachable = np.array([len(p.tips) > 0 and np.linalg.norm(p.tips[:, :3] - p.tips[:, 3:], axis=-1).min() < ROBOT_SUCCESS_M
-                              for p in r.templates.pairs])
+        reachable = np.array(
+            [
+                len(p.tips) > 0 and np.linalg.norm(p.tips[:, :3] - p.tips[:, 3:], axis=-1).min() < ROBOT_SUCCESS_M
+                for p in r.templates.pairs
+            ]
+        )
         pinch = {"reachable_pairs": reachable.tolist()}
         for use in (True, False):
             r.use_contact = use
             res = pinch_metrics(truth[pinching], r.hand.fingertips(r.retarget_batch(measured[pinching])))
             weights = np.where(reachable, res.n_pinch, 0)
             pinch["with" if use else "without"] = {
-                "success": res.overall_success_rate, "median_mm": res.overall_median_distance * 1000, "n": res.n_total,
-                "per_pair": np.nan_to_num(res.success_rate).tolist(), "n_pair": res.n_pinch.tolist(),
+                "success": res.overall_success_rate,
+                "median_mm": res.overall_median_distance * 1000,
+                "n": res.n_total,
+                "per_pair": np.nan_to_num(res.success_rate).tolist(),
+                "n_pair": res.n_pinch.tolist(),
                 "reachable_success": float((np.nan_to_num(res.success_rate) * weights).sum() / max(weights.sum(), 1)),
             }
         r.use_contact = True
-        glove_gap = np.linalg.norm(measured[pinching, 1 : r.n_fingers] - measured[pinching, :1], axis=-1)[gap[pinching] < 0.015]
+        glove_gap = np.linalg.norm(measured[pinching, 1 : r.n_fingers] - measured[pinching, :1], axis=-1)[
+            gap[pinching] < 0.015
+        ]
         pinch["glove_gap_median_mm"] = float(np.median(glove_gap) * 1000)
         fires = r.contact(measured).max(-1) > 0.5
         pinch["false_alarm"] = float(fires[(gap >= 0.015).all(-1)].mean())  # no pair within 1.5 cm
@@ -360,8 +420,13 @@ def git_commit() -> str:
     import subprocess
 
     try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True,
-                              cwd=Path(__file__).parent).stdout.strip()
+        return subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=Path(__file__).parent,
+        ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
 
@@ -387,30 +452,61 @@ def verdicts(results: dict, peers: dict, args: argparse.Namespace) -> list[str]:
         return f"- {name}: met on {len(ok)} of {len(passed)} hands measured ({', '.join(ok) or 'none'})."
 
     def rot(level: str) -> dict[str, bool]:
-        return {h: all(abs(results[(h, 0, d)][level]["lmc"] - r[level]["lmc"]) <= 2 for d in args.rotations)
-                for h, r in base.items() if all((h, 0, d) in results for d in args.rotations)}
+        return {
+            h: all(abs(results[(h, 0, d)][level]["lmc"] - r[level]["lmc"]) <= 2 for d in args.rotations)
+            for h, r in base.items()
+            if all((h, 0, d) in results for d in args.rotations)
+        }
 
     # A spread over seeds needs at least two of them: with one, both seed bars are "not measured".
-    seeds = {h: [results[(h, s, 0.0)] for s in range(args.seeds) if (h, s, 0.0) in results] for h in base} if args.seeds > 1 else {}
+    seeds = (
+        {h: [results[(h, s, 0.0)] for s in range(args.seeds) if (h, s, 0.0) in results] for h in base}
+        if args.seeds > 1
+        else {}
+    )
 
     def stable(level: str) -> dict[str, bool]:
-        return {h: float(np.std([x[level]["lmc"] for x in runs], ddof=1)) <= 0.5 for h, runs in seeds.items() if len(runs) == args.seeds}
+        return {
+            h: float(np.std([x[level]["lmc"] for x in runs], ddof=1)) <= 0.5
+            for h, runs in seeds.items()
+            if len(runs) == args.seeds
+        }
 
     return [
         "Bars (seed 0 unless stated):",
         "",
         line("mapper-level LMC ≥ 90", {h: r["mapper"]["lmc"] >= 90 for h, r in base.items()}),
-        line("end-to-end LMC above dex-retargeting's on the same frames",
-             {h: r["peer_ours"]["lmc"] > peers[h]["lmc"] for h, r in base.items() if h in peers and "peer_ours" in r}),
-        line("the same with the pinch snap off (dex-retargeting has no such step)",
-             {h: r["peer_ours_no_snap"]["lmc"] > peers[h]["lmc"] for h, r in base.items() if h in peers and "peer_ours_no_snap" in r}),
+        line(
+            "end-to-end LMC above dex-retargeting's on the same frames",
+            {h: r["peer_ours"]["lmc"] > peers[h]["lmc"] for h, r in base.items() if h in peers and "peer_ours" in r},
+        ),
+        line(
+            "the same with the pinch snap off (dex-retargeting has no such step)",
+            {
+                h: r["peer_ours_no_snap"]["lmc"] > peers[h]["lmc"]
+                for h, r in base.items()
+                if h in peers and "peer_ours_no_snap" in r
+            },
+        ),
         line(f"end-to-end LMC std ≤ 0.5 over {args.seeds} seeds", stable("e2e")),
         line(f"mapper-level LMC std ≤ 0.5 over {args.seeds} seeds", stable("mapper")),
-        line(f"mapped-tip spread ≤ 2 mm over {args.seeds} seeds", {h: spread_mm(runs) <= 2 for h, runs in seeds.items() if len(runs) == args.seeds}),
-        line(f"end-to-end LMC within 2 points under every rotation ({', '.join(f'{d:+.0f}°' for d in args.rotations)})", rot("e2e")),
+        line(
+            f"mapped-tip spread ≤ 2 mm over {args.seeds} seeds",
+            {h: spread_mm(runs) <= 2 for h, runs in seeds.items() if len(runs) == args.seeds},
+        ),
+        line(
+            f"end-to-end LMC within 2 points under every rotation ({', '.join(f'{d:+.0f}°' for d in args.rotations)})",
+            rot("e2e"),
+        ),
         line("mapper-level LMC within 2 points under every rotation", rot("mapper")),
-        line("pinch success ≥ 90 % with the classifier", {h: r["pinch"]["with"]["success"] >= 0.9 for h, r in base.items() if "pinch" in r}),
-        line("the same on the pairs the robot can close", {h: r["pinch"]["with"]["reachable_success"] >= 0.9 for h, r in base.items() if "pinch" in r}),
+        line(
+            "pinch success ≥ 90 % with the classifier",
+            {h: r["pinch"]["with"]["success"] >= 0.9 for h, r in base.items() if "pinch" in r},
+        ),
+        line(
+            "the same on the pairs the robot can close",
+            {h: r["pinch"]["with"]["reachable_success"] >= 0.9 for h, r in base.items() if "pinch" in r},
+        ),
     ]
 
 
@@ -424,7 +520,11 @@ def hand_rules(bench: Bench, hands: list[str]) -> str:
         hand = bench.hand(name)
         lower, upper = human_like_limits(hand)
         bending_only += [f"{name} {f}" for f in hand.fingers if LATERAL not in anchor_kinds(hand, f)]
-        limited += [f"{name} {f}" for f in hand.fingers if any(lower[j] > hand.lower[j] or upper[j] < hand.upper[j] for j in hand.roles[f].abduction)]
+        limited += [
+            f"{name} {f}"
+            for f in hand.fingers
+            if any(lower[j] > hand.lower[j] or upper[j] < hand.upper[j] for j in hand.roles[f].abduction)
+        ]
     return (
         f"Robot anchors: bending only on fingers without a lateral joint ({', '.join(bending_only) or 'none'}); finger abduction in the "
         f"human-like table and the lateral anchors within the spec's `abduction_limit_deg` of neutral, narrower than the URDF on "
@@ -485,7 +585,9 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
     for hand in args.hands:
         r = results.get((hand, 0, 0.0))
         if r is not None:
-            lines.append(f"- {hand}: mapper {[round(v, 1) for v in r['mapper']['per_finger_lmc']]}, end to end {[round(v, 1) for v in r['e2e']['per_finger_lmc']]}")
+            lines.append(
+                f"- {hand}: mapper {[round(v, 1) for v in r['mapper']['per_finger_lmc']]}, end to end {[round(v, 1) for v in r['e2e']['per_finger_lmc']]}"
+            )
     lines += [
         "",
         f"## Stability over seeds 0-{args.seeds - 1} (bar: LMC std ≤ 0.5, mapped-tip spread ≤ 2 mm)",
@@ -499,7 +601,9 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
             lines.append(f"| {hand} | {len(runs)} | – | – | – |")
             continue
         m, e = np.array([x["mapper"]["lmc"] for x in runs]), np.array([x["e2e"]["lmc"] for x in runs])
-        lines.append(f"| {hand} | {len(runs)} | {m.mean():.1f} ± {m.std(ddof=1):.2f} | {e.mean():.1f} ± {e.std(ddof=1):.2f} | {spread_mm(runs):.2f} |")
+        lines.append(
+            f"| {hand} | {len(runs)} | {m.mean():.1f} ± {m.std(ddof=1):.2f} | {e.mean():.1f} ± {e.std(ddof=1):.2f} | {spread_mm(runs):.2f} |"
+        )
     lines += [
         "",
         "## Rotation about y of training and test data (bar: LMC within 2 points of the unrotated one)",
@@ -512,8 +616,11 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         cells = []
         for d in ROTATIONS:
             r = results.get((hand, 0, d))
-            cells.append("not run" if r is None or base is None else
-                         f"{f1(r['mapper']['lmc'])} / {f1(r['e2e']['lmc'])} ({r['e2e']['lmc'] - base['e2e']['lmc']:+.1f})")
+            cells.append(
+                "not run"
+                if r is None or base is None
+                else f"{f1(r['mapper']['lmc'])} / {f1(r['e2e']['lmc'])} ({r['e2e']['lmc'] - base['e2e']['lmc']:+.1f})"
+            )
         lines.append(f"| {hand} | " + " | ".join(cells) + " |")
     lines += [
         "",
@@ -529,11 +636,16 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
     for hand in args.hands:
         p = results.get((hand, 0, 0.0), {}).get("pinch")
         if p:
-            closable = [f"{100 * v:.0f}" + ("" if ok else " (cannot close)") for v, ok in zip(p["with"]["per_pair"], p["reachable_pairs"])]
-            lines.append(f"| {hand} | {p['with']['n']} | {p['glove_gap_median_mm']:.1f} | {100 * p['with']['success']:.0f} % | "
-                         f"{', '.join(closable)} | {100 * p['with']['reachable_success']:.0f} % | "
-                         f"{100 * p['without']['success']:.0f} % | {p['with']['median_mm']:.1f} / {p['without']['median_mm']:.1f} | "
-                         f"{100 * p['false_alarm']:.0f} % / {100 * p['false_alarm_far']:.0f} % |")
+            closable = [
+                f"{100 * v:.0f}" + ("" if ok else " (cannot close)")
+                for v, ok in zip(p["with"]["per_pair"], p["reachable_pairs"])
+            ]
+            lines.append(
+                f"| {hand} | {p['with']['n']} | {p['glove_gap_median_mm']:.1f} | {100 * p['with']['success']:.0f} % | "
+                f"{', '.join(closable)} | {100 * p['with']['reachable_success']:.0f} % | "
+                f"{100 * p['without']['success']:.0f} % | {p['with']['median_mm']:.1f} / {p['without']['median_mm']:.1f} | "
+                f"{100 * p['false_alarm']:.0f} % / {100 * p['false_alarm_far']:.0f} % |"
+            )
     lines += [
         "",
         "## Solver variants (seed 0): blend of the nearest samples, nearest sample, continuity",
@@ -549,9 +661,11 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
     ]
     for hand in args.hands:
         for name, c in results.get((hand, 0, 0.0), {}).get("solvers", {}).items():
-            lines.append(f"| {hand} | {name} | {f1(c['lmc'])} ({f1(c['lmc_no_snap'])}) | {100 * c['zero']:.0f} % | {c['target_error_mm']:.2f} | "
-                         f"{100 * c['pinch']:.0f} % | {f1(c['f2f_lmc'])} | {100 * c['f2f_zero']:.0f} % | "
-                         f"{c['jump_median_rad']:.3f} / {c['jump_p99_rad']:.3f} | {c['latency_us']:.0f} |")
+            lines.append(
+                f"| {hand} | {name} | {f1(c['lmc'])} ({f1(c['lmc_no_snap'])}) | {100 * c['zero']:.0f} % | {c['target_error_mm']:.2f} | "
+                f"{100 * c['pinch']:.0f} % | {f1(c['f2f_lmc'])} | {100 * c['f2f_zero']:.0f} % | "
+                f"{c['jump_median_rad']:.3f} / {c['jump_p99_rad']:.3f} | {c['latency_us']:.0f} |"
+            )
     lines += [
         "",
         "## The operator size match (seed 0)",
@@ -566,7 +680,9 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
         r = results.get((hand, 0, 0.0), {})
         if "without_size_match" in r:
             off = r["without_size_match"]
-            lines.append(f"| {hand} | {f1(r['mapper']['lmc'])} / {f1(off['mapper'])} | {f1(r['e2e']['lmc'])} / {f1(off['e2e'])} |")
+            lines.append(
+                f"| {hand} | {f1(r['mapper']['lmc'])} / {f1(off['mapper'])} | {f1(r['e2e']['lmc'])} / {f1(off['e2e'])} |"
+            )
     lines += [
         "",
         "## Optional damped IK on top of the solver's answer (seed 0; off by default)",
@@ -581,8 +697,10 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
     ]
     for hand in args.hands:
         for iters, c in results.get((hand, 0, 0.0), {}).get("ik", {}).items():
-            lines.append(f"| {hand} | {iters} | {f1(c['lmc'])} | {f1(c['lmc_no_snap'])} | {100 * c['zero']:.0f} % | "
-                         f"{c['target_error_mm']:.2f} | {c['latency_us']:.0f} |")
+            lines.append(
+                f"| {hand} | {iters} | {f1(c['lmc'])} | {f1(c['lmc_no_snap'])} | {100 * c['zero']:.0f} % | "
+                f"{c['target_error_mm']:.2f} | {c['latency_us']:.0f} |"
+            )
     lines.append("")
     return "\n".join(lines)
 
@@ -594,7 +712,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--rotations", type=float, nargs="*", default=list(ROTATIONS))
     parser.add_argument("--n", type=int, default=300, help="test frames for the perturbation metrics")
-    parser.add_argument("--peer-n", type=int, default=300, help="test frames for dex-retargeting, a subset of --n (3-12 ms per solve)")
+    parser.add_argument(
+        "--peer-n", type=int, default=300, help="test frames for dex-retargeting, a subset of --n (3-12 ms per solve)"
+    )
     parser.add_argument("--train-frames", type=int, default=5000)
     parser.add_argument("--test-frames", type=int, default=1500, help="frames per test operator")
     parser.add_argument("--f2f-frames", type=int, default=1000)
@@ -619,8 +739,12 @@ def main() -> None:
     peers: dict = {}
     # Most informative first, so an interrupted (and later resumed) run reports every hand on every bar
     # early: seed 0; then rotations and seeds in rounds (the largest rotations and seeds 1-2 first).
-    rounds = [[d for d in args.rotations if abs(d) >= 90], list(range(1, min(3, args.seeds))),
-              [d for d in args.rotations if abs(d) < 90], list(range(3, args.seeds))]
+    rounds = [
+        [d for d in args.rotations if abs(d) >= 90],
+        list(range(1, min(3, args.seeds))),
+        [d for d in args.rotations if abs(d) < 90],
+        list(range(3, args.seeds)),
+    ]
     jobs = [(h, 0, 0.0) for h in args.hands]
     for k, items in enumerate(rounds):
         jobs += [(h, 0, float(d)) if k % 2 == 0 else (h, int(d), 0.0) for d in items for h in args.hands]

@@ -111,7 +111,9 @@ def main() -> None:
     args = parser.parse_args()
     before = os.getloadavg()[0]
     result = run(args.seconds, args.fps)
-    text = report(result, args.seconds, args.fps, " ".join([".venv/bin/python", *sys.argv]), (before, os.getloadavg()[0]))
+    text = report(
+        result, args.seconds, args.fps, " ".join([".venv/bin/python", *sys.argv]), (before, os.getloadavg()[0])
+    )
     print(text)
     if args.out:
         args.out.write_text(text)

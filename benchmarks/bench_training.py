@@ -93,15 +93,22 @@ def run_one(hand_name: str, config: TrainConfig, inputs, tests) -> dict:
     table = sample_table(hand, sampler=config.robot_sampler, n=config.robot_table_size)  # cached before timing
     human, anchors, contact = inputs
     trained = train(hand, human, anchors, config, contact_data=contact)
-    return {"hand": hand_name, "train_seconds": trained.train_seconds, "steps": config.total_steps,
-            "final_losses": trained.history[-1], **quality(trained, hand, table, anchors, tests)}
+    return {
+        "hand": hand_name,
+        "train_seconds": trained.train_seconds,
+        "steps": config.total_steps,
+        "final_losses": trained.history[-1],
+        **quality(trained, hand, table, anchors, tests),
+    }
 
 
 def _mean_held_out(row: dict, key: str) -> float:
     return float(np.mean([row[f"operator {k}"][key] for k in HELD_OUT]))
 
 
-def markdown(rows: list[dict], ablation: list[dict], lengths: list[dict], args: argparse.Namespace, config: TrainConfig) -> str:
+def markdown(
+    rows: list[dict], ablation: list[dict], lengths: list[dict], args: argparse.Namespace, config: TrainConfig
+) -> str:
     cpu = platform.processor() or platform.machine()
     lines = [
         "# Training: time per hand and converged mapper quality",
@@ -169,7 +176,9 @@ def main() -> int:
     parser.add_argument("--hands", nargs="+", default=sorted(builtin_hands(), key=lambda h: h != "wuji"))
     parser.add_argument("--frames", type=int, default=5000, help="glove frames of the training recording")
     parser.add_argument("--no-ablation", action="store_true")
-    parser.add_argument("--lengths", nargs="*", type=int, default=[], metavar="EPOCHS", help="also train Wuji for these epoch counts")
+    parser.add_argument(
+        "--lengths", nargs="*", type=int, default=[], metavar="EPOCHS", help="also train Wuji for these epoch counts"
+    )
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's own choice)")
     parser.add_argument("--out", default=str(ROOT / "docs" / "bench-training.md"))
     args = parser.parse_args()
@@ -192,7 +201,9 @@ def main() -> int:
     def write() -> None:  # after every run, so an interrupted benchmark keeps what it measured
         args.load = (load_before, os.getloadavg())
         out.write_text(markdown(rows, ablation, lengths, args, config))
-        out.with_suffix(".json").write_text(json.dumps({"hands": rows, "ablation": ablation, "lengths": lengths}, indent=1))
+        out.with_suffix(".json").write_text(
+            json.dumps({"hands": rows, "ablation": ablation, "lengths": lengths}, indent=1)
+        )
 
     for hand_name in tqdm(args.hands, desc="hands"):
         rows.append(run_one(hand_name, config, inputs, tests))

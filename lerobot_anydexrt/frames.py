@@ -54,7 +54,11 @@ def _unit(v: torch.Tensor) -> torch.Tensor:
 
 
 def local_frames_torch(
-    tip: torch.Tensor, last_joint: torch.Tensor, prev_joint: torch.Tensor, base_joint: torch.Tensor, palm_normal: torch.Tensor
+    tip: torch.Tensor,
+    last_joint: torch.Tensor,
+    prev_joint: torch.Tensor,
+    base_joint: torch.Tensor,
+    palm_normal: torch.Tensor,
 ) -> torch.Tensor:
     """Local frames (..., 3, 3) from the digit's tip, last, previous and base joint positions and the palm
     normal (..., 3): e3 from the flexion plane of the last three segments (module doc).
@@ -81,7 +85,9 @@ def local_frames(tip, last_joint, prev_joint, base_joint, palm_normal):
     if isinstance(tip, torch.Tensor):
         return local_frames_torch(tip, last_joint, prev_joint, base_joint, palm_normal)
     as_t = lambda a: torch.as_tensor(np.asarray(a, dtype=np.float64))  # noqa: E731
-    return local_frames_torch(as_t(tip), as_t(last_joint), as_t(prev_joint), as_t(base_joint), as_t(palm_normal)).numpy()
+    return local_frames_torch(
+        as_t(tip), as_t(last_joint), as_t(prev_joint), as_t(base_joint), as_t(palm_normal)
+    ).numpy()
 
 
 def palm_normal_from_keypoints(keypoints: np.ndarray) -> np.ndarray:

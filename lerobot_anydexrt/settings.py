@@ -29,6 +29,10 @@ def set_hand_asset_dir(path: str | Path | None) -> None:
 def cache_dir() -> Path:
     """Directory for sample tables and other derived data (safe to delete)."""
     value = os.environ.get(CACHE_DIR_ENV)
-    base = Path(value).expanduser() if value else Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "anydexrt"
+    base = (
+        Path(value).expanduser()
+        if value
+        else Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "anydexrt"
+    )
     base.mkdir(parents=True, exist_ok=True)
     return base

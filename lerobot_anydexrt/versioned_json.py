@@ -24,5 +24,7 @@ def read_versioned_json(
     if not isinstance(data, dict) or data.get("format") != fmt:
         raise error(f"{path} is not an AnyDexRT {what}.")
     if data.get("format_version") != version:
-        raise error(f"{path} has format version {data.get('format_version')!r}; this package reads version {version}, so {remedy}.")
+        raise error(
+            f"{path} has format version {data.get('format_version')!r}; this package reads version {version}, so {remedy}."
+        )
     return data

@@ -13,10 +13,14 @@ def _source(tmp_path: Path, text: str) -> bytes:
 
 def test_comments_docstrings_and_layout_do_not_count_but_code_does(tmp_path):
     base = _source(tmp_path, '"""Doc."""\n\ndef f(x):\n    """Why."""\n    return x + 1  # one\n')
-    prose = _source(tmp_path, '"""Other words."""\n\n\ndef f(x):\n    """Other reason."""\n    return (x\n            + 1)  # two\n')
+    prose = _source(
+        tmp_path, '"""Other words."""\n\n\ndef f(x):\n    """Other reason."""\n    return (x\n            + 1)  # two\n'
+    )
     assert prose == base
     assert _source(tmp_path, '"""Doc."""\n\ndef f(x):\n    return x + 2\n') != base
-    assert _source(tmp_path, 'def f(x):\n    """Only a docstring."""\n') != _source(tmp_path, 'def g(x):\n    """Only a docstring."""\n')
+    assert _source(tmp_path, 'def f(x):\n    """Only a docstring."""\n') != _source(
+        tmp_path, 'def g(x):\n    """Only a docstring."""\n'
+    )
 
 
 def test_other_files_count_byte_for_byte(tmp_path):

@@ -26,9 +26,9 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from collections.abc import Callable
 from typing import Any, Protocol
 
 import numpy as np
@@ -169,15 +169,25 @@ class GeoRT(nn.Module):
             raise AnyDexRTError(f"the hand's fingers {fingers} must be a prefix of {FINGERS} for GeoRT.")
         lower, upper = np.asarray(hand.lower, np.float64), np.asarray(hand.upper, np.float64)
         if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(upper > lower)):
-            raise AnyDexRTError(f"hand {hand.name} needs finite joint limits with upper > lower for GeoRT's [-1, 1] joints.")
+            raise AnyDexRTError(
+                f"hand {hand.name} needs finite joint limits with upper > lower for GeoRT's [-1, 1] joints."
+            )
         finger_joints = [np.asarray(hand.finger_joints[f], dtype=np.int64).tolist() for f in fingers]
         empty = [f for f, j in zip(fingers, finger_joints) if not j]
         if empty:
             raise AnyDexRTError(f"hand {hand.name}: finger {empty[0]} has no actuated joints, so GeoRT cannot move it.")
         return cls(
-            hand.name, str(getattr(hand, "urdf_hash", "")), fingers, tuple(hand.joint_names),
-            finger_joints, lower, upper, np.asarray(hand.neutral_q(), np.float64), config, generator,
-        )  # fmt: skip
+            hand.name,
+            str(getattr(hand, "urdf_hash", "")),
+            fingers,
+            tuple(hand.joint_names),
+            finger_joints,
+            lower,
+            upper,
+            np.asarray(hand.neutral_q(), np.float64),
+            config,
+            generator,
+        )
 
     # -- joint spaces ---------------------------------------------------------------------------------
 
@@ -242,11 +252,18 @@ class GeoRT(nn.Module):
         tensors = {k: v.detach().cpu().contiguous() for k, v in self.state_dict().items()}
         save_file(tensors, str(out / _WEIGHTS_FILE))
         meta = {
-            "format": "geort", "version": FORMAT_VERSION, "hand": self.hand_name, "urdf_hash": self.urdf_hash,
-            "fingers": list(self.fingers), "joint_names": list(self.joint_names),
-            "finger_joints": self.finger_joints, "config": asdict(self.config),
-            "fk_error_mm": self.fk_error_mm, "train_seconds": self.train_seconds, "history": self.history,
-        }  # fmt: skip
+            "format": "geort",
+            "version": FORMAT_VERSION,
+            "hand": self.hand_name,
+            "urdf_hash": self.urdf_hash,
+            "fingers": list(self.fingers),
+            "joint_names": list(self.joint_names),
+            "finger_joints": self.finger_joints,
+            "config": asdict(self.config),
+            "fk_error_mm": self.fk_error_mm,
+            "train_seconds": self.train_seconds,
+            "history": self.history,
+        }
         (out / _META_FILE).write_text(json.dumps(meta, indent=1))
         return out
 
@@ -258,23 +275,37 @@ class GeoRT(nn.Module):
             meta = json.loads((src / _META_FILE).read_text())
             tensors = load_file(str(src / _WEIGHTS_FILE))
         except (OSError, ValueError, SafetensorError) as exc:
-            raise ArtifactError(f"cannot read a GeoRT model from {src} ({exc}); train and save one there first.") from None
+            raise ArtifactError(
+                f"cannot read a GeoRT model from {src} ({exc}); train and save one there first."
+            ) from None
         if meta.get("format") != "geort" or meta.get("version") != FORMAT_VERSION:
             raise ArtifactError(f"{src} is not a GeoRT model of format version {FORMAT_VERSION}; retrain it.")
         if hand is not None and (meta["hand"], meta["urdf_hash"], meta["joint_names"]) != (
-            hand.name, str(getattr(hand, "urdf_hash", "")), list(hand.joint_names)
+            hand.name,
+            str(getattr(hand, "urdf_hash", "")),
+            list(hand.joint_names),
         ):
-            raise ArtifactError(f"the GeoRT model in {src} was trained for hand {meta['hand']} (or another URDF), not {hand.name}.")
+            raise ArtifactError(
+                f"the GeoRT model in {src} was trained for hand {meta['hand']} (or another URDF), not {hand.name}."
+            )
         n_joints = len(meta["joint_names"])
         model = cls(
-            meta["hand"], meta["urdf_hash"], tuple(meta["fingers"]), tuple(meta["joint_names"]),
-            meta["finger_joints"], np.zeros(n_joints), np.ones(n_joints), np.zeros(n_joints),
+            meta["hand"],
+            meta["urdf_hash"],
+            tuple(meta["fingers"]),
+            tuple(meta["joint_names"]),
+            meta["finger_joints"],
+            np.zeros(n_joints),
+            np.ones(n_joints),
+            np.zeros(n_joints),
             GeoRTConfig.from_dict(meta["config"]),
-        )  # fmt: skip
+        )
         try:
             model.load_state_dict(tensors, strict=True)
         except RuntimeError:
-            raise ArtifactError(f"the GeoRT weights in {src} do not match its geort.json; retrain and save again.") from None
+            raise ArtifactError(
+                f"the GeoRT weights in {src} do not match its geort.json; retrain and save again."
+            ) from None
         model.fk_error_mm = meta["fk_error_mm"]
         model.train_seconds = meta["train_seconds"]
         model.history = meta["history"]
@@ -284,7 +315,9 @@ class GeoRT(nn.Module):
 # -- training -----------------------------------------------------------------------------------------
 
 
-def _fit_fk(model: GeoRT, q: torch.Tensor, tips: torch.Tensor, config: GeoRTConfig, gen: torch.Generator, progress: bool) -> None:
+def _fit_fk(
+    model: GeoRT, q: torch.Tensor, tips: torch.Tensor, config: GeoRTConfig, gen: torch.Generator, progress: bool
+) -> None:
     """Fit the neural FK on joint samples q (M, D) -> tips (F, M, 3) (MSE on standardised tips), report
     its held-out tip error, then freeze it."""
     device = config.device
@@ -315,7 +348,12 @@ def _fit_fk(model: GeoRT, q: torch.Tensor, tips: torch.Tensor, config: GeoRTConf
 
 
 def _fit_ik(
-    model: GeoRT, human: torch.Tensor, robot: torch.Tensor, config: GeoRTConfig, gen: torch.Generator, progress: bool,
+    model: GeoRT,
+    human: torch.Tensor,
+    robot: torch.Tensor,
+    config: GeoRTConfig,
+    gen: torch.Generator,
+    progress: bool,
     on_step: Callable[[int, GeoRT], None] | None = None,
 ) -> None:
     """Train the IK through the frozen FK on GeoRT's weighted objective, logging every term per step.

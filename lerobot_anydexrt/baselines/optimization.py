@@ -72,9 +72,7 @@ def peer_urdf(hand: HandModel) -> str:
     root = ET.fromstring(Path(spec.urdf).read_text(encoding="utf-8"))
     keep = _descendants(root, spec.root_link)
     for element in list(root):
-        if element.tag == "link" and element.get("name") not in keep:
-            root.remove(element)
-        elif element.tag == "joint" and element.find("parent").get("link") not in keep:
+        if element.tag == "link" and element.get("name") not in keep or element.tag == "joint" and element.find("parent").get("link") not in keep:
             root.remove(element)
         elif element.tag not in ("link", "joint"):
             root.remove(element)  # materials, transmissions, gazebo tags: not kinematics
@@ -84,7 +82,9 @@ def peer_urdf(hand: HandModel) -> str:
         joint = ET.SubElement(root, "joint", {"name": f"{name}_joint", "type": "fixed"})
         ET.SubElement(joint, "parent", {"link": finger_spec.tip_link})
         ET.SubElement(joint, "child", {"link": name})
-        ET.SubElement(joint, "origin", {"xyz": " ".join(repr(float(v)) for v in finger_spec.tip_offset), "rpy": "0 0 0"})
+        ET.SubElement(
+            joint, "origin", {"xyz": " ".join(repr(float(v)) for v in finger_spec.tip_offset), "rpy": "0 0 0"}
+        )
     return ET.tostring(root, encoding="unicode")
 
 
@@ -121,7 +121,9 @@ def scaling_factor(hand: HandModel) -> float:
     return round(float(np.linalg.norm(tip - palm)) / HUMAN_HAND_LENGTH_M, 3)
 
 
-def optimizer_config(hand: HandModel, kind: str = "vector", offline: bool = True, urdf_path: str | None = None) -> dict[str, Any]:
+def optimizer_config(
+    hand: HandModel, kind: str = "vector", offline: bool = True, urdf_path: str | None = None
+) -> dict[str, Any]:
     """A dex-retargeting `RetargetingConfig` dict for the hand (as data; `urdf_path` where `peer_urdf` is written)."""
     if kind not in KINDS:
         raise AnyDexRTError(f"Unknown optimizer {kind!r}; use one of {', '.join(KINDS)}.")

@@ -73,7 +73,14 @@ def evaluate(
 ) -> dict[str, Any]:
     """Scores of `fitted` on `tests`; `full=False` keeps motion consistency only (calibration sweeps)."""
     from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.metrics import end_to_end, mapper_level, motion_consistency, pinch_metrics, respond_tips, workspace_coverage
+    from lerobot_anydexrt.metrics import (
+        end_to_end,
+        mapper_level,
+        motion_consistency,
+        pinch_metrics,
+        respond_tips,
+        workspace_coverage,
+    )
 
     table = sample_table(hand)
     e2e = end_to_end(_MemoRetarget(fitted.retarget), hand)
@@ -98,8 +105,14 @@ def evaluate(
     robot = respond_tips(e2e, human)
     uniform = sample_table(hand, sampler="uniform", n=COVERAGE_SAMPLES, seed=0)
     out["coverage"] = workspace_coverage(uniform.tips, robot).coverage
-    pinch = pinch_metrics(np.concatenate([t.pinch_true for t in tests]), respond_tips(e2e, np.concatenate([t.pinch for t in tests])))
-    out["pinch"] = {"n": pinch.n_total, "success_rate": pinch.overall_success_rate, "median_distance_mm": pinch.overall_median_distance * 1000}
+    pinch = pinch_metrics(
+        np.concatenate([t.pinch_true for t in tests]), respond_tips(e2e, np.concatenate([t.pinch for t in tests]))
+    )
+    out["pinch"] = {
+        "n": pinch.n_total,
+        "success_rate": pinch.overall_success_rate,
+        "median_distance_mm": pinch.overall_median_distance * 1000,
+    }
     if fitted.map_fingertips is not None:
         out["mapped_extent_mm"] = float(np.ptp(fitted.map_fingertips(human), axis=0).max(axis=-1).mean() * 1000)
     out["latency_us"] = _one_thread_latency(fitted, tests[0].trajectory[: size.latency_frames])

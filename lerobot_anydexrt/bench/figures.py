@@ -82,7 +82,11 @@ def cloud_figure(hand: Any, clouds: dict[str, list], workspace: np.ndarray, path
     plt = _pyplot()
     fingers = hand.fingers
     fig, axes = plt.subplots(1, len(fingers), figsize=(2.9 * len(fingers), 3.2), squeeze=False)
-    layers = (("human", "0.45", "human (held-out operators)"), ("mapped", "C0", "AnyDexRT mapped"), ("robot", "C1", "robot (solved)"))
+    layers = (
+        ("human", "0.45", "human (held-out operators)"),
+        ("mapped", "C0", "AnyDexRT mapped"),
+        ("robot", "C1", "robot (solved)"),
+    )
     for j, (ax, finger) in enumerate(zip(axes[0], fingers)):
         ax.scatter(workspace[:, j, 0], workspace[:, j, 2], s=1, color="0.88", label="robot workspace")
         for key, color, label in layers:

@@ -93,7 +93,9 @@ def fit_anydexrt(
     base = TrainConfig()
     points = math.ceil(size.anydexrt_steps / base.epochs) * base.batch_size
     config = TrainConfig(seed=seed, points_per_epoch=points, progress=False, device=context.device, **train_options)
-    trained = train(hand, data.human, None if "anchor" in config.ablate else data.anchors, config, contact_data=data.contact)
+    trained = train(
+        hand, data.human, None if "anchor" in config.ablate else data.anchors, config, contact_data=data.contact
+    )
     runtime = _anydexrt_runtime(trained, hand, context)
     info = {"train_seconds": trained.train_seconds, "steps": config.total_steps, "final_losses": trained.history[-1]}
     return Fitted(runtime.retarget_batch, runtime.retarget, runtime.reset, runtime.map_fingertips, info)
@@ -104,11 +106,19 @@ def fit_geort(hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, co
     from lerobot_anydexrt.baselines.geort import GeoRTConfig, train_geort
 
     config = GeoRTConfig(
-        steps=size.geort_steps, batch=size.geort_batch, fk_steps=size.geort_fk_steps, fk_samples=size.geort_fk_samples, seed=seed,
+        steps=size.geort_steps,
+        batch=size.geort_batch,
+        fk_steps=size.geort_fk_steps,
+        fk_samples=size.geort_fk_samples,
+        seed=seed,
         device=context.device,
     )
     model = train_geort(hand, data.human.fingertips, config, progress=False).cpu()
-    info = {"train_seconds": float(sum(model.train_seconds.values())), "steps": config.steps, "fk_error_mm": model.fk_error_mm}
+    info = {
+        "train_seconds": float(sum(model.train_seconds.values())),
+        "steps": config.steps,
+        "fk_error_mm": model.fk_error_mm,
+    }
     return Fitted(model.retarget, lambda tips: model.retarget(tips[None])[0], lambda: None, model.map_fingertips, info)
 
 
@@ -134,14 +144,29 @@ METHODS: dict[str, Method] = {
             "optimization-vector",
             "Optimization (vector)",
             False,
-            (*_DEX_RETARGETING_FIELDS, "target_origin_link_names", "target_task_link_names", "target_link_human_indices", _ALIGNMENT),
+            (
+                *_DEX_RETARGETING_FIELDS,
+                "target_origin_link_names",
+                "target_task_link_names",
+                "target_link_human_indices",
+                _ALIGNMENT,
+            ),
             _fit_optimizer("vector"),
         ),
         Method(
             "dexpilot",
             "DexPilot",
             False,
-            (*_DEX_RETARGETING_FIELDS, "project_dist", "escape_dist", "eta1", "eta2", "wrist_link_name", "finger_tip_link_names", _ALIGNMENT),
+            (
+                *_DEX_RETARGETING_FIELDS,
+                "project_dist",
+                "escape_dist",
+                "eta1",
+                "eta2",
+                "wrist_link_name",
+                "finger_tip_link_names",
+                _ALIGNMENT,
+            ),
             _fit_optimizer("dexpilot"),
         ),
     )

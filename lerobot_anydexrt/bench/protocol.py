@@ -24,8 +24,8 @@ from scipy.spatial.transform import Rotation
 
 from lerobot_anydexrt.human.anchors import AnchorSet, human_anchors
 from lerobot_anydexrt.human.data import HumanData, load_human, rotate, scaled
-from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.human.glove import SimulatedGlove
+from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.human.operator import SimulatedOperator, operators
 from lerobot_anydexrt.human.pinch import pinch_set
 from lerobot_anydexrt.human.recording import record
@@ -73,14 +73,22 @@ class TestSet:
 
     def scaled(self, factor: float) -> TestSet:
         return replace(
-            self, motion=scaled(self.motion, factor), trajectory=self.trajectory * factor, pinch=self.pinch * factor,
-            pinch_true=self.pinch_true * factor, size_factor=self.size_factor * factor,
-        )  # fmt: skip
+            self,
+            motion=scaled(self.motion, factor),
+            trajectory=self.trajectory * factor,
+            pinch=self.pinch * factor,
+            pinch_true=self.pinch_true * factor,
+            size_factor=self.size_factor * factor,
+        )
 
     def rotated(self, rotation: Rotation) -> TestSet:
         m = rotation.as_matrix().T
         return replace(
-            self, motion=rotate(self.motion, rotation), trajectory=self.trajectory @ m, pinch=self.pinch @ m, pinch_true=self.pinch_true @ m
+            self,
+            motion=rotate(self.motion, rotation),
+            trajectory=self.trajectory @ m,
+            pinch=self.pinch @ m,
+            pinch_true=self.pinch_true @ m,
         )
 
 
@@ -108,7 +116,16 @@ def held_out_sets(n_operators: int, motion_frames: int, pinch_frames: int) -> li
         trajectory = record(op, max(TRAJECTORY_FRAMES, motion_frames), sampler="trajectory", seed=op.index).measured
         motion = trajectory.select(np.linspace(0, len(trajectory) - 1, motion_frames).round().astype(int))
         pinch = record(op, pinch_frames, sampler="pinch", seed=op.index)
-        out.append(TestSet(f"operator {op.index}", op.scale, motion, trajectory.fingertips, pinch.measured.fingertips, pinch.true.fingertips))
+        out.append(
+            TestSet(
+                f"operator {op.index}",
+                op.scale,
+                motion,
+                trajectory.fingertips,
+                pinch.measured.fingertips,
+                pinch.true.fingertips,
+            )
+        )
     return out
 
 
@@ -117,7 +134,10 @@ def size_matched(tests: list[TestSet], train: TrainingSet) -> list[TestSet]:
     if train.human.keypoints is None:
         return tests
     reference = operator_palm_length(train.human.keypoints)
-    return [t if t.motion.keypoints is None else t.scaled(reference / operator_palm_length(t.motion.keypoints)) for t in tests]
+    return [
+        t if t.motion.keypoints is None else t.scaled(reference / operator_palm_length(t.motion.keypoints))
+        for t in tests
+    ]
 
 
 def real_data(path: str | Path) -> tuple[TrainingSet, TestSet]:
@@ -133,4 +153,3 @@ def real_data(path: str | Path) -> tuple[TrainingSet, TestSet]:
     tips = np.asarray(test.fingertips, np.float64)
     training = TrainingSet(train, approximate_human_anchors(train), None)
     return training, size_matched([TestSet(Path(path).name, float("nan"), test, tips, tips, tips)], training)[0]
-

@@ -77,12 +77,19 @@ def machine() -> dict[str, Any]:
         "processor": platform.processor() or platform.machine(),
         "cpu_count": os.cpu_count(),
         "torch_threads": torch.get_num_threads(),
-        "blas_threads_env": {k: os.environ.get(k, "unset") for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")},
+        "blas_threads_env": {
+            k: os.environ.get(k, "unset") for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+        },
     }
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header), *["| " + " | ".join(r) + " |" for r in rows], ""]
+    return [
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+        *["| " + " | ".join(r) + " |" for r in rows],
+        "",
+    ]
 
 
 def _ordering_lines(checks: list[dict[str, Any]]) -> list[str]:
@@ -99,9 +106,14 @@ def _ordering_lines(checks: list[dict[str, Any]]) -> list[str]:
             verdict, detail = "**holds**", ""
         extra = ""
         if "ratios" in c:
-            extra = "; ratios: " + ", ".join(f"{METHODS[k].label if k in METHODS else k} {'n/a' if v is None else f'{v:.1f}×'}" for k, v in c["ratios"].items())
+            extra = "; ratios: " + ", ".join(
+                f"{METHODS[k].label if k in METHODS else k} {'n/a' if v is None else f'{v:.1f}×'}"
+                for k, v in c["ratios"].items()
+            )
         if "largest_drop" in c:
-            extra = "; largest LMC drop: " + ", ".join(f"{METHODS[k].label} {_num(v)}" for k, v in c["largest_drop"].items())
+            extra = "; largest LMC drop: " + ", ".join(
+                f"{METHODS[k].label} {_num(v)}" for k, v in c["largest_drop"].items()
+            )
         lines.append(f"- {c['claim']}: {verdict}{detail}{extra}.")
     return lines + [""]
 
@@ -130,28 +142,47 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         "# Benchmarks: AnyDexRT against GeoRT and dex-retargeting (the paper's Table 1-3 and figures)",
         "",
         *(
-            [f"> **This is a `{size.name}` run** ({size.seeds} seed(s), {size.anydexrt_steps} AnyDexRT steps, "
-             f"{size.geort_steps} GeoRT IK steps, {size.eval_frames} frames per held-out operator): fewer seeds, samples and "
-             "steps than the full study, same code path. Regenerate the full study with the same command without `--quick`."
-             + (f" GeoRT gets {size.geort_steps} of its {FULL.geort_steps} IK steps here, which leaves it far from converged (see its "
-                "mapped extent): its rows are a smoke reading, not a fair measure of GeoRT." if size.geort_steps < FULL.geort_steps else ""), ""]
-            if quick else []
-        ),  # fmt: skip
+            [
+                f"> **This is a `{size.name}` run** ({size.seeds} seed(s), {size.anydexrt_steps} AnyDexRT steps, "
+                f"{size.geort_steps} GeoRT IK steps, {size.eval_frames} frames per held-out operator): fewer seeds, samples and "
+                "steps than the full study, same code path. Regenerate the full study with the same command without `--quick`."
+                + (
+                    f" GeoRT gets {size.geort_steps} of its {FULL.geort_steps} IK steps here, which leaves it far from converged (see its "
+                    "mapped extent): its rows are a smoke reading, not a fair measure of GeoRT."
+                    if size.geort_steps < FULL.geort_steps
+                    else ""
+                ),
+                "",
+            ]
+            if quick
+            else []
+        ),
         *(
-            [f"> **Partial run: {run['tasks_done']} of {run['tasks']} tasks done** (the run was given a time budget). "
-             "Tables show the tasks done (`n` counts the seeds of each cell); cells of tasks not run yet are empty, and "
-             "the ordering checks cover only what is there. The same command resumes from the cache.", ""]
-            if run.get("tasks_done", run["tasks"]) < run["tasks"] else []
-        ),  # fmt: skip
+            [
+                f"> **Partial run: {run['tasks_done']} of {run['tasks']} tasks done** (the run was given a time budget). "
+                "Tables show the tasks done (`n` counts the seeds of each cell); cells of tasks not run yet are empty, and "
+                "the ordering checks cover only what is there. The same command resumes from the cache.",
+                "",
+            ]
+            if run.get("tasks_done", run["tasks"]) < run["tasks"]
+            else []
+        ),
         f"Command: `{run['command']}`  ",
         f"Date: {run['date']}; wall time of this invocation {run['wall_seconds'] / 60:.1f} min ({run['tasks_run']} task(s) run, "
         f"{run['tasks_cached']} from the cache); the {run.get('tasks_done', run['tasks'])} tasks done took {run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
         f"Machine: {run['machine']['processor']}, {run['machine']['cpu_count']} logical CPUs, "
-        + (f"{run['jobs']} tasks at once (worker processes sharing the threads), " if run.get("jobs", 1) > 1 else f"torch threads {run['machine']['torch_threads']}, ")
-        + 
-        f"training on {run.get('training_device', 'cpu')} (evaluation and timing on the CPU); "
+        + (
+            f"{run['jobs']} tasks at once (worker processes sharing the threads), "
+            if run.get("jobs", 1) > 1
+            else f"torch threads {run['machine']['torch_threads']}, "
+        )
+        + f"training on {run.get('training_device', 'cpu')} (evaluation and timing on the CPU); "
         f"1-minute load average {run['load'][0]:.1f} / {run['load'][1]:.1f} at the start / end of this invocation"
-        + (f", {min(run['task_load']):.1f}-{max(run['task_load']):.1f} at the end of the tasks" if run["task_load"] else "")
+        + (
+            f", {min(run['task_load']):.1f}-{max(run['task_load']):.1f} at the end of the tasks"
+            if run["task_load"]
+            else ""
+        )
         + " (shared machine: times are upper bounds).  ",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in run["versions"].items()) + ".",
         "",
@@ -161,10 +192,10 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         f"{size.train_frames} free-motion frames, the paper's anchors through the same glove, {size.contact_poses} labelled pinch poses. "
         "GeoRT trains on the same fingertips (raw metres, shared wrist frame); the optimisers are configured from the hand model "
         "(offline protocol: no filter, no temporal term, fixed initial guess).",
-        f"- Test data: {size.held_out} held-out operators ({', '.join(f'{o['operator']} (hand scale {o['hand_scale']:.2f})' for o in run['operators'])}), "
+        f"- Test data: {size.held_out} held-out operators ({', '.join(f'{o["operator"]} (hand scale {o["hand_scale"]:.2f})' for o in run['operators'])}), "
         f"each {size.eval_frames} trajectory frames through their own glove session, and {size.pinch_frames} labelled pinch poses; "
         f"each operator's hand scaled about the wrist to the training hand's palm length (factors "
-        f"{', '.join(f'{o.get('size_factor', 1.0):.3f}' for o in run['operators'])}; `Retargeter.set_operator` at run time), "
+        f"{', '.join(f'{o.get("size_factor", 1.0):.3f}' for o in run['operators'])}; `Retargeter.set_operator` at run time), "
         "the same frames for every method.",
         f"- GMC / LMC: eps = 5 mm, {size.n_dirs} random directions per frame and finger (seed 0 for every method), averaged per finger, "
         "then over fingers, then over operators. **End to end** = FK of the solved joints (what the robot does); **mapper** = the "
@@ -177,9 +208,17 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         "",
         "End to end, GMC / LMC (%):",
         "",
-        *_table(["hand", *labels], [[h, *[_pair(t1[h][m], "gmc", "lmc") for m in methods]] for h in hands]
-                + [["**average**", *[f"{_num(summary['average'][m]['gmc'])} / {_num(summary['average'][m]['lmc'])}" for m in methods]]]),
-    ]  # fmt: skip
+        *_table(
+            ["hand", *labels],
+            [[h, *[_pair(t1[h][m], "gmc", "lmc") for m in methods]] for h in hands]
+            + [
+                [
+                    "**average**",
+                    *[f"{_num(summary['average'][m]['gmc'])} / {_num(summary['average'][m]['lmc'])}" for m in methods],
+                ]
+            ],
+        ),
+    ]
     lines += [
         "The paper's average row (GMC / LMC): "
         + ", ".join(f"{METHODS[m].label} {g} / {lmc}" for m, (g, lmc) in PAPER["table1_average"].items())
@@ -192,26 +231,66 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             "Mapper level, GMC / LMC (%), with the mapped extent (mean per-finger range, mm) beside it:",
             "",
             *_table(
-                ["hand", *[f"{METHODS[m].label} GMC / LMC" for m in mapped], *[f"{METHODS[m].label} extent" for m in mapped]],
-                [[h, *[_pair(t1[h][m], "mapper_gmc", "mapper_lmc") for m in mapped], *[_num(t1[h][m]["mapped_extent_mm"], 0) for m in mapped]] for h in hands]
-                + [["**average**", *[f"{_num(summary['average'][m]['mapper_gmc'])} / {_num(summary['average'][m]['mapper_lmc'])}" for m in mapped], *[""] * len(mapped)]],
+                [
+                    "hand",
+                    *[f"{METHODS[m].label} GMC / LMC" for m in mapped],
+                    *[f"{METHODS[m].label} extent" for m in mapped],
+                ],
+                [
+                    [
+                        h,
+                        *[_pair(t1[h][m], "mapper_gmc", "mapper_lmc") for m in mapped],
+                        *[_num(t1[h][m]["mapped_extent_mm"], 0) for m in mapped],
+                    ]
+                    for h in hands
+                ]
+                + [
+                    [
+                        "**average**",
+                        *[
+                            f"{_num(summary['average'][m]['mapper_gmc'])} / {_num(summary['average'][m]['mapper_lmc'])}"
+                            for m in mapped
+                        ],
+                        *[""] * len(mapped),
+                    ]
+                ],
             ),
-        ]  # fmt: skip
+        ]
     lines += [
         "Zero responses (share of perturbations the robot tip does not follow, end to end):",
         "",
-        *_table(["hand", *labels], [[h, *[_num(t1[h][m]["zero_response"], 1, 100) + " %" for m in methods]] for h in hands]),
+        *_table(
+            ["hand", *labels], [[h, *[_num(t1[h][m]["zero_response"], 1, 100) + " %" for m in methods]] for h in hands]
+        ),
         "## Coverage and pinch success",
         "",
         "C-space coverage (%, end-to-end tips of the held-out trajectories, 5 mm voxels, 1 cm radius) / pinch success (%, robot "
         "thumb-finger < 1 cm on true human pinch frames, glove-measured input) / its median robot gap (mm):",
         "",
-        *_table(["hand", *labels], [[h, *[
-            f"{_num(t1[h][m]['coverage'], 1, 100)} / {_num(t1[h][m]['pinch_success'], 0, 100)} / {_num(t1[h][m]['pinch_median_mm'], 0)}"
-            for m in methods]] for h in hands]
-            + [["**average**", *[f"{_num(summary['average'][m]['coverage'], 1, 100)} / {_num(summary['average'][m]['pinch_success'], 0, 100)} / "
-                                  f"{_num(summary['average'][m]['pinch_median_mm'], 0)}" for m in methods]]]),
-    ]  # fmt: skip
+        *_table(
+            ["hand", *labels],
+            [
+                [
+                    h,
+                    *[
+                        f"{_num(t1[h][m]['coverage'], 1, 100)} / {_num(t1[h][m]['pinch_success'], 0, 100)} / {_num(t1[h][m]['pinch_median_mm'], 0)}"
+                        for m in methods
+                    ],
+                ]
+                for h in hands
+            ]
+            + [
+                [
+                    "**average**",
+                    *[
+                        f"{_num(summary['average'][m]['coverage'], 1, 100)} / {_num(summary['average'][m]['pinch_success'], 0, 100)} / "
+                        f"{_num(summary['average'][m]['pinch_median_mm'], 0)}"
+                        for m in methods
+                    ],
+                ]
+            ],
+        ),
+    ]
     t2 = summary["table2"]
     lines += [
         "## Table 2: hyper-parameters and speed",
@@ -219,17 +298,37 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         f"Per-frame stateful call, batch 1, torch limited to one thread, {size.latency_frames} held-out frames in order, measured in "
         f"this run (hand {next(iter(t2.values()))['hand']}, seed 0; the optimisers with dex-retargeting's teleoperation settings).",
         "",
-        *_table(["method", "# HP", "what is tuned", "Hz (median)", "Hz (p95 frame)", "median Hz over hands"], [
-            [METHODS[m].label, str(t2[m]["n_hyperparameters"]), ", ".join(t2[m]["hyperparameters"]),
-             _num(t2[m]["hz_median"], 0), _num(t2[m]["hz_p95"], 0), _num(t2[m]["hz_median_all_hands"], 0)] for m in methods]),
-    ]  # fmt: skip
+        *_table(
+            ["method", "# HP", "what is tuned", "Hz (median)", "Hz (p95 frame)", "median Hz over hands"],
+            [
+                [
+                    METHODS[m].label,
+                    str(t2[m]["n_hyperparameters"]),
+                    ", ".join(t2[m]["hyperparameters"]),
+                    _num(t2[m]["hz_median"], 0),
+                    _num(t2[m]["hz_p95"], 0),
+                    _num(t2[m]["hz_median_all_hands"], 0),
+                ]
+                for m in methods
+            ],
+        ),
+    ]
     lines += [
-        "The paper: " + ", ".join(f"{METHODS[m].label} {PAPER['hyperparameters'][m]} HP at {hz} Hz" for m, hz in PAPER["speed_hz"].items()) + ".",
+        "The paper: "
+        + ", ".join(
+            f"{METHODS[m].label} {PAPER['hyperparameters'][m]} HP at {hz} Hz" for m, hz in PAPER["speed_hz"].items()
+        )
+        + ".",
         "",
     ]
     scaling = {h: t1[h][m]["scaling_factor"] for h in hands for m in methods if t1[h][m]["scaling_factor"] is not None}
     if scaling:
-        lines += ["dex-retargeting `scaling_factor` per hand (the per-hand tuning it needs): " + ", ".join(f"{h} {v:g}" for h, v in scaling.items()) + ".", ""]
+        lines += [
+            "dex-retargeting `scaling_factor` per hand (the per-hand tuning it needs): "
+            + ", ".join(f"{h} {v:g}" for h, v in scaling.items())
+            + ".",
+            "",
+        ]
     if summary["table3"]:
         t3 = summary["table3"]
         lines += [
@@ -237,10 +336,21 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             "",
             f"AnyDexRT with loss terms switched off ({size.ablation_seeds} seed(s) per variant; the full method is the Table 1 run).",
             "",
-            *_table(["objective", "LMC end to end", "GMC end to end", "mapper LMC", "mapped extent mm", "paper LMC"], [
-                [TABLE3_LABELS[v], _num(c["lmc"]), _num(c["gmc"]), _num(c["mapper_lmc"]), _num(c["mapped_extent_mm"], 0),
-                 _num(PAPER["ablation_lmc"].get(v))] for v, c in t3.items()]),
-        ]  # fmt: skip
+            *_table(
+                ["objective", "LMC end to end", "GMC end to end", "mapper LMC", "mapped extent mm", "paper LMC"],
+                [
+                    [
+                        TABLE3_LABELS[v],
+                        _num(c["lmc"]),
+                        _num(c["gmc"]),
+                        _num(c["mapper_lmc"]),
+                        _num(c["mapped_extent_mm"], 0),
+                        _num(PAPER["ablation_lmc"].get(v)),
+                    ]
+                    for v, c in t3.items()
+                ],
+            ),
+        ]
     if summary["calibration"]:
         cal = summary["calibration"]
         lines += [
@@ -254,9 +364,20 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         ]
         for axis, per_method in cal.items():
             degrees = list(next(iter(per_method.values()))["end_to_end"])
-            lines += _table([f"about {axis}", *[f"{float(d):+.0f}°" for d in degrees]], [
-                [METHODS[m].label, *[_num(lv["end_to_end"][d]) + (f" ({_num(lv['mapper'][d])})" if lv["mapper"][d] is not None else "") for d in degrees]]
-                for m, lv in per_method.items()])  # fmt: skip
+            lines += _table(
+                [f"about {axis}", *[f"{float(d):+.0f}°" for d in degrees]],
+                [
+                    [
+                        METHODS[m].label,
+                        *[
+                            _num(lv["end_to_end"][d])
+                            + (f" ({_num(lv['mapper'][d])})" if lv["mapper"][d] is not None else "")
+                            for d in degrees
+                        ],
+                    ]
+                    for m, lv in per_method.items()
+                ],
+            )
     lines += [
         "## Stability over seeds",
         "",
@@ -265,9 +386,11 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         "",
         f"![stability]({figure_names['stability']})",
         "",
-        *_table(["hand", *[METHODS[m].label for m in methods if METHODS[m].stochastic]],
-                [[h, *[_num(t1[h][m]["stability_mm"], 3) for m in methods if METHODS[m].stochastic]] for h in hands]),
-    ]  # fmt: skip
+        *_table(
+            ["hand", *[METHODS[m].label for m in methods if METHODS[m].stochastic]],
+            [[h, *[_num(t1[h][m]["stability_mm"], 3) for m in methods if METHODS[m].stochastic]] for h in hands],
+        ),
+    ]
     if summary["real"]:
         real = summary["real"]
         lines += [
@@ -276,22 +399,45 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             "Trained on the first 80 % of the recording (anchors: the simulated operator's carried into its space; contact poses: "
             "the simulated operator's), scored on the last 20 %. End to end, GMC / LMC (%), and the mapper LMC of the methods with a mapper:",
             "",
-            *_table(["hand", *labels, *[f"{METHODS[m].label} mapper LMC" for m in mapped]],
-                    [[h, *[_pair(row[m], "gmc", "lmc") for m in methods], *[_num(row[m]["mapper_lmc"]) for m in mapped]] for h, row in real.items()]),
+            *_table(
+                ["hand", *labels, *[f"{METHODS[m].label} mapper LMC" for m in mapped]],
+                [
+                    [h, *[_pair(row[m], "gmc", "lmc") for m in methods], *[_num(row[m]["mapper_lmc"]) for m in mapped]]
+                    for h, row in real.items()
+                ],
+            ),
             "Coverage (%) / pinch success (%) on the recording's own pinch frames (thumb-finger distance < 1.5 cm):",
             "",
-            *_table(["hand", *labels], [[h, *[f"{_num(row[m]['coverage'], 1, 100)} / {_num(row[m]['pinch_success'], 0, 100)}" for m in methods]]
-                                        for h, row in real.items()]),
+            *_table(
+                ["hand", *labels],
+                [
+                    [
+                        h,
+                        *[
+                            f"{_num(row[m]['coverage'], 1, 100)} / {_num(row[m]['pinch_success'], 0, 100)}"
+                            for m in methods
+                        ],
+                    ]
+                    for h, row in real.items()
+                ],
+            ),
             _real_pinch_note(real),
             "",
-        ]  # fmt: skip
+        ]
     lines += ["## Fingertip clouds", "", *[f"![{h}]({name})" for h, name in figure_names.items() if h in hands], ""]
     lines += ["## The published ordering, checked on these numbers", "", *_ordering_lines(summary["ordering"])]
     lines += ["Raw numbers: `benchmarks.json` beside this page (per task results in the run's cache).", ""]
     return "\n".join(lines)
 
 
-def write(summary: dict[str, Any], results: Results, run: dict[str, Any], size: BenchSize, out: Path, hands_models: dict[str, Any]) -> Path:
+def write(
+    summary: dict[str, Any],
+    results: Results,
+    run: dict[str, Any],
+    size: BenchSize,
+    out: Path,
+    hands_models: dict[str, Any],
+) -> Path:
     """Write `benchmarks.md`, `benchmarks.json` and `figures/bench-*.png` under `out`; returns the page."""
     from lerobot_anydexrt.hands.tables import sample_table
 
@@ -319,7 +465,7 @@ def write(summary: dict[str, Any], results: Results, run: dict[str, Any], size: 
 
 
 def _device_text(device: str) -> str:
-    """"cpu", or the GPU's name beside the device string (the page says which card trained)."""
+    """ "cpu", or the GPU's name beside the device string (the page says which card trained)."""
     if device == "cpu":
         return "cpu"
     import torch
@@ -333,7 +479,9 @@ def _json_default(value: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-def run_info(command: str, hands: list[str], methods: list[str], tests: list[Any], real_data: str | None, device: str = "cpu") -> dict[str, Any]:
+def run_info(
+    command: str, hands: list[str], methods: list[str], tests: list[Any], real_data: str | None, device: str = "cpu"
+) -> dict[str, Any]:
     """What the page states about the run, before it starts (load, machine, versions, training device)."""
     return {
         "training_device": _device_text(device),

@@ -72,14 +72,26 @@ def plan(hands: Iterable[str], methods: Iterable[str], size: BenchSize, real: bo
     seeds = lambda m, n: range(n if m.stochastic else 1)  # noqa: E731
     tasks = [
         Task(TaskKey(h, m.name, DEFAULT, s), clouds=(s == 0 and m.name == "anydexrt"))
-        for h in hands for m in methods for s in seeds(m, size.seeds)
-    ]  # fmt: skip
+        for h in hands
+        for m in methods
+        for s in seeds(m, size.seeds)
+    ]
     if ABLATION_HAND in hands and "anydexrt" in [m.name for m in methods] and size.ablation_seeds:
-        tasks += [Task(TaskKey(ABLATION_HAND, "anydexrt", v, s), options=o) for v, o in ABLATION.items() for s in range(size.ablation_seeds)]
-    rotations = [
-        Task(TaskKey(CALIBRATION_HAND, m.name, rotation_variant(a, d), 0), full=False, rotation=(a, d))
-        for a in size.rotation_axes for d in size.rotations for m in methods
-    ] if CALIBRATION_HAND in hands else []  # fmt: skip
+        tasks += [
+            Task(TaskKey(ABLATION_HAND, "anydexrt", v, s), options=o)
+            for v, o in ABLATION.items()
+            for s in range(size.ablation_seeds)
+        ]
+    rotations = (
+        [
+            Task(TaskKey(CALIBRATION_HAND, m.name, rotation_variant(a, d), 0), full=False, rotation=(a, d))
+            for a in size.rotation_axes
+            for d in size.rotations
+            for m in methods
+        ]
+        if CALIBRATION_HAND in hands
+        else []
+    )
     # The paper's sweep (about y) before the real-data check, the x and z extension last.
     tasks += [t for t in rotations if t.rotation[0] == PAPER_ROTATION_AXIS]
     if real:
@@ -93,7 +105,12 @@ class Runner:
     """Runs planned tasks against a cache; holds the study's data (built on first use) and loaded hands."""
 
     def __init__(
-        self, size: BenchSize, cache: ResultCache, real_path: str | Path | None = None, progress: bool = True, device: str = "cpu"
+        self,
+        size: BenchSize,
+        cache: ResultCache,
+        real_path: str | Path | None = None,
+        progress: bool = True,
+        device: str = "cpu",
     ) -> None:
         self.size, self.cache, self.real_path, self.progress = size, cache, real_path, progress
         self.context = FitContext(device=device)
@@ -105,7 +122,9 @@ class Runner:
 
     @cached_property
     def tests(self) -> list[protocol.TestSet]:
-        return protocol.size_matched(protocol.held_out_sets(self.size.held_out, self.size.eval_frames, self.size.pinch_frames), self.training)
+        return protocol.size_matched(
+            protocol.held_out_sets(self.size.held_out, self.size.eval_frames, self.size.pinch_frames), self.training
+        )
 
     @cached_property
     def real(self) -> tuple[protocol.TrainingSet, protocol.TestSet]:
@@ -141,7 +160,13 @@ class Runner:
         except AnyDexRTError as exc:
             return {"key": asdict(task.key), "error": str(exc)}
         seconds = time.perf_counter() - start
-        return {"key": asdict(task.key), "fit": fitted.info, "wall_seconds": seconds, "load": os.getloadavg()[0], **scores}
+        return {
+            "key": asdict(task.key),
+            "fit": fitted.info,
+            "wall_seconds": seconds,
+            "load": os.getloadavg()[0],
+            **scores,
+        }
 
     def run(self, tasks: list[Task], jobs: int = 1, stop_after_s: float | None = None) -> dict[TaskKey, dict[str, Any]]:
         """Results of the `tasks` that are cached or run now (in plan order, `jobs` at a time, with a progress
@@ -177,7 +202,9 @@ class Runner:
         pending = iter(todo)
         # spawn, not fork: torch's thread pools do not survive a fork. At most `jobs` tasks are in flight, so
         # tasks start in plan order and the deadline is checked before each.
-        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_start_worker, initargs=setup) as pool:
+        with ProcessPoolExecutor(
+            jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_start_worker, initargs=setup
+        ) as pool:
             running = {pool.submit(_run_in_worker, t): t for t in itertools.islice(pending, jobs if in_time() else 0)}
             while running:
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
@@ -192,7 +219,9 @@ class Runner:
 _worker: Runner | None = None
 
 
-def _start_worker(size: BenchSize, real_path: str | Path | None, device: str, threads: int, hand_dir: Path | None) -> None:
+def _start_worker(
+    size: BenchSize, real_path: str | Path | None, device: str, threads: int, hand_dir: Path | None
+) -> None:
     """A worker process's own runner (its data and hands are built once per worker)."""
     import torch
 

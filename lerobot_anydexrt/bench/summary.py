@@ -66,7 +66,13 @@ def _seed_runs(results: Results, hand: str, method: str, variant: str) -> list[d
 
 
 def _errors(results: Results, hand: str, method: str, variant: str) -> list[str]:
-    return sorted({r["error"] for k, r in results.items() if (k.hand, k.method, k.variant) == (hand, method, variant) and "error" in r})
+    return sorted(
+        {
+            r["error"]
+            for k, r in results.items()
+            if (k.hand, k.method, k.variant) == (hand, method, variant) and "error" in r
+        }
+    )
 
 
 def stability_mm(runs: list[dict[str, Any]]) -> float | None:
@@ -83,7 +89,9 @@ def cell(results: Results, hand: str, method: str, variant: str = DEFAULT) -> di
     out: dict[str, Any] = {name: _stat([_get(r, path) for r in runs]) for name, path in FIELDS.items()}
     out["seeds"] = len(runs)
     out["stability_mm"] = stability_mm(runs)
-    out["scaling_factor"] = next((r["fit"]["scaling_factor"] for r in runs if "scaling_factor" in r.get("fit", {})), None)
+    out["scaling_factor"] = next(
+        (r["fit"]["scaling_factor"] for r in runs if "scaling_factor" in r.get("fit", {})), None
+    )
     if not runs:
         out["errors"] = _errors(results, hand, method, variant)
     return out
@@ -99,8 +107,7 @@ def summarise(results: Results, hands: list[str], methods: list[str], size: Benc
     """The study as plain data: Table 1 (+ coverage, pinch, stability), Table 2, Table 3, calibration, real data."""
     table1 = {h: {m: cell(results, h, m) for m in methods} for h in hands}
     average = {
-        m: {name: _mean_of([table1[h][m] for h in hands], name) for name in (*FIELDS, "stability_mm")}
-        for m in methods
+        m: {name: _mean_of([table1[h][m] for h in hands], name) for name in (*FIELDS, "stability_mm")} for m in methods
     }
     speed_hand = ABLATION_HAND if ABLATION_HAND in hands else hands[0]
     table2 = {}
@@ -116,7 +123,11 @@ def summarise(results: Results, hands: list[str], methods: list[str], size: Benc
             "hz_p95": None if p95 is None else 1e6 / p95,
             "hz_median_all_hands": None if None in per_hand else float(np.median([1e6 / t for t in per_hand])),
         }
-    table3 = {v: cell(results, ABLATION_HAND, "anydexrt", v) for v in TABLE3_ROWS} if ABLATION_HAND in hands and "anydexrt" in methods else {}
+    table3 = (
+        {v: cell(results, ABLATION_HAND, "anydexrt", v) for v in TABLE3_ROWS}
+        if ABLATION_HAND in hands and "anydexrt" in methods
+        else {}
+    )
     calibration: dict[str, Any] = {}
     if CALIBRATION_HAND in hands:
         for axis in size.rotation_axes:
@@ -133,7 +144,14 @@ def summarise(results: Results, hands: list[str], methods: list[str], size: Benc
                 }
     real_hands = sorted({k.hand for k in results if k.variant == REAL}, key=hands.index)
     real = {h: {m: cell(results, h, m, REAL) for m in methods} for h in real_hands}
-    summary = {"table1": table1, "average": average, "table2": table2, "table3": table3, "calibration": calibration, "real": real}
+    summary = {
+        "table1": table1,
+        "average": average,
+        "table2": table2,
+        "table3": table3,
+        "calibration": calibration,
+        "real": real,
+    }
     summary["ordering"] = ordering(summary, hands, methods)
     return summary
 
@@ -149,11 +167,18 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
         return checks
     t1 = summary["table1"]
     peers = [p for p in (LEARNED_PEER, OPTIMIZATION_PEER) if p in methods]
-    for level, label in (("lmc", "end to end"), ("mapper_lmc", "mapper level (a peer without a mapper: its end-to-end LMC)")):
-        checks.append(_above_peers(t1, hands, peers, level, f"AnyDexRT's LMC above both baselines on every hand, {label}"))
+    for level, label in (
+        ("lmc", "end to end"),
+        ("mapper_lmc", "mapper level (a peer without a mapper: its end-to-end LMC)"),
+    ):
+        checks.append(
+            _above_peers(t1, hands, peers, level, f"AnyDexRT's LMC above both baselines on every hand, {label}")
+        )
     if summary["real"]:  # not a claim of the paper: the same comparison on the real recording
         real = summary["real"]
-        checks.append(_above_peers(real, list(real), peers, "lmc", "The same on the real recording (real-data check), end to end"))
+        checks.append(
+            _above_peers(real, list(real), peers, "lmc", "The same on the real recording (real-data check), end to end")
+        )
     if LEARNED_PEER in methods:
         failed, missing, ratios = [], [], {}
         for h in hands:
@@ -164,7 +189,15 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
                 missing.append(h)
             elif ratio < ORDER_OF_MAGNITUDE:
                 failed.append(h)
-        checks.append(_check("AnyDexRT's seed spread of retargeted positions an order of magnitude below GeoRT's", failed, missing, len(hands)) | {"ratios": ratios})
+        checks.append(
+            _check(
+                "AnyDexRT's seed spread of retargeted positions an order of magnitude below GeoRT's",
+                failed,
+                missing,
+                len(hands),
+            )
+            | {"ratios": ratios}
+        )
     for axis, per_method in summary["calibration"].items():
         drops = {}
         for m, levels in per_method.items():
@@ -176,15 +209,21 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
         missing = [METHODS[m].label for m, v in drops.items() if v is None]
         failed = ([] if ours is None or ours <= FLAT_LMC_POINTS else ["AnyDexRT not flat"]) + [
             METHODS[m].label for m, v in drops.items() if m != "anydexrt" and None not in (v, ours) and v <= ours
-        ]  # fmt: skip
+        ]
         claim = f"AnyDexRT's end-to-end LMC flat (within {FLAT_LMC_POINTS:g} points) under rotations about {axis} while the baselines drop"
         checks.append(_check(claim, failed, missing, len(drops)) | {"largest_drop": drops})
     t2 = summary["table2"]
     ours = t2["anydexrt"]["hz_median"]
-    ratios = {p: (None if ours is None or t2[p]["hz_median"] is None else ours / t2[p]["hz_median"]) for p in methods if p != "anydexrt"}
+    ratios = {
+        p: (None if ours is None or t2[p]["hz_median"] is None else ours / t2[p]["hz_median"])
+        for p in methods
+        if p != "anydexrt"
+    }
     failed = [METHODS[p].label for p, r in ratios.items() if r is not None and r <= 1]
     missing = [METHODS[p].label for p, r in ratios.items() if r is None]
-    checks.append(_check("AnyDexRT's per-frame speed ahead of every baseline", failed, missing, len(ratios)) | {"ratios": ratios})
+    checks.append(
+        _check("AnyDexRT's per-frame speed ahead of every baseline", failed, missing, len(ratios)) | {"ratios": ratios}
+    )
     return checks
 
 
@@ -207,4 +246,10 @@ def _above_peers(table: dict[str, Any], hands: list[str], peers: list[str], leve
 def _check(claim: str, failed: list[str], missing: list[str], compared: int) -> dict[str, Any]:
     """One claim over `compared` comparisons: it holds when none fails and none is missing (a partial run
     leaves cells empty); `measured` is False when every one is missing."""
-    return {"claim": claim, "holds": not failed and not missing, "fails_on": failed, "not_measured": missing, "measured": len(missing) < compared}
+    return {
+        "claim": claim,
+        "holds": not failed and not missing,
+        "fails_on": failed,
+        "not_measured": missing,
+        "measured": len(missing) < compared,
+    }

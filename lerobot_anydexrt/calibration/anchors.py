@@ -40,7 +40,9 @@ MIN_ANCHOR_SPAN_M = 0.005
 
 def average_operator() -> SimulatedOperator:
     """The average adult hand, on which the target pictures are drawn."""
-    return SimulatedOperator(index=0, population_seed=0, skeleton=HandSkeleton.from_anthropometry(), dip_pip_ratio=2.0 / 3.0)
+    return SimulatedOperator(
+        index=0, population_seed=0, skeleton=HandSkeleton.from_anthropometry(), dip_pip_ratio=2.0 / 3.0
+    )
 
 
 def anchor_prompts(hand: HandModel, settings: CalibrationSettings, image_dir: Path, render: bool = True) -> list[Step]:
@@ -70,7 +72,18 @@ def anchor_prompts(hand: HandModel, settings: CalibrationSettings, image_dir: Pa
                     if render and not path.is_file():
                         render_human_pose(q, finger, title, path, average.skeleton)
                     words = _WORDS[kind]
-                steps.append(Step("anchor", finger, words.format(finger=finger, k=k + 1, n=n), kind, k, t=t, target=q, image=path if render else None))
+                steps.append(
+                    Step(
+                        "anchor",
+                        finger,
+                        words.format(finger=finger, k=k + 1, n=n),
+                        kind,
+                        k,
+                        t=t,
+                        target=q,
+                        image=path if render else None,
+                    )
+                )
     return steps
 
 
@@ -83,10 +96,14 @@ def captured_anchors(captures: list[tuple[Step, Window]], settings: CalibrationS
         f = FINGERS.index(step.finger)
         hand_tips[step.anchor_kind][f, step.index] = window.mean_tips()
         ts[step.anchor_kind][f, step.index] = step.t
-    missing = [f"{FINGERS[f]} {kind}" for kind in ANCHOR_TYPES for f in range(len(FINGERS)) if np.isnan(ts[kind][f]).any()]
+    missing = [
+        f"{FINGERS[f]} {kind}" for kind in ANCHOR_TYPES for f in range(len(FINGERS)) if np.isnan(ts[kind][f]).any()
+    ]
     if missing:
         raise CalibrationError(f"Anchor poses are missing for {', '.join(missing)}; run the calibration again.")
-    anchors = AnchorSet(hand_tips, ts, {"k0": n, "bending_lambda": settings.anchor_lambda, "source": "lerobot-calibrate"})
+    anchors = AnchorSet(
+        hand_tips, ts, {"k0": n, "bending_lambda": settings.anchor_lambda, "source": "lerobot-calibrate"}
+    )
     check_spans(anchors)
     return anchors
 

@@ -52,7 +52,13 @@ class CaptureSettings:
     max_gap_s: float = 0.25
 
     def __post_init__(self) -> None:
-        if not (self.window_s > 0 and self.max_motion_m > 0 and self.min_frames >= 2 and self.max_gap_s > 0 and 0 < self.smooth_s < self.window_s):
+        if not (
+            self.window_s > 0
+            and self.max_motion_m > 0
+            and self.min_frames >= 2
+            and self.max_gap_s > 0
+            and 0 < self.smooth_s < self.window_s
+        ):
             raise CalibrationError(
                 "Capture settings need a positive window, motion tolerance and gap, a smoothing time shorter than the window, and at least 2 frames."
             )
@@ -82,7 +88,9 @@ class Window:
         return self.fingertips.mean(0)
 
 
-def read_frames(source: GloveSource, duration_s: float, clock: Clock, sleep: Sleep, settings: CaptureSettings) -> list[GloveFrame]:
+def read_frames(
+    source: GloveSource, duration_s: float, clock: Clock, sleep: Sleep, settings: CaptureSettings
+) -> list[GloveFrame]:
     """Every new frame of `source` for `duration_s`; refuses malformed, NaN and stalled streams."""
     frames: list[GloveFrame] = []
     start = last_new = clock()
@@ -93,27 +101,35 @@ def read_frames(source: GloveSource, duration_s: float, clock: Clock, sleep: Sle
             fault = frame_fault(frame.points, frame.wrist_pose)
             if fault is not None:
                 what = "NaN or infinite values" if fault == "nan" else f"a malformed frame ({fault})"
-                raise CaptureRejected("invalid", f"The glove sent {what}; check the glove connection and capture again.")
+                raise CaptureRejected(
+                    "invalid", f"The glove sent {what}; check the glove connection and capture again."
+                )
             frames.append(frame)
             last_seq, last_new = frame.seq, now
         elif now - last_new > settings.max_gap_s:
             raise CaptureRejected(
-                "frozen", f"The glove delivered no new frame for {now - last_new:.2f} s (frozen or disconnected); check it and capture again."
+                "frozen",
+                f"The glove delivered no new frame for {now - last_new:.2f} s (frozen or disconnected); check it and capture again.",
             )
         sleep(POLL_S)
     return frames
 
 
-def read_window(source: GloveSource, duration_s: float, clock: Clock, sleep: Sleep, settings: CaptureSettings) -> Window:
+def read_window(
+    source: GloveSource, duration_s: float, clock: Clock, sleep: Sleep, settings: CaptureSettings
+) -> Window:
     """A checked window of frames (not yet checked for stillness)."""
     frames = read_frames(source, duration_s, clock, sleep, settings)
     if len(frames) < settings.min_frames:
         raise CaptureRejected(
-            "frozen", f"The glove delivered only {len(frames)} frames in {duration_s:.1f} s (at least {settings.min_frames} needed); check it."
+            "frozen",
+            f"The glove delivered only {len(frames)} frames in {duration_s:.1f} s (at least {settings.min_frames} needed); check it.",
         )
     tips = np.stack([f.fingertips for f in frames]).astype(np.float64)
     if np.all(tips == tips[0]):
-        raise CaptureRejected("frozen", "The glove repeats exactly the same values (frozen); restart the glove and capture again.")
+        raise CaptureRejected(
+            "frozen", "The glove repeats exactly the same values (frozen); restart the glove and capture again."
+        )
     keypoints = [f.keypoints for f in frames]
     kp = np.stack(keypoints).astype(np.float64) if all(k is not None for k in keypoints) else None
     return Window(tips, kp)

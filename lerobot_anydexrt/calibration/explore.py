@@ -42,9 +42,16 @@ class ExploreSettings:
     chunk_s: float = 0.25
 
     def __post_init__(self) -> None:
-        if self.min_samples < 10 or self.target_voxels < 1 or self.max_seconds <= 0 or self.voxel_m <= 0 or not 0 < self.smooth_alpha <= 1:
+        if (
+            self.min_samples < 10
+            or self.target_voxels < 1
+            or self.max_seconds <= 0
+            or self.voxel_m <= 0
+            or not 0 < self.smooth_alpha <= 1
+        ):
             raise CaptureRejected(
-                "invalid", "Exploration needs at least 10 samples and 1 voxel per finger, a positive time limit and a smoothing factor in (0, 1]."
+                "invalid",
+                "Exploration needs at least 10 samples and 1 voxel per finger, a positive time limit and a smoothing factor in (0, 1].",
             )
 
 
@@ -116,7 +123,9 @@ def explore_finger(
         bar.refresh()
     bar.close()
     if counter.samples <= 1:
-        raise CaptureRejected("frozen", f"The {name} fingertip never moved while exploring it: the glove looks frozen; check it.")
+        raise CaptureRejected(
+            "frozen", f"The {name} fingertip never moved while exploring it: the glove looks frozen; check it."
+        )
     if counter.samples < settings.min_samples:
         raise CaptureRejected(
             "few",

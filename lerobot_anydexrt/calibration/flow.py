@@ -50,8 +50,18 @@ def plan(hand: HandModel, settings: CalibrationSettings, image_dir: Path, render
     ]
     steps += anchor_steps.anchor_prompts(hand, settings, image_dir, render)
     for repeat in range(settings.contact_repeats):
-        steps += [Step("pinch", f, f"Pinch: press your thumb pad firmly onto your {f} pad and hold.", repeat=repeat) for f in FINGERS[1:]]
-        steps.append(Step("near", None, "Bring your thumb close to one fingertip (1.5-3 cm) without touching, and hold.", repeat=repeat))
+        steps += [
+            Step("pinch", f, f"Pinch: press your thumb pad firmly onto your {f} pad and hold.", repeat=repeat)
+            for f in FINGERS[1:]
+        ]
+        steps.append(
+            Step(
+                "near",
+                None,
+                "Bring your thumb close to one fingertip (1.5-3 cm) without touching, and hold.",
+                repeat=repeat,
+            )
+        )
         steps.append(Step("open", None, "Open your hand, fingers apart and relaxed, and hold.", repeat=repeat))
     return steps
 
@@ -59,15 +69,27 @@ def plan(hand: HandModel, settings: CalibrationSettings, image_dir: Path, render
 def _capture(step: Step, source: GloveSource, clock: Clock, sleep: Sleep, settings: CalibrationSettings) -> Window:
     """One step's window; the local frames of the training data need the glove's 21 keypoints."""
     if step.kind == "explore":
-        window = explore_finger(source, FINGERS.index(step.finger), clock, sleep, settings.explore(), settings.capture(), settings.progress)
+        window = explore_finger(
+            source, FINGERS.index(step.finger), clock, sleep, settings.explore(), settings.capture(), settings.progress
+        )
     else:
         window = capture_still(source, clock, sleep, settings.capture())
     if window.keypoints is None:
-        raise CaptureRejected("invalid", "The glove sends fingertips only; calibration needs its 21 hand keypoints (set the SDK client to send keypoints).")
+        raise CaptureRejected(
+            "invalid",
+            "The glove sends fingertips only; calibration needs its 21 hand keypoints (set the SDK client to send keypoints).",
+        )
     return window
 
 
-def collect(steps: list[Step], source: GloveSource, prompter: Prompter, clock: Clock, sleep: Sleep, settings: CalibrationSettings) -> list[Window]:
+def collect(
+    steps: list[Step],
+    source: GloveSource,
+    prompter: Prompter,
+    clock: Clock,
+    sleep: Sleep,
+    settings: CalibrationSettings,
+) -> list[Window]:
     """Run the prompts: Enter captures, r goes back one step, q aborts; refused captures are asked again."""
     windows: list[Window | None] = [None] * len(steps)
     i = 0

@@ -23,7 +23,6 @@ import numpy as np
 
 from lerobot_anydexrt.calibration.store import CalibrationError
 
-
 CONTACT_KINDS: tuple[str, ...] = ("pinch", "near", "open")
 
 
@@ -60,7 +59,13 @@ class Step:
     @property
     def label(self) -> str:
         parts = [self.kind, self.finger or "hand", self.anchor_kind or ""]
-        suffix = f"{self.index + 1}" if self.kind == "anchor" else f"#{self.repeat + 1}" if self.kind in CONTACT_KINDS else ""
+        suffix = (
+            f"{self.index + 1}"
+            if self.kind == "anchor"
+            else f"#{self.repeat + 1}"
+            if self.kind in CONTACT_KINDS
+            else ""
+        )
         return " ".join(p for p in parts if p) + (f" {suffix}" if suffix else "")
 
 

@@ -21,7 +21,10 @@ from lerobot_anydexrt.human.skeleton import HandSkeleton
 if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
 
-_VIEWS = (("side: bending", 2, 0, "z distal (m)", "x palmar (m)"), ("back of hand: lateral", 2, 1, "z distal (m)", "y thumb side (m)"))
+_VIEWS = (
+    ("side: bending", 2, 0, "z distal (m)", "x palmar (m)"),
+    ("back of hand: lateral", 2, 1, "z distal (m)", "y thumb side (m)"),
+)
 _HIGHLIGHT, _OTHER = "tab:red", "0.65"
 
 
@@ -35,7 +38,9 @@ def _figure():
     return plt, fig, axes
 
 
-def render_human_pose(q: np.ndarray, finger: str, title: str, path: str | Path, skeleton: HandSkeleton | None = None) -> Path:
+def render_human_pose(
+    q: np.ndarray, finger: str, title: str, path: str | Path, skeleton: HandSkeleton | None = None
+) -> Path:
     """A PNG of the skeleton in pose q (5, 4) with `finger` highlighted; returns its path."""
     skeleton = skeleton or HandSkeleton.from_anthropometry()
     kp = skeleton.forward(q)

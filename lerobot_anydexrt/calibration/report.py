@@ -98,7 +98,9 @@ def _scored(human, n: int) -> tuple[np.ndarray, np.ndarray]:
     return human.fingertips[idx].astype(np.float64), human.frames[idx].astype(np.float64)
 
 
-def _motion(retargeter: Retargeter, captures: Captures, robot_tips: np.ndarray, robot_frames: np.ndarray) -> dict[str, Any]:
+def _motion(
+    retargeter: Retargeter, captures: Captures, robot_tips: np.ndarray, robot_frames: np.ndarray
+) -> dict[str, Any]:
     from lerobot_anydexrt.metrics import end_to_end, mapper_level, motion_consistency
 
     tips, frames = _scored(captures.human_holdout, MAX_SCORED)
@@ -107,7 +109,9 @@ def _motion(retargeter: Retargeter, captures: Captures, robot_tips: np.ndarray, 
     return {"samples": len(tips), "mapper": mapper.summary(), "end_to_end": e2e.summary()}
 
 
-def _clouds_figure(path: Path, fingers: tuple[str, ...], human: np.ndarray, mapped: np.ndarray, robot: np.ndarray) -> None:
+def _clouds_figure(
+    path: Path, fingers: tuple[str, ...], human: np.ndarray, mapped: np.ndarray, robot: np.ndarray
+) -> None:
     plt = _plt()
     fig, axes = plt.subplots(len(fingers), 2, figsize=(7.5, 2.6 * len(fingers)), dpi=80, squeeze=False)
     for f, finger in enumerate(fingers):
@@ -125,7 +129,9 @@ def _clouds_figure(path: Path, fingers: tuple[str, ...], human: np.ndarray, mapp
     plt.close(fig)
 
 
-def _anchors_figure(path: Path, fingers: tuple[str, ...], pairs: list[tuple[np.ndarray, np.ndarray]], mapped: list[np.ndarray]) -> None:
+def _anchors_figure(
+    path: Path, fingers: tuple[str, ...], pairs: list[tuple[np.ndarray, np.ndarray]], mapped: list[np.ndarray]
+) -> None:
     plt = _plt()
     fig, axes = plt.subplots(len(fingers), 2, figsize=(7.5, 2.6 * len(fingers)), dpi=80, squeeze=False)
     for f, finger in enumerate(fingers):
@@ -166,7 +172,9 @@ def _warnings(data: ReportData, recommended: int) -> list[str]:
     out = []
     for finger, n in data.samples_per_finger.items():
         if n < recommended:
-            out.append(f"The {finger} has only {n} exploration samples (recommended {recommended}); recalibrate and move it more widely.")
+            out.append(
+                f"The {finger} has only {n} exploration samples (recommended {recommended}); recalibrate and move it more widely."
+            )
     for finger, mm in data.anchor_residual_mm.items():
         if mm > ANCHOR_WARN_M * 1000:
             out.append(
@@ -175,7 +183,9 @@ def _warnings(data: ReportData, recommended: int) -> list[str]:
             )
     for finger, ratio in data.extent_ratio.items():
         if ratio < COLLAPSE_RATIO:
-            out.append(f"The {finger}'s mapped motion spans only {ratio:.0%} of the robot finger's workspace (a collapsed map); train longer.")
+            out.append(
+                f"The {finger}'s mapped motion spans only {ratio:.0%} of the robot finger's workspace (a collapsed map); train longer."
+            )
     for name, angle in data.frame_check_deg.items():
         if angle > ROTATION_WARN_DEG:
             axis = "palm normal (+x)" if name.startswith("palm") else "finger direction (+z)"
@@ -239,12 +249,14 @@ def _markdown(data: ReportData, files: dict[str, str]) -> str:
     return "\n".join(lines)
 
 
-def write_report(folder: str | Path, hand_ref: str, retargeter: Retargeter | None = None, captures: Captures | None = None) -> Path:
+def write_report(
+    folder: str | Path, hand_ref: str, retargeter: Retargeter | None = None, captures: Captures | None = None
+) -> Path:
     """Write `report/<hand>/report.md` (+ figures, `report.json`) for the hand's retargeter; returns its path."""
-    from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
     from lerobot_anydexrt.calibration.flow import load_captures
     from lerobot_anydexrt.hands.tables import sample_table
     from lerobot_anydexrt.retarget import Retargeter
+    from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
 
     folder = Path(folder)
     captures = captures or load_captures(folder)
@@ -260,7 +272,10 @@ def write_report(folder: str | Path, hand_ref: str, retargeter: Retargeter | Non
     mapped = retargeter.map_fingertips(human)
     pairs = list(zip(*anchor_pairs(hand, captures.anchors)))
     mapped_anchors = [retargeter.map_fingertips(_one_finger(h, f))[:, f] for f, (h, _) in enumerate(pairs)]
-    residual = {fingers[f]: float(np.median(np.linalg.norm(m - r, axis=-1)) * 1000) for f, (m, (_, r)) in enumerate(zip(mapped_anchors, pairs))}
+    residual = {
+        fingers[f]: float(np.median(np.linalg.norm(m - r, axis=-1)) * 1000)
+        for f, (m, (_, r)) in enumerate(zip(mapped_anchors, pairs))
+    }
 
     contact = captures.contact_holdout
     scores = retargeter.contact(contact.fingertips.astype(np.float64))
@@ -271,14 +286,22 @@ def write_report(folder: str | Path, hand_ref: str, retargeter: Retargeter | Non
         hand=hand.name,
         samples_per_finger={f: int(samples.get(f, 0)) for f in FINGERS},
         anchor_residual_mm=residual,
-        extent_ratio={fingers[f]: _extent(mapped[:, f]) / max(_extent(table.tips[:, f]), 1e-9) for f in range(len(fingers))},
+        extent_ratio={
+            fingers[f]: _extent(mapped[:, f]) / max(_extent(table.tips[:, f]), 1e-9) for f in range(len(fingers))
+        },
         roc_auc={pair: auc for pair, (_, _, auc) in curves.items()},
         motion=_motion(retargeter, captures, table.tips, table.frames),
         frame_check_deg=frame_check(captures.human.keypoints.astype(np.float64)),
     )
     data.warnings = _warnings(data, RECOMMENDED_SAMPLES)
     files = {"clouds": "clouds.png", "anchors": "anchors.png", "roc": "contact_roc.png"}
-    _clouds_figure(out / files["clouds"], fingers, human[:: max(1, len(human) // 3000)], mapped[:: max(1, len(mapped) // 3000)], robot)
+    _clouds_figure(
+        out / files["clouds"],
+        fingers,
+        human[:: max(1, len(human) // 3000)],
+        mapped[:: max(1, len(mapped) // 3000)],
+        robot,
+    )
     _anchors_figure(out / files["anchors"], fingers, pairs, mapped_anchors)
     _roc_figure(out / files["roc"], curves)
     (out / "report.json").write_text(json.dumps(vars(data), indent=2, default=float))
@@ -303,8 +326,12 @@ def write_reports(name_or_path: str | Path, hand: str | None = None) -> list[Pat
     hands = sorted(p.name for p in folder.iterdir() if (p / MANIFEST_FILE).is_file())
     if hand is not None:
         if Path(hand).stem not in hands:
-            raise store.CalibrationError(f"The calibration {folder} has no retargeter for {hand!r} (it has: {', '.join(hands) or 'none'}).")
+            raise store.CalibrationError(
+                f"The calibration {folder} has no retargeter for {hand!r} (it has: {', '.join(hands) or 'none'})."
+            )
         hands = [Path(hand).stem]
     if not hands:
-        raise store.CalibrationError(f"The calibration {folder} holds no trained retargeter; re-train with `anydexrt train --from-calibration`.")
+        raise store.CalibrationError(
+            f"The calibration {folder} holds no trained retargeter; re-train with `anydexrt train --from-calibration`."
+        )
     return [write_report(folder, h) for h in hands]

@@ -23,17 +23,23 @@ if TYPE_CHECKING:
     from lerobot_anydexrt.retarget.training import TrainConfig
 
 
-def train_from_captures(hand: HandModel, captures: Captures, settings: CalibrationSettings, config: TrainConfig | None = None) -> Retargeter:
+def train_from_captures(
+    hand: HandModel, captures: Captures, settings: CalibrationSettings, config: TrainConfig | None = None
+) -> Retargeter:
     """A runtime retargeter for `hand` trained on the captures (progress bar while training)."""
     from lerobot_anydexrt.retarget import Retargeter
     from lerobot_anydexrt.retarget.training import train
 
     check_spans(captures.anchors)
-    trained = train(hand, captures.human, captures.anchors, config or settings.train_config(), contact_data=captures.contact)
+    trained = train(
+        hand, captures.human, captures.anchors, config or settings.train_config(), contact_data=captures.contact
+    )
     return Retargeter.from_trained(trained, hand)
 
 
-def load_calibration(name_or_path: str | Path, calibration_dir: str | Path | None = None) -> tuple[Path, Captures, CalibrationSettings]:
+def load_calibration(
+    name_or_path: str | Path, calibration_dir: str | Path | None = None
+) -> tuple[Path, Captures, CalibrationSettings]:
     """A stored calibration (by teleoperator id or folder): its folder, captures and settings."""
     from lerobot_anydexrt.calibration.flow import load_captures
 

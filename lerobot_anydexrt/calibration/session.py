@@ -44,14 +44,16 @@ def calibrate_teleoperator(teleop: Any) -> Path:
     meta = {
         "teleop_id": teleop.id,
         "glove": config.glove,
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
     if config.glove == "sim":
         from lerobot_anydexrt.calibration.sim import PosingGlove, SimPrompter, VirtualClock
         from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import sim_glove_session
 
         clock = VirtualClock()
-        glove = PosingGlove(sim_glove_session(config.glove_preset, config.seed), config.glove_rate, clock, seed=config.seed)
+        glove = PosingGlove(
+            sim_glove_session(config.glove_preset, config.seed), config.glove_rate, clock, seed=config.seed
+        )
         glove.start()
         prompter = SimPrompter(glove, clock, seed=config.seed)
         meta["operator"] = {
@@ -59,7 +61,9 @@ def calibrate_teleoperator(teleop: Any) -> Path:
             "glove_preset": config.glove_preset,
             "hand_scale": round(glove.operator.scale, 4),
         }
-        return run_calibration(glove, prompter, teleop.hand, config.hand, folder, settings, clock, clock.sleep, meta, render_targets=False)
+        return run_calibration(
+            glove, prompter, teleop.hand, config.hand, folder, settings, clock, clock.sleep, meta, render_targets=False
+        )
     if config.glove == "replay":
         raise store.CalibrationError(
             "A replayed recording cannot follow calibration prompts; calibrate with --teleop.glove=live (or sim), "
@@ -74,7 +78,9 @@ def calibrate_teleoperator(teleop: Any) -> Path:
         glove = make_glove(config, teleop.faults, time.monotonic)
         glove.start()
     try:
-        return run_calibration(glove, TerminalPrompter(), teleop.hand, config.hand, folder, settings, time.monotonic, time.sleep, meta)
+        return run_calibration(
+            glove, TerminalPrompter(), teleop.hand, config.hand, folder, settings, time.monotonic, time.sleep, meta
+        )
     finally:
         if own:
             glove.stop()

@@ -50,13 +50,21 @@ class CalibrationSettings:
 
     def __post_init__(self) -> None:
         if self.anchor_count < 2:
-            raise CalibrationError(f"--teleop.calibration.anchor_count must be at least 2 poses per anchor type, got {self.anchor_count}.")
+            raise CalibrationError(
+                f"--teleop.calibration.anchor_count must be at least 2 poses per anchor type, got {self.anchor_count}."
+            )
         if not self.anchor_lambda >= 1.0:
-            raise CalibrationError(f"--teleop.calibration.anchor_lambda must be >= 1 (the paper uses 2, Rijpkema 1.5), got {self.anchor_lambda}.")
+            raise CalibrationError(
+                f"--teleop.calibration.anchor_lambda must be >= 1 (the paper uses 2, Rijpkema 1.5), got {self.anchor_lambda}."
+            )
         if self.contact_repeats < 2:
-            raise CalibrationError("--teleop.calibration.contact_repeats must be at least 2 (one capture of each is held out).")
+            raise CalibrationError(
+                "--teleop.calibration.contact_repeats must be at least 2 (one capture of each is held out)."
+            )
         if not 0.0 < self.holdout_fraction < 0.5:
-            raise CalibrationError(f"--teleop.calibration.holdout_fraction must be in (0, 0.5), got {self.holdout_fraction}.")
+            raise CalibrationError(
+                f"--teleop.calibration.holdout_fraction must be in (0, 0.5), got {self.holdout_fraction}."
+            )
         self.capture()
         self.explore()
 
@@ -75,7 +83,9 @@ class CalibrationSettings:
         from lerobot_anydexrt.calibration.explore import ExploreSettings
 
         return ExploreSettings(
-            min_samples=self.explore_min_samples, target_voxels=self.explore_target_voxels, max_seconds=self.explore_max_s
+            min_samples=self.explore_min_samples,
+            target_voxels=self.explore_target_voxels,
+            max_seconds=self.explore_max_s,
         )
 
     def train_config(self) -> TrainConfig:

@@ -73,7 +73,11 @@ class PosingGlove(TickedGlove):
 
     def pose_at(self, t: float) -> np.ndarray:
         """The operator's true joint angles (5, 4) at clock time t (without tremor)."""
-        seg = next(s for s in reversed(self._segments) if s.start <= t) if t >= self._segments[0].start else self._segments[0]
+        seg = (
+            next(s for s in reversed(self._segments) if s.start <= t)
+            if t >= self._segments[0].start
+            else self._segments[0]
+        )
         sk, local = self.operator.skeleton, t - seg.start
         blend = _min_jerk(local / MOVE_S)
         if seg.goal is not None:
@@ -109,7 +113,14 @@ class PosingGlove(TickedGlove):
 class SimPrompter:
     """Answers every prompt by making the simulated operator perform the step, then captures."""
 
-    def __init__(self, glove: PosingGlove, clock: VirtualClock, seed: int = 0, max_rejections: int = 3, log: Callable[[str], None] | None = None) -> None:
+    def __init__(
+        self,
+        glove: PosingGlove,
+        clock: VirtualClock,
+        seed: int = 0,
+        max_rejections: int = 3,
+        log: Callable[[str], None] | None = None,
+    ) -> None:
         self.glove = glove
         self.clock = clock
         self.rng = np.random.default_rng((seed, 7))
@@ -138,7 +149,9 @@ class SimPrompter:
         count = self._rejections[step.label] = self._rejections.get(step.label, 0) + 1
         self.log(f"{step.label}: {reason}")
         if count >= self.max_rejections:
-            raise CalibrationAborted(f"The simulated operator's capture of {step.label} was refused {count} times: {reason}")
+            raise CalibrationAborted(
+                f"The simulated operator's capture of {step.label} was refused {count} times: {reason}"
+            )
 
     def info(self, message: str) -> None:
         self.log(message)

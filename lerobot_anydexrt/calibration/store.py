@@ -61,7 +61,9 @@ def calibration_folder(calibration_dir: str | Path, teleop_id: str | None) -> Pa
     """The folder holding the calibration of `teleop_id` (None: the `default` id, as LeRobot names it)."""
     name = teleop_id or "default"
     if not name or any(c in name for c in "/\\") or name.startswith("."):
-        raise CalibrationError(f"The teleoperator id {name!r} cannot name a calibration folder; use letters, digits, '-' or '_'.")
+        raise CalibrationError(
+            f"The teleoperator id {name!r} cannot name a calibration folder; use letters, digits, '-' or '_'."
+        )
     return Path(calibration_dir).expanduser() / f"{name}{SUFFIX}"
 
 
@@ -131,7 +133,9 @@ def read_meta(folder: str | Path) -> dict[str, Any]:
         raise CalibrationError(
             f"No calibration at {folder}; run `lerobot-calibrate --teleop.type=anydexrt_manus --teleop.id=NAME` first."
         )
-    meta = read_versioned_json(path, FORMAT, FORMAT_VERSION, "calibration file", "recalibrate with lerobot-calibrate", CalibrationError)
+    meta = read_versioned_json(
+        path, FORMAT, FORMAT_VERSION, "calibration file", "recalibrate with lerobot-calibrate", CalibrationError
+    )
     return meta
 
 

@@ -19,7 +19,18 @@ from lerobot_anydexrt.errors import AnyDexRTError
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 # Subcommand modules under lerobot_anydexrt.cli, in the order `--help` lists them.
-SUBCOMMANDS: tuple[str, ...] = ("demo", "hands", "operator", "train", "eval", "retarget", "report", "reretarget", "training_copy", "bench")
+SUBCOMMANDS: tuple[str, ...] = (
+    "demo",
+    "hands",
+    "operator",
+    "train",
+    "eval",
+    "retarget",
+    "report",
+    "reretarget",
+    "training_copy",
+    "bench",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

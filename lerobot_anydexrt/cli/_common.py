@@ -27,10 +27,18 @@ def check_device(device: str) -> None:
 
 def add_artifact_arguments(parser: argparse.ArgumentParser, human_help: str) -> None:
     """`--artifact DIR`, `--human FILE` and `--rotate-y DEG`, shared by the commands that run an artifact."""
-    parser.add_argument("--artifact", required=True, metavar="DIR", help="artifact directory written by `anydexrt train`")
+    parser.add_argument(
+        "--artifact", required=True, metavar="DIR", help="artifact directory written by `anydexrt train`"
+    )
     parser.add_argument("--human", required=True, metavar="FILE", help=human_help)
-    parser.add_argument("--rotate-y", type=float, default=0.0, metavar="DEG", help="rotate the human data about y by DEG degrees first")
-    parser.add_argument("--no-size-match", action="store_true", help="use the hand as the glove measured it, not scaled to the training hand's palm length")
+    parser.add_argument(
+        "--rotate-y", type=float, default=0.0, metavar="DEG", help="rotate the human data about y by DEG degrees first"
+    )
+    parser.add_argument(
+        "--no-size-match",
+        action="store_true",
+        help="use the hand as the glove measured it, not scaled to the training hand's palm length",
+    )
 
 
 def load_artifact_for(args: argparse.Namespace) -> tuple[Retargeter, HumanData]:
@@ -46,8 +54,11 @@ def load_artifact_for(args: argparse.Namespace) -> tuple[Retargeter, HumanData]:
     if not args.no_size_match and human.keypoints is not None and retargeter.palm_length_m is not None:
         palm = operator_palm_length(human.keypoints)
         factor = retargeter.set_operator(palm)
-        print(f"hand size: palm {1000 * palm:.1f} mm, training hand {1000 * retargeter.palm_length_m:.1f} mm: "
-              f"scaled by {factor:.3f} (--no-size-match to keep it)", file=sys.stderr)
+        print(
+            f"hand size: palm {1000 * palm:.1f} mm, training hand {1000 * retargeter.palm_length_m:.1f} mm: "
+            f"scaled by {factor:.3f} (--no-size-match to keep it)",
+            file=sys.stderr,
+        )
     return retargeter, human
 
 

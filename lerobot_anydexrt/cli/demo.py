@@ -23,10 +23,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--hand", default="wuji", help="built-in hand name or hand spec YAML (default: wuji)")
-    p.add_argument("--train-frames", type=int, default=6000, help="glove frames of the training operator (default: 6000)")
-    p.add_argument("--test-frames", type=int, default=1500, help="glove frames of the held-out operator (default: 1500)")
+    p.add_argument(
+        "--train-frames", type=int, default=6000, help="glove frames of the training operator (default: 6000)"
+    )
+    p.add_argument(
+        "--test-frames", type=int, default=1500, help="glove frames of the held-out operator (default: 1500)"
+    )
     p.add_argument("--seed", type=int, default=0, help="seed for operators, glove noise and training (default: 0)")
-    p.add_argument("--out", type=Path, default=Path("outputs/demo"), help="folder for the artifact and dataset (default: outputs/demo)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("outputs/demo"),
+        help="folder for the artifact and dataset (default: outputs/demo)",
+    )
     p.add_argument("--no-record", action="store_true", help="skip the lerobot-record session")
     p.add_argument("--episodes", type=int, default=2, help="episodes of the lerobot-record session (default: 2)")
     p.add_argument("--episode-s", type=float, default=3.0, help="seconds per recorded episode (default: 3)")
@@ -49,10 +58,14 @@ def run(args: argparse.Namespace) -> int:
     from lerobot_anydexrt.retarget.training import TrainConfig, train
 
     if args.train_frames < 500 or args.test_frames < 50:
-        raise AnyDexRTError("The demo needs at least 500 training and 50 test frames; raise --train-frames / --test-frames.")
+        raise AnyDexRTError(
+            "The demo needs at least 500 training and 50 test frames; raise --train-frames / --test-frames."
+        )
     hand = load_hand(args.hand)
     trainer_op, tester_op = SimulatedOperator.create(0, args.seed), SimulatedOperator.create(1, args.seed)
-    print(f"[1/4] operator {trainer_op.index} (hand scale {trainer_op.scale:.2f}) records {args.train_frames} glove frames and the anchor poses")
+    print(
+        f"[1/4] operator {trainer_op.index} (hand scale {trainer_op.scale:.2f}) records {args.train_frames} glove frames and the anchor poses"
+    )
     training_data = record(trainer_op, args.train_frames, seed=args.seed, progress=None).measured
     glove = SimulatedGlove(trainer_op, seed=args.seed)
     anchors = human_anchors(trainer_op, np.random.default_rng(args.seed), measure=glove.keypoints)
@@ -62,7 +75,9 @@ def run(args: argparse.Namespace) -> int:
     retargeter = Retargeter.from_trained(trained, hand)
     artifact = retargeter.save(args.out / f"artifact-{hand.name}")
 
-    print(f"[3/4] held-out operator {tester_op.index} (hand scale {tester_op.scale:.2f}): retargeting {args.test_frames} glove frames")
+    print(
+        f"[3/4] held-out operator {tester_op.index} (hand scale {tester_op.scale:.2f}): retargeting {args.test_frames} glove frames"
+    )
     test_data = record(tester_op, args.test_frames, seed=args.seed + 1, progress=None).measured
     report = evaluate(retargeter, test_data, n=min(500, args.test_frames), seed=args.seed)
     print(_summary(hand.name, trained.train_seconds, report, artifact))
@@ -70,12 +85,16 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_record:
         from lerobot_anydexrt.teleoperators.anydexrt_manus.demo_record import record_demo
 
-        print(f"[4/4] lerobot-record: {args.episodes} episodes of {args.episode_s:g} s (sim glove, sim tracker, mock arm, mock {hand.name} hand)")
+        print(
+            f"[4/4] lerobot-record: {args.episodes} episodes of {args.episode_s:g} s (sim glove, sim tracker, mock arm, mock {hand.name} hand)"
+        )
         # One dataset folder per run: lerobot-record never overwrites one, and a second `make demo` must work.
         root = args.out / time.strftime("dataset-%Y%m%d-%H%M%S")
         summary = record_demo(root, episodes=args.episodes, episode_s=args.episode_s)
         print(json.dumps(summary, indent=2, default=str))
-        print(f"next: `anydexrt training-copy --dataset {root} --out {root}_train`, then lerobot-train on the copy (docs/teleop-recording.md)")
+        print(
+            f"next: `anydexrt training-copy --dataset {root} --out {root}_train`, then lerobot-train on the copy (docs/teleop-recording.md)"
+        )
     return 0
 
 

@@ -17,7 +17,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_artifact_arguments(p, "human data to score on (held-out frames or another operator)")
     p.add_argument("--n", type=int, default=500, help="frames sampled for the perturbation metrics (default 500)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the frame sample and perturbation directions (default 0)")
+    p.add_argument(
+        "--seed", type=int, default=0, help="seed of the frame sample and perturbation directions (default 0)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
     p.set_defaults(func=run)
 
@@ -37,6 +39,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"{result['hand']}: {result['n_frames']} frames")
     print(f"  end to end   GMC {result['gmc']:.1f}  LMC {result['lmc']:.1f}")
     print(f"  mapper level GMC {result['mapper']['gmc']:.1f}  LMC {result['mapper']['lmc']:.1f}")
-    print(f"  coverage {100 * result['coverage']:.1f} %   pinch success {100 * result['pinch']['success_rate']:.1f} % of {result['pinch']['n']}")
+    print(
+        f"  coverage {100 * result['coverage']:.1f} %   pinch success {100 * result['pinch']['success_rate']:.1f} % of {result['pinch']['n']}"
+    )
     print(f"  latency median {result['latency_us']['median']:.0f} us, p95 {result['latency_us']['p95']:.0f} us")
     return 0

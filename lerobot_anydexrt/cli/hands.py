@@ -28,7 +28,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "check fails."
         ),
     )
-    check.add_argument("specs", nargs="+", metavar="SPEC_OR_NAME", help="built-in hand name or path to a hand spec YAML file")
+    check.add_argument(
+        "specs", nargs="+", metavar="SPEC_OR_NAME", help="built-in hand name or path to a hand spec YAML file"
+    )
     check.add_argument(
         "--hand-dir",
         metavar="DIR",

@@ -21,23 +21,56 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--out", required=True, metavar="FILE.npz", help="output file (.npz)")
     parser.add_argument("--n", type=int, default=20_000, help="number of samples (default %(default)s)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the recording: poses and glove errors (default %(default)s)")
-    parser.add_argument("--operator", type=int, default=0, metavar="K",
-                        help="which simulated person; the same K is the same hand in every recording (default %(default)s)")
-    parser.add_argument("--population", type=int, default=0, metavar="SEED",
-                        help="seed of the operator population K is drawn from (default %(default)s)")
-    parser.add_argument("--glove", default=DEFAULT_PRESET, choices=sorted(PRESETS),
-                        help="glove error preset; ideal gives the true pose (default %(default)s)")
-    parser.add_argument("--sampler", default=DEFAULT_SAMPLER, choices=SAMPLERS,
-                        help="how the operator moves: a continuous recording, independent synergy, "
-                             "exploration or uniform poses, or the labelled pinch set (default %(default)s)")
-    parser.add_argument("--rate", type=float, default=None, metavar="HZ",
-                        help="glove rate of a trajectory (default: the glove preset's, 120 Hz for manus)")
-    parser.add_argument("--rotate-y", type=float, default=0.0, metavar="DEG",
-                        help="rotate the measured data and anchors about the wrist y axis, as a misaligned glove would (default %(default)s)")
-    parser.add_argument("--anchors", default=None, metavar="FILE.npz",
-                        help="also write this operator's anchors (lateral and bending, K0 = 5 per digit), "
-                             "measured by the same glove")
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of the recording: poses and glove errors (default %(default)s)"
+    )
+    parser.add_argument(
+        "--operator",
+        type=int,
+        default=0,
+        metavar="K",
+        help="which simulated person; the same K is the same hand in every recording (default %(default)s)",
+    )
+    parser.add_argument(
+        "--population",
+        type=int,
+        default=0,
+        metavar="SEED",
+        help="seed of the operator population K is drawn from (default %(default)s)",
+    )
+    parser.add_argument(
+        "--glove",
+        default=DEFAULT_PRESET,
+        choices=sorted(PRESETS),
+        help="glove error preset; ideal gives the true pose (default %(default)s)",
+    )
+    parser.add_argument(
+        "--sampler",
+        default=DEFAULT_SAMPLER,
+        choices=SAMPLERS,
+        help="how the operator moves: a continuous recording, independent synergy, "
+        "exploration or uniform poses, or the labelled pinch set (default %(default)s)",
+    )
+    parser.add_argument(
+        "--rate",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help="glove rate of a trajectory (default: the glove preset's, 120 Hz for manus)",
+    )
+    parser.add_argument(
+        "--rotate-y",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="rotate the measured data and anchors about the wrist y axis, as a misaligned glove would (default %(default)s)",
+    )
+    parser.add_argument(
+        "--anchors",
+        default=None,
+        metavar="FILE.npz",
+        help="also write this operator's anchors (lateral and bending, K0 = 5 per digit), measured by the same glove",
+    )
     parser.set_defaults(func=run)
 
 
@@ -58,14 +91,26 @@ def run(args: argparse.Namespace) -> int:
         if value is not None and not value.endswith(".npz"):
             raise AnyDexRTError(f"{option} {value} must name a .npz file; add the .npz extension.")
     op = SimulatedOperator.create(args.operator, args.population)
-    reading = record(op, args.n, sampler=args.sampler, seed=args.seed, glove=args.glove, rate_hz=args.rate,
-                     rotate_y_deg=args.rotate_y, progress=None)
+    reading = record(
+        op,
+        args.n,
+        sampler=args.sampler,
+        seed=args.seed,
+        glove=args.glove,
+        rate_hz=args.rate,
+        rotate_y_deg=args.rotate_y,
+        progress=None,
+    )
     path = save_human(args.out, reading.measured)
-    print(f"wrote {len(reading.measured)} samples of operator {op.index} (hand scale {op.scale:.3f}, "
-          f"glove {args.glove}, sampler {args.sampler}) to {path}")
+    print(
+        f"wrote {len(reading.measured)} samples of operator {op.index} (hand scale {op.scale:.3f}, "
+        f"glove {args.glove}, sampler {args.sampler}) to {path}"
+    )
     if args.anchors:
         glove = SimulatedGlove(op, args.glove, seed=args.seed)
-        anchors = human_anchors(op, np.random.default_rng([args.seed, op.index, op.population_seed, 1]), glove.keypoints)
+        anchors = human_anchors(
+            op, np.random.default_rng([args.seed, op.index, op.population_seed, 1]), glove.keypoints
+        )
         if args.rotate_y:
             anchors = anchors.rotated(Rotation.from_euler("y", args.rotate_y, degrees=True))
         print(f"wrote anchors to {save_anchors(args.anchors, anchors)}")

@@ -12,7 +12,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Rewrite report/<hand>/report.md with its figures for every retargeter stored in the "
         "calibration DIR (a `{id}.anydexrt` folder written by lerobot-calibrate, or a teleoperator id).",
     )
-    p.add_argument("dir", metavar="DIR", help="calibration folder, or a teleoperator id to look up in LeRobot's calibration directory")
+    p.add_argument(
+        "dir",
+        metavar="DIR",
+        help="calibration folder, or a teleoperator id to look up in LeRobot's calibration directory",
+    )
     p.add_argument("--hand", help="only the retargeter of this hand (default: every hand in the calibration)")
     p.set_defaults(func=run)
 

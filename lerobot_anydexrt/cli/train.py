@@ -17,7 +17,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--hand", required=True, help="built-in hand name (see `anydexrt hands`) or a hand spec YAML file")
     source = p.add_mutually_exclusive_group(required=True)
-    source.add_argument("--human", metavar="FILE", help="human data (.npz from `anydexrt operator`, a (N, 21, 3) .npy of keypoints, ...)")
+    source.add_argument(
+        "--human",
+        metavar="FILE",
+        help="human data (.npz from `anydexrt operator`, a (N, 21, 3) .npy of keypoints, ...)",
+    )
     source.add_argument(
         "--from-calibration",
         metavar="NAME",
@@ -33,10 +37,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="training seed (default 0); a seed gives identical weights")
     length = p.add_mutually_exclusive_group()
     length.add_argument("--epochs", type=int, help="epochs of resampled human points per finger (default 20)")
-    length.add_argument("--steps", type=int, help="total optimizer steps instead of epochs (split into at most 20 equal epochs)")
-    p.add_argument("--ablate", nargs="+", default=[], metavar="TERM", help="loss terms to switch off: chamfer, distance, motion, anchor")
+    length.add_argument(
+        "--steps", type=int, help="total optimizer steps instead of epochs (split into at most 20 equal epochs)"
+    )
+    p.add_argument(
+        "--ablate",
+        nargs="+",
+        default=[],
+        metavar="TERM",
+        help="loss terms to switch off: chamfer, distance, motion, anchor",
+    )
     p.add_argument("--full-chamfer", action="store_true", help="GeoRT-style two-way Chamfer instead of the partial one")
-    p.add_argument("--rotate-y", type=float, default=0.0, metavar="DEG", help="rotate the human data about y by DEG degrees first (a misaligned glove)")
+    p.add_argument(
+        "--rotate-y",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="rotate the human data about y by DEG degrees first (a misaligned glove)",
+    )
     p.add_argument("--device", choices=DEVICES, default="cpu", help="where to train (default cpu)")
     p.add_argument(
         "--table-size",
@@ -49,9 +67,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _config(args: argparse.Namespace):
-    from lerobot_anydexrt.retarget.training import TrainConfig
-
     from lerobot_anydexrt.errors import AnyDexRTError
+    from lerobot_anydexrt.retarget.training import TrainConfig
 
     base = TrainConfig()
     length = {"epochs": args.epochs} if args.epochs is not None else {}
@@ -62,7 +79,9 @@ def _config(args: argparse.Namespace):
         epochs = max(e for e in range(1, min(base.epochs, args.steps) + 1) if args.steps % e == 0)
         length = {"epochs": epochs, "points_per_epoch": args.steps // epochs * base.batch_size}
     table = {"robot_table_size": args.table_size} if args.table_size is not None else {}
-    return TrainConfig(seed=args.seed, ablate=tuple(args.ablate), full_chamfer=args.full_chamfer, device=args.device, **length, **table)
+    return TrainConfig(
+        seed=args.seed, ablate=tuple(args.ablate), full_chamfer=args.full_chamfer, device=args.device, **length, **table
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -94,10 +113,15 @@ def run(args: argparse.Namespace) -> int:
     elif "anchor" in config.ablate:
         anchors = None
     else:
-        print("warning: no --anchors given; using the simulated operator's anchors scaled to the human data", file=sys.stderr)
+        print(
+            "warning: no --anchors given; using the simulated operator's anchors scaled to the human data",
+            file=sys.stderr,
+        )
         anchors = approximate_human_anchors(human, seed=args.seed)
     trained = train(hand, human, anchors, config)
     out = Retargeter.from_trained(trained, hand).save(args.out)
     last = trained.history[-1] if trained.history else {}
-    print(f"trained {hand.name} in {trained.train_seconds:.1f} s (final loss {last.get('total', float('nan')):.4g}); artifact: {out}")
+    print(
+        f"trained {hand.name} in {trained.train_seconds:.1f} s (final loss {last.get('total', float('nan')):.4g}); artifact: {out}"
+    )
     return 0

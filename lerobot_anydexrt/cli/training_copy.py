@@ -13,7 +13,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "only and the operator's raw glove, tracker and palm slots are the feature observation.operator (which "
         "ACT and diffusion do not read); statistics are recomputed, every other feature is copied.",
     )
-    p.add_argument("--dataset", required=True, metavar="ROOT", help="root folder of a dataset recorded with --teleop.type=anydexrt_manus")
+    p.add_argument(
+        "--dataset",
+        required=True,
+        metavar="ROOT",
+        help="root folder of a dataset recorded with --teleop.type=anydexrt_manus",
+    )
     p.add_argument("--repo-id", help="repo id of the copy (default: the source's, suffixed with _train)")
     p.add_argument("--out", required=True, metavar="ROOT2", help="root folder of the copy (must not exist)")
     p.set_defaults(func=run)
@@ -23,6 +28,8 @@ def run(args: argparse.Namespace) -> int:
     from lerobot_anydexrt.datasets.training_copy import training_copy
 
     r = training_copy(args.dataset, args.out, args.repo_id)
-    print(f"wrote {r.root}: {r.episodes} episodes, {r.frames} frames; observation.state {r.robot_slots} robot slots, "
-          f"observation.operator {r.operator_slots} operator slots")
+    print(
+        f"wrote {r.root}: {r.episodes} episodes, {r.frames} frames; observation.state {r.robot_slots} robot slots, "
+        f"observation.operator {r.operator_slots} operator slots"
+    )
     return 0

@@ -48,7 +48,9 @@ class Recording:
 def _names(info: dict[str, Any], feature: str, root: Path) -> list[str]:
     names = info.get("features", {}).get(feature, {}).get("names")
     if not isinstance(names, list) or not names:
-        raise AnyDexRTError(f"Dataset {root} has no named `{feature}` feature; it was not recorded with the anydexrt_manus teleoperator.")
+        raise AnyDexRTError(
+            f"Dataset {root} has no named `{feature}` feature; it was not recorded with the anydexrt_manus teleoperator."
+        )
     return names
 
 
@@ -80,7 +82,9 @@ def read_recording(root: str | Path, need: str) -> Recording:
         )
     action = _names(info, ACTION, root)
     if [k for k in action if not k.startswith("hand.")] != keys.arm_action_keys():
-        raise AnyDexRTError(f"The actions of {root} are not arm TCP + hand joints of the anydexrt_flexiv_wuji robot; this tool handles only those.")
+        raise AnyDexRTError(
+            f"The actions of {root} are not arm TCP + hand joints of the anydexrt_flexiv_wuji robot; this tool handles only those."
+        )
     dataset = LeRobotDataset(info.get("repo_id") or "local/source", root=root)
     table = dataset.hf_dataset.with_format("numpy")
     columns = {k: np.asarray(table[k]) for k in _COLUMNS}
@@ -108,9 +112,13 @@ def write_copy(
     table = src.hf_dataset.with_format("numpy")
     numeric = {k: np.asarray(table[k]) for k in copied if k not in cameras}
     tasks = {int(i): str(t) for t, i in zip(src.meta.tasks.index, src.meta.tasks["task_index"])}
-    dst = LeRobotDataset.create(repo_id, src.fps, features, root=out, robot_type=src.meta.robot_type, use_videos=bool(src.meta.video_keys))
+    dst = LeRobotDataset.create(
+        repo_id, src.fps, features, root=out, robot_type=src.meta.robot_type, use_videos=bool(src.meta.video_keys)
+    )
     frames = 0
-    bar = tqdm(total=len(recording.columns["episode_index"]), desc=f"write {out.name}", unit="frame", disable=not progress)
+    bar = tqdm(
+        total=len(recording.columns["episode_index"]), desc=f"write {out.name}", unit="frame", disable=not progress
+    )
     for episode in recording.episodes:
         for i in recording.episode_rows(episode):
             item = src[int(i)] if cameras else {}

@@ -28,7 +28,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from lerobot_anydexrt.datasets.copying import ACTION, STATE, dataset_features, read_recording, require_new_output, write_copy
+from lerobot_anydexrt.datasets.copying import (
+    ACTION,
+    STATE,
+    dataset_features,
+    read_recording,
+    require_new_output,
+    write_copy,
+)
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
 
@@ -47,7 +54,9 @@ class ReretargetResult:
     frames: int
 
 
-def glove_inputs(state: np.ndarray, names: list[str], episode_index: np.ndarray, episodes: list[int]) -> list[np.ndarray]:
+def glove_inputs(
+    state: np.ndarray, names: list[str], episode_index: np.ndarray, episodes: list[int]
+) -> list[np.ndarray]:
     """Per episode, the fingertips (N_e, 5, 3) that produced each action.
 
     The echo in frame t is the input of action t - 1, so action t's input is in frame t + 1; the last
@@ -58,7 +67,9 @@ def glove_inputs(state: np.ndarray, names: list[str], episode_index: np.ndarray,
     for episode in episodes:
         rows = state[episode_index == episode][:, columns].astype(np.float64).reshape(-1, 5, 3)
         if len(rows) < 2:
-            raise AnyDexRTError(f"Episode {episode} has fewer than two frames, so none of its glove inputs was recorded.")
+            raise AnyDexRTError(
+                f"Episode {episode} has fewer than two frames, so none of its glove inputs was recorded."
+            )
         out.append(np.concatenate([rows[1:], rows[-1:]]))
     return out
 
@@ -97,7 +108,9 @@ def replay_hand_actions(
     from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.replay import ReplayGlove
 
     clock = VirtualClock()
-    config = AnyDexRTManusConfig(id=teleop_id, hand=hand, artifact=artifact, glove="sim", tracker="sim", operator_palm_m=operator_palm_m)
+    config = AnyDexRTManusConfig(
+        id=teleop_id, hand=hand, artifact=artifact, glove="sim", tracker="sim", operator_palm_m=operator_palm_m
+    )
     config.safety = safety or config.safety
     teleop = AnyDexRTManus(config)
     teleop.clock = clock
@@ -108,7 +121,9 @@ def replay_hand_actions(
         teleop.glove.start()
         hand_keys = keys.hand_action_keys(teleop.hand)
         out = np.empty((len(inputs), len(hand_keys)))
-        for k in tqdm(range(len(inputs)), desc=f"re-retarget to {teleop.hand.name}", unit="frame", disable=not progress):
+        for k in tqdm(
+            range(len(inputs)), desc=f"re-retarget to {teleop.hand.name}", unit="frame", disable=not progress
+        ):
             clock.now = k / fps + _TICK_EPS_S
             action = teleop.get_action()
             out[k] = [action[key] for key in hand_keys]
@@ -123,7 +138,11 @@ def _features(src_features: dict[str, Any], old_hand: list[str], new_hand: list[
     for feature in (ACTION, STATE):
         names = [n for n in out[feature]["names"] if n not in old_hand]
         at = out[feature]["names"].index(old_hand[0])
-        out[feature] = {**out[feature], "names": names[:at] + new_hand + names[at:], "shape": (len(names) + len(new_hand),)}
+        out[feature] = {
+            **out[feature],
+            "names": names[:at] + new_hand + names[at:],
+            "shape": (len(names) + len(new_hand),),
+        }
     return out
 
 
@@ -162,7 +181,16 @@ def reretarget_dataset(
     new_hand = load_hand(hand)
     new_keys = keys.hand_action_keys(new_hand)
     palm = operator_palm_m if operator_palm_m is not None else recorded_palm(columns[STATE], state_names)
-    q = replay_hand_actions(np.concatenate(inputs), float(rec.dataset.fps), hand, Path(artifact) if artifact else None, teleop_id, safety, progress, palm)
+    q = replay_hand_actions(
+        np.concatenate(inputs),
+        float(rec.dataset.fps),
+        hand,
+        Path(artifact) if artifact else None,
+        teleop_id,
+        safety,
+        progress,
+        palm,
+    )
 
     # The replay ran the episodes in order as one session: row k of q is the k-th frame in that order, and
     # a new hand's state is the command of the frame before (its neutral pose first).

@@ -31,7 +31,9 @@ class TrainingCopyResult:
     operator_slots: int
 
 
-def training_copy(root: str | Path, out: str | Path, repo_id: str | None = None, progress: bool = True) -> TrainingCopyResult:
+def training_copy(
+    root: str | Path, out: str | Path, repo_id: str | None = None, progress: bool = True
+) -> TrainingCopyResult:
     """Write the recording at `root` to `out` with the operator echo moved from `observation.state` to
     `observation.operator`."""
     rec = read_recording(root, need="echo")

@@ -51,12 +51,21 @@ class HandReport:
         tips = hand.fingertips(hand.neutral_q())
         for f, finger in enumerate(hand.fingers):
             roles = hand.roles[finger]
-            flexion = ", ".join(f"{hand.joint_names[j]}{'+' if s > 0 else '-'}" for j, s in zip(roles.flexion, roles.flexion_sign)) or "-"
+            flexion = (
+                ", ".join(
+                    f"{hand.joint_names[j]}{'+' if s > 0 else '-'}" for j, s in zip(roles.flexion, roles.flexion_sign)
+                )
+                or "-"
+            )
             coupling = "-"
             if roles.coupling is not None:
                 pip, dip, ratio = roles.coupling
                 coupling = f"{hand.joint_names[dip]} = {ratio:.3g} x {hand.joint_names[pip]}"
-            limit = "" if roles.abduction_limit is None or not roles.abduction else f" (human-like within +-{np.degrees(roles.abduction_limit):.0f} deg)"
+            limit = (
+                ""
+                if roles.abduction_limit is None or not roles.abduction
+                else f" (human-like within +-{np.degrees(roles.abduction_limit):.0f} deg)"
+            )
             last, prev = hand.frame_joints[finger]
             lines += [
                 f"  {finger}: tip link {hand.spec.fingers[finger].tip_link} at {np.round(tips[f] * 1000, 1).tolist()} mm (neutral)",
@@ -98,7 +107,8 @@ def check_hand(hand: HandModel, seed: int = 0) -> HandReport:
     palm = Check(
         "palm normal +x (fingers curl toward +x)",
         bool(np.all(palmar)),
-        ", ".join(f"{hand.fingers[f]} {moved[f, 0] * 1000:+.0f} mm" for f in others) + " mean x travel over the joint range",
+        ", ".join(f"{hand.fingers[f]} {moved[f, 0] * 1000:+.0f} mm" for f in others)
+        + " mean x travel over the joint range",
     )
     flexing = Check(
         "every finger has a flexion joint",

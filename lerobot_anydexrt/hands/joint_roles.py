@@ -64,12 +64,18 @@ def finger_roles(hand: HandModel) -> dict[str, FingerRoles]:
     roles = {}
     for f, (finger, (joints, flexion, abduction)) in enumerate(derived.items()):
         twisting = [j for j in joints if j not in flexion and j not in abduction]
-        abduction += [j for j in twisting if abs(bent_lateral[f, j]) > max(abs(bent_palmar[f, j]), MIN_TIP_SPEED_M_PER_RAD)]
+        abduction += [
+            j for j in twisting if abs(bent_lateral[f, j]) > max(abs(bent_palmar[f, j]), MIN_TIP_SPEED_M_PER_RAD)
+        ]
         spec = hand.spec.fingers[finger]
         override_flexion = _override(hand, finger, "flexion_joints", spec.flexion_joints, joints)
         override_abduction = _override(hand, finger, "abduction_joints", spec.abduction_joints, joints)
         flexion = flexion if override_flexion is None else override_flexion
-        abduction = [j for j in joints if j in abduction and j not in flexion] if override_abduction is None else override_abduction
+        abduction = (
+            [j for j in joints if j in abduction and j not in flexion]
+            if override_abduction is None
+            else override_abduction
+        )
         sign = tuple(-1 if palmar[f, j] < 0 else 1 for j in flexion)
         coupling = None
         if spec.coupling is not None and len(flexion) >= MIN_FLEXION_JOINTS_FOR_COUPLING:
@@ -112,7 +118,9 @@ def _palmar_direction(hand: HandModel, jacobian: np.ndarray, distal: np.ndarray,
     return sign * direction / max(np.linalg.norm(direction), 1e-12)
 
 
-def _override(hand: HandModel, finger: str, key: str, names: tuple[str, ...] | None, joints: list[int]) -> list[int] | None:
+def _override(
+    hand: HandModel, finger: str, key: str, names: tuple[str, ...] | None, joints: list[int]
+) -> list[int] | None:
     """Indices of the spec's joint names for `key`, in the finger's proximal -> distal order."""
     if names is None:
         return None

@@ -58,7 +58,9 @@ class HandModel:
     def __init__(self, spec: HandSpec):
         self.spec = spec
         if not spec.urdf.is_file():
-            raise self._fail("the URDF file does not exist; fix `urdf:` in the spec or the hand-asset directory (ANYDEXRT_HAND_DIR).")
+            raise self._fail(
+                "the URDF file does not exist; fix `urdf:` in the spec or the hand-asset directory (ANYDEXRT_HAND_DIR)."
+            )
         tree = read_urdf(spec.urdf)
         self.name = spec.name
         self.fingers: tuple[str, ...] = spec.finger_names
@@ -81,7 +83,9 @@ class HandModel:
         try:
             chain = pk.build_chain_from_urdf(self._chain_xml)
         except Exception as exc:  # noqa: BLE001 - the checks above should leave nothing for it to reject
-            raise self._fail(f"pytorch-kinematics cannot build the finger chains ({type(exc).__name__}: {exc}); check the URDF's joints.") from None
+            raise self._fail(
+                f"pytorch-kinematics cannot build the finger chains ({type(exc).__name__}: {exc}); check the URDF's joints."
+            ) from None
         chain_joints = chain.get_joint_parameter_names()
         self._mimic_matrix = np.zeros((len(chain_joints), self.dof))
         self._mimic_offset = np.zeros(len(chain_joints))
@@ -92,8 +96,12 @@ class HandModel:
         self.frame_joints: dict[str, tuple[str, str]]
         # ... and the joint before the previous one (the four-point frame rule of `frames.py`).
         self.frame_base_joints: dict[str, str]
-        self._point_frames, self._joint_axes, self.frame_joints, self.frame_base_joints = self._frame_points(chain, paths)
-        self._compiled_cache: dict[tuple[torch.dtype, torch.device], _Compiled] = {(chain.dtype, torch.device("cpu")): self._compile(chain)}
+        self._point_frames, self._joint_axes, self.frame_joints, self.frame_base_joints = self._frame_points(
+            chain, paths
+        )
+        self._compiled_cache: dict[tuple[torch.dtype, torch.device], _Compiled] = {
+            (chain.dtype, torch.device("cpu")): self._compile(chain)
+        }
         # Flexion / abduction joints and DIP coupling per finger (needs the kinematics above).
         self.roles: dict[str, FingerRoles] = finger_roles(self)
 
@@ -111,22 +119,32 @@ class HandModel:
         for finger, finger_spec in self.spec.fingers.items():
             tip = finger_spec.tip_link
             if tip not in tree.links:
-                raise self._fail(f"fingers.{finger}.tip_link '{tip}' is not a link of the URDF; use one of its <link> names.")
+                raise self._fail(
+                    f"fingers.{finger}.tip_link '{tip}' is not a link of the URDF; use one of its <link> names."
+                )
             path = tree.path_joints(root, tip)
             if path is None:
-                raise self._fail(f"the chain of finger '{finger}' from tip link '{tip}' does not reach root link '{root}'; set root_link to an ancestor of every tip link.")
+                raise self._fail(
+                    f"the chain of finger '{finger}' from tip link '{tip}' does not reach root link '{root}'; set root_link to an ancestor of every tip link."
+                )
             if not any(j.movable for j in path):
-                raise self._fail(f"finger '{finger}' has no movable joint between root link '{root}' and tip link '{tip}'; check tip_link.")
+                raise self._fail(
+                    f"finger '{finger}' has no movable joint between root link '{root}' and tip link '{tip}'; check tip_link."
+                )
             paths[finger] = path
         return paths
 
     def _fixed_joint_values(self, index: dict[str, int]) -> dict[str, float]:
         for name, value in self.spec.fixed_joints.items():
             if name not in index:
-                raise self._fail(f"fixed_joints names '{name}', which is not an actuated joint of a finger chain; use one of {', '.join(self.joint_names)}.")
+                raise self._fail(
+                    f"fixed_joints names '{name}', which is not an actuated joint of a finger chain; use one of {', '.join(self.joint_names)}."
+                )
             lo, hi = self.lower[index[name]], self.upper[index[name]]
             if not lo <= value <= hi:
-                raise self._fail(f"fixed_joints.{name} = {value} lies outside the joint's limits [{lo}, {hi}]; pick a value inside.")
+                raise self._fail(
+                    f"fixed_joints.{name} = {value} lies outside the joint's limits [{lo}, {hi}]; pick a value inside."
+                )
         return dict(self.spec.fixed_joints)
 
     def _frame_points(
@@ -151,7 +169,9 @@ class HandModel:
             finger_spec = self.spec.fingers[finger]
             tip = frame[finger_spec.tip_link]
             tip_point = position[tip] + rotation[tip] @ torch.tensor(finger_spec.tip_offset, dtype=torch.float64)
-            movable = [(frame[j.child], no_axis if j.type == "prismatic" else j.axis, j.name) for j in path if j.movable]
+            movable = [
+                (frame[j.child], no_axis if j.type == "prismatic" else j.axis, j.name) for j in path if j.movable
+            ]
             last_point = point(movable[-1], tip_point)
             if torch.linalg.norm(tip_point - last_point) < MIN_SEGMENT_M:
                 raise self._fail(
@@ -159,13 +179,24 @@ class HandModel:
                     f"'{movable[-1][2]}'; choose a tip link at the fingertip or set tip_offset."
                 )
             candidates = [*reversed(movable[:-1]), root]
-            k = next((i for i, c in enumerate(candidates) if torch.linalg.norm(point(c, last_point) - last_point) >= MIN_SEGMENT_M), len(candidates) - 1)
+            k = next(
+                (
+                    i
+                    for i, c in enumerate(candidates)
+                    if torch.linalg.norm(point(c, last_point) - last_point) >= MIN_SEGMENT_M
+                ),
+                len(candidates) - 1,
+            )
             prev = candidates[k]
             prev_point = point(prev, last_point)
             # The root link is no joint of the flexion chain (Ability's palm origin sits 10 cm away, off the
             # finger's plane): without a third distinct joint the base is the previous joint itself, a zero
             # segment that leaves the frame to the last two segments.
-            joints = [c for c in candidates[k + 1 : -1] if torch.linalg.norm(point(c, prev_point) - prev_point) >= MIN_SEGMENT_M]
+            joints = [
+                c
+                for c in candidates[k + 1 : -1]
+                if torch.linalg.norm(point(c, prev_point) - prev_point) >= MIN_SEGMENT_M
+            ]
             base = joints[0] if joints else prev
             tips.append(tip)
             lasts.append(movable[-1])
@@ -238,7 +269,9 @@ class HandModel:
 
     def _forward(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         if q.ndim == 0 or q.shape[-1] != self.dof:
-            raise AnyDexRTError(f"hand '{self.name}' takes joint vectors of length {self.dof} (q[..., {self.dof}]), got shape {tuple(q.shape)}.")
+            raise AnyDexRTError(
+                f"hand '{self.name}' takes joint vectors of length {self.dof} (q[..., {self.dof}]), got shape {tuple(q.shape)}."
+            )
         if not q.is_floating_point():
             q = q.double()
         compiled = self._compiled(q.dtype, q.device)

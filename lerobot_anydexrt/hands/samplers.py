@@ -9,7 +9,7 @@ hold fixed joints still.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

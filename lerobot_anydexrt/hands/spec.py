@@ -90,7 +90,9 @@ class HandSpec:
     def from_yaml(cls, path: str | Path) -> HandSpec:
         path = Path(path).expanduser().resolve()
         if not path.is_file():
-            raise HandSpecError(f"hand spec file {path} does not exist; pass a built-in hand name or an existing YAML file.")
+            raise HandSpecError(
+                f"hand spec file {path} does not exist; pass a built-in hand name or an existing YAML file."
+            )
         try:
             data = yaml.safe_load(path.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError) as exc:
@@ -179,7 +181,9 @@ class _SpecReader:
             value = _HAND_DIR_VAR.sub(lambda _: str(hand_dir.resolve()), value)  # a relative setting means the cwd
         value = os.path.expandvars(value)
         if "$" in value:
-            raise self.fail(f"`urdf` {value!r} uses an environment variable that is not set; set it or write the path out.")
+            raise self.fail(
+                f"`urdf` {value!r} uses an environment variable that is not set; set it or write the path out."
+            )
         urdf = Path(value).expanduser()
         return urdf if urdf.is_absolute() else (self.path.parent / urdf).resolve()
 
@@ -198,10 +202,15 @@ class _SpecReader:
             raise self.fail(f"`{key}` must be a mapping with at least `tip_link`, got {value!r}.")
         self._no_unknown(value, _FINGER_KEYS, key)
         default_coupling = None if finger == "thumb" else DEFAULT_DIP_PIP_RATIO
-        coupling = self._optional_number(value.get("coupling", default_coupling), f"{key}.coupling", 2.0, "a DIP/PIP flexion ratio")
+        coupling = self._optional_number(
+            value.get("coupling", default_coupling), f"{key}.coupling", 2.0, "a DIP/PIP flexion ratio"
+        )
         default_limit = None if finger == "thumb" else DEFAULT_ABDUCTION_LIMIT_DEG
         limit = self._optional_number(
-            value.get("abduction_limit_deg", default_limit), f"{key}.abduction_limit_deg", 180.0, "degrees either side of neutral"
+            value.get("abduction_limit_deg", default_limit),
+            f"{key}.abduction_limit_deg",
+            180.0,
+            "degrees either side of neutral",
         )
         optional = lambda k: self._names(value[k], f"{key}.{k}") if value.get(k) is not None else None  # noqa: E731
         return FingerSpec(

@@ -50,7 +50,15 @@ class SampleTable:
 
 def table_key(hand: HandModel, sampler: str, n: int, seed: int) -> str:
     """Hash of everything a table depends on."""
-    parts = {"format": TABLE_FORMAT, "frame_rule": FRAME_RULE_VERSION, "urdf": hand.urdf_hash, "spec": hand.spec.fingerprint(), "sampler": sampler, "n": n, "seed": seed}
+    parts = {
+        "format": TABLE_FORMAT,
+        "frame_rule": FRAME_RULE_VERSION,
+        "urdf": hand.urdf_hash,
+        "spec": hand.spec.fingerprint(),
+        "sampler": sampler,
+        "n": n,
+        "seed": seed,
+    }
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
 
 
@@ -71,7 +79,9 @@ def _torch_threads(threads: int) -> Iterator[None]:
         torch.set_num_threads(before)
 
 
-def build_table(hand: HandModel, sampler: str = "human_like", n: int = 100_000, seed: int = 0, threads: int = 1) -> SampleTable:
+def build_table(
+    hand: HandModel, sampler: str = "human_like", n: int = 100_000, seed: int = 0, threads: int = 1
+) -> SampleTable:
     """Draw n joint samples and run forward kinematics on them (no cache), with a progress bar.
 
     Batched FK is many small tensor ops, so by default it runs on one torch thread: more threads cost
@@ -80,7 +90,10 @@ def build_table(hand: HandModel, sampler: str = "human_like", n: int = 100_000, 
     q = sample_joints(hand, sampler, n, seed).astype(np.float32)
     tips = np.empty((n, len(hand.fingers), 3), np.float32)
     frames = np.empty((n, len(hand.fingers), 3, 3), np.float32)
-    with _torch_threads(threads), tqdm(total=n, desc=f"{hand.name} {sampler} table", unit="sample", disable=None) as bar:
+    with (
+        _torch_threads(threads),
+        tqdm(total=n, desc=f"{hand.name} {sampler} table", unit="sample", disable=None) as bar,
+    ):
         for start in range(0, n, BUILD_CHUNK):
             stop = min(start + BUILD_CHUNK, n)
             tips[start:stop], frames[start:stop] = hand.forward(q[start:stop])
@@ -88,7 +101,9 @@ def build_table(hand: HandModel, sampler: str = "human_like", n: int = 100_000, 
     return SampleTable(q, tips, frames)
 
 
-def sample_table(hand: HandModel, sampler: str = "human_like", n: int = 100_000, seed: int = 0, cache: bool = True) -> SampleTable:
+def sample_table(
+    hand: HandModel, sampler: str = "human_like", n: int = 100_000, seed: int = 0, cache: bool = True
+) -> SampleTable:
     """The fingertip sample table of `hand`, read from the cache when it was built before."""
     get_sampler(sampler)  # unknown names fail before any work
     if not cache:

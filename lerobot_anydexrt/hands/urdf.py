@@ -61,7 +61,9 @@ class UrdfTree:
         except ET.ParseError as exc:
             raise HandSpecError(f"URDF {path} does not parse as XML ({exc}); fix or replace the file.") from None
         if self._root.tag != "robot":
-            raise HandSpecError(f"URDF {path} has root element <{self._root.tag}>, not <robot>; point the spec at a URDF file.")
+            raise HandSpecError(
+                f"URDF {path} has root element <{self._root.tag}>, not <robot>; point the spec at a URDF file."
+            )
         self.links: set[str] = set()
         for link in self._root.findall("link"):
             name = self._attr(link, "name", "<link>")
@@ -75,7 +77,9 @@ class UrdfTree:
             if joint.name in self.joints:
                 raise HandSpecError(f"URDF {path} defines joint '{joint.name}' twice; rename one of them.")
             if joint.child in self.joint_of_child:
-                raise HandSpecError(f"URDF {path}: link '{joint.child}' is the child of two joints; a URDF must be a tree.")
+                raise HandSpecError(
+                    f"URDF {path}: link '{joint.child}' is the child of two joints; a URDF must be a tree."
+                )
             self.joints[joint.name] = joint
             self.joint_of_child[joint.child] = joint
         for joint in self.joints.values():
@@ -112,7 +116,7 @@ class UrdfTree:
         for tag in ("parent", "child"):
             sub = element.find(tag)
             if sub is None:
-                raise HandSpecError(f"URDF {self.path}: {where} has no <{tag}>; add <{tag} link=\"...\"/>.")
+                raise HandSpecError(f'URDF {self.path}: {where} has no <{tag}>; add <{tag} link="..."/>.')
             links[tag] = self._attr(sub, "link", f"<{tag}> of {where}")
             if links[tag] not in self.links:
                 raise HandSpecError(f"URDF {self.path}: {where} names {tag} link '{links[tag]}', which is not defined.")
@@ -158,14 +162,18 @@ class UrdfTree:
         limit = element.find("limit")
         if jtype == "continuous":
             if limit is not None and limit.get("lower") is not None and limit.get("upper") is not None:
-                return self._float(limit, "lower", f"<limit> of joint '{name}'"), self._float(limit, "upper", f"<limit> of joint '{name}'")
+                return self._float(limit, "lower", f"<limit> of joint '{name}'"), self._float(
+                    limit, "upper", f"<limit> of joint '{name}'"
+                )
             return -math.pi, math.pi
         if limit is None:
             raise HandSpecError(f"URDF {self.path}: {jtype} joint '{name}' has no <limit>; add lower and upper.")
         lower = self._float(limit, "lower", f"<limit> of joint '{name}'", 0.0)
         upper = self._float(limit, "upper", f"<limit> of joint '{name}'", 0.0)
         if not lower <= upper:
-            raise HandSpecError(f"URDF {self.path}: joint '{name}' has lower limit {lower} above upper limit {upper}; swap them.")
+            raise HandSpecError(
+                f"URDF {self.path}: joint '{name}' has lower limit {lower} above upper limit {upper}; swap them."
+            )
         return lower, upper
 
     def path_joints(self, root_link: str, tip_link: str) -> list[UrdfJoint] | None:
@@ -192,7 +200,9 @@ class UrdfTree:
             if joint.name in seen:
                 raise HandSpecError(f"URDF {self.path}: mimic tags form a loop through joint '{joint.name}'; break it.")
             if not joint.movable:
-                raise HandSpecError(f"URDF {self.path}: joint '{seen[-1]}' mimics fixed joint '{joint.name}'; mimic a movable joint.")
+                raise HandSpecError(
+                    f"URDF {self.path}: joint '{seen[-1]}' mimics fixed joint '{joint.name}'; mimic a movable joint."
+                )
             seen.append(joint.name)
         return MimicMap(joint.name, multiplier, offset)
 
@@ -217,7 +227,9 @@ class UrdfTree:
 def read_urdf(path: Path) -> UrdfTree:
     """Parse the URDF at `path`, raising HandSpecError when it is missing or malformed."""
     if not path.is_file():
-        raise HandSpecError(f"URDF file {path} does not exist; fix the spec's `urdf:` entry or the hand-asset directory.")
+        raise HandSpecError(
+            f"URDF file {path} does not exist; fix the spec's `urdf:` entry or the hand-asset directory."
+        )
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:

@@ -93,13 +93,17 @@ def _check(hand_tips: dict[str, np.ndarray], t: dict[str, np.ndarray], source: s
             raise HumanDataError(f"{source} has no `{kind}` anchors; write both types with save_anchors.")
         tips, tk = np.asarray(hand_tips[kind]), np.asarray(t[kind])
         if tips.ndim != 4 or tips.shape[0] != N_DIGITS or tips.shape[2:] != (N_DIGITS, 3) or tips.shape[1] < 2:
-            raise HumanDataError(f"`{kind}_hand_tips` in {source} has shape {tips.shape}; it must be (5, K >= 2, 5, 3).")
+            raise HumanDataError(
+                f"`{kind}_hand_tips` in {source} has shape {tips.shape}; it must be (5, K >= 2, 5, 3)."
+            )
         if tk.shape != tips.shape[:2]:
             raise HumanDataError(f"`{kind}_t` in {source} has shape {tk.shape}; it must be {tips.shape[:2]}.")
         if not (np.isfinite(tips).all() and np.isfinite(tk).all()):
             raise HumanDataError(f"`{kind}` anchors in {source} contain NaN or infinite values; record them again.")
         if np.abs(tips).max() > 0.5:
-            raise HumanDataError(f"`{kind}_hand_tips` in {source} reach {np.abs(tips).max():.3g} from the wrist; convert them to metres.")
+            raise HumanDataError(
+                f"`{kind}_hand_tips` in {source} reach {np.abs(tips).max():.3g} from the wrist; convert them to metres."
+            )
         if tk.min() < 0 or tk.max() > 1 or (np.diff(np.sort(tk, axis=1), axis=1) <= 0).any():
             raise HumanDataError(f"`{kind}_t` in {source} must be distinct values in [0, 1] per digit.")
 
@@ -130,7 +134,9 @@ def anchor_poses(
     t = np.broadcast_to(s, (N_DIGITS, k0)).copy()
     if kind == "lateral":  # t grows toward +y whichever way the joint turns
         ends = sk.forward(target[:, [0, -1]])[..., MEDIAPIPE_TIPS, 1]  # (5, 2, 5): tip y
-        toward_ulnar = ends[np.arange(N_DIGITS), 1, np.arange(N_DIGITS)] < ends[np.arange(N_DIGITS), 0, np.arange(N_DIGITS)]
+        toward_ulnar = (
+            ends[np.arange(N_DIGITS), 1, np.arange(N_DIGITS)] < ends[np.arange(N_DIGITS), 0, np.arange(N_DIGITS)]
+        )
         t[toward_ulnar] = 1.0 - t[toward_ulnar]
     performed = sk.clip(target + np.deg2rad(rng.normal(0.0, error_deg, target.shape)))
     return performed, t

@@ -110,7 +110,9 @@ def _validated(arrays: dict[str, np.ndarray], source: str) -> dict[str, np.ndarr
             raise HumanDataError(f"`{key}` in {source} has {len(value)} rows but the other arrays have {n}.")
         if not np.isfinite(value).all():
             bad = int((~np.isfinite(value.reshape(len(value), -1))).any(axis=1).sum())
-            raise HumanDataError(f"`{key}` in {source} has NaN or infinite values in {bad} rows; drop or fill those rows.")
+            raise HumanDataError(
+                f"`{key}` in {source} has NaN or infinite values in {bad} rows; drop or fill those rows."
+            )
         out[key] = value
     if n == 0:
         raise HumanDataError(f"{source} holds no samples (its arrays have 0 rows).")
@@ -142,7 +144,13 @@ def _check_metres(points: np.ndarray, key: str, source: str) -> None:
     wrist = points[:, :1] if key == "keypoints" else 0.0  # keypoints may still be off the origin
     radius = float(np.median(np.linalg.norm(points - wrist, axis=-1).max(axis=-1)))
     if radius > _MAX_HAND_RADIUS_M:
-        unit = "millimetres (divide by 1000)" if radius > 50 else "centimetres (divide by 100)" if radius > 5 else "some unit other than metres"
+        unit = (
+            "millimetres (divide by 1000)"
+            if radius > 50
+            else "centimetres (divide by 100)"
+            if radius > 5
+            else "some unit other than metres"
+        )
         raise HumanDataError(
             f"`{key}` in {source} reach {radius:.3g} from the wrist where a hand reaches about 0.2 m, so they look "
             f"like {unit}; convert them to metres and save again."
@@ -159,7 +167,9 @@ def load_human(path: str | Path) -> HumanData:
     if "frames" not in arrays or "fingertips" not in arrays:
         if "keypoints" not in arrays:
             missing = " and ".join(k for k in ("fingertips", "frames") if k not in arrays)
-            raise HumanDataError(f"{path} has no `{missing}` and no `keypoints` (N, 21, 3) to build them from; add `keypoints`.")
+            raise HumanDataError(
+                f"{path} has no `{missing}` and no `keypoints` (N, 21, 3) to build them from; add `keypoints`."
+            )
         keypoints = _validated({"keypoints": arrays["keypoints"]}, str(path))["keypoints"]
         arrays.setdefault("fingertips", keypoints[:, MEDIAPIPE_TIPS])
         arrays.setdefault("frames", frames_from_keypoints(keypoints))

@@ -84,7 +84,9 @@ class SimulatedGlove:
         size = 1.0 + rng.normal(0.0, p.size_error)
         self.skeleton = operator.skeleton.scaled(size).varied(rng, p.segment_error, p.base_error_m)
         axis = rng.normal(size=3)
-        self.rotation = Rotation.from_rotvec(np.deg2rad(rng.normal(0.0, p.misalignment_deg)) * axis / np.linalg.norm(axis))
+        self.rotation = Rotation.from_rotvec(
+            np.deg2rad(rng.normal(0.0, p.misalignment_deg)) * axis / np.linalg.norm(axis)
+        )
         self._last: np.ndarray | None = None
 
     def keypoints(self, q_true: np.ndarray) -> np.ndarray:

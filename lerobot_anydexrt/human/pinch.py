@@ -222,10 +222,12 @@ def pinch_set(
         raise ValueError("positive_fraction and hard_fraction must lie in [0, 1]")
     n_pos = round(n * positive_fraction)
     n_hard = round((n - n_pos) * hard_fraction)
-    q = np.concatenate([
-        pinch_poses(op, n_pos, rng),
-        hard_negative_poses(op, n_hard, rng),
-        far_poses(op, n - n_pos - n_hard, rng),
-    ])
+    q = np.concatenate(
+        [
+            pinch_poses(op, n_pos, rng),
+            hard_negative_poses(op, n_hard, rng),
+            far_poses(op, n - n_pos - n_hard, rng),
+        ]
+    )
     q = q[rng.permutation(n)]
     return q, pinch_labels(op.skeleton.forward(q))

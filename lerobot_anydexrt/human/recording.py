@@ -39,11 +39,13 @@ CHUNK = 4096
 def trajectory_keyframes(op: SimulatedOperator, k: int, rng: np.random.Generator) -> np.ndarray:
     """`k` keyframes (k, 5, 4) drawn in `TRAJECTORY_MIX` proportions, in random order."""
     counts = rng.multinomial(k, list(TRAJECTORY_MIX.values()))
-    frames = np.concatenate([
-        synergy_poses(op, counts[0], rng),
-        exploration_poses(op, counts[1], rng),
-        pinch_poses(op, counts[2], rng),
-    ])
+    frames = np.concatenate(
+        [
+            synergy_poses(op, counts[0], rng),
+            exploration_poses(op, counts[1], rng),
+            pinch_poses(op, counts[2], rng),
+        ]
+    )
     return frames[rng.permutation(k)]
 
 

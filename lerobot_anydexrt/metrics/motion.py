@@ -100,6 +100,7 @@ def motion_consistency(
     delta = tips - tips0[:, :, None]
 
     g, l, zero = _cosines(d, delta, human_frames[:, :n_fingers, None], frames0[:, :, None], zero_tol)
+
     def by_finger(a: np.ndarray) -> np.ndarray:  # (N, F, K) -> observations (N K, F)
         return a.transpose(0, 2, 1).reshape(-1, n_fingers)
 
@@ -218,9 +219,7 @@ def _check_n_dirs(n_dirs: int) -> None:
         raise AnyDexRTError(f"n_dirs must be a positive integer, got {n_dirs!r}.")
 
 
-def _unit_directions(
-    directions: str | np.ndarray, n: int, n_fingers: int, n_dirs: int, seed: int
-) -> np.ndarray:
+def _unit_directions(directions: str | np.ndarray, n: int, n_fingers: int, n_dirs: int, seed: int) -> np.ndarray:
     """Unit perturbation directions (N, F, K, 3)."""
     if isinstance(directions, str):
         if directions != "random":

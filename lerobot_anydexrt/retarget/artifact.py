@@ -99,4 +99,6 @@ def require(tensors: dict[str, np.ndarray], keys: list[str], directory: str | Pa
     """Every named array must be present."""
     missing = [k for k in keys if k not in tensors]
     if missing:
-        raise ArtifactError(f"{Path(directory) / WEIGHTS_FILE} lacks {missing[0]}; the artifact is damaged, re-run `anydexrt train`.")
+        raise ArtifactError(
+            f"{Path(directory) / WEIGHTS_FILE} lacks {missing[0]}; the artifact is damaged, re-run `anydexrt train`."
+        )

@@ -18,11 +18,20 @@ import torch
 def random_rotations(n: int, generator: torch.Generator) -> torch.Tensor:
     """n rotation matrices (n, 3, 3), uniform over SO(3) (normalised Gaussian quaternions)."""
     w, x, y, z = torch.nn.functional.normalize(torch.randn(n, 4, generator=generator), dim=-1).unbind(-1)
-    return torch.stack([
-        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
-    ], dim=-1).reshape(n, 3, 3)
+    return torch.stack(
+        [
+            1 - 2 * (y * y + z * z),
+            2 * (x * y - w * z),
+            2 * (x * z + w * y),
+            2 * (x * y + w * z),
+            1 - 2 * (x * x + z * z),
+            2 * (y * z - w * x),
+            2 * (x * z - w * y),
+            2 * (y * z + w * x),
+            1 - 2 * (x * x + y * y),
+        ],
+        dim=-1,
+    ).reshape(n, 3, 3)
 
 
 def augment_pinch_batch(tips: torch.Tensor, shift_m: float, scale: float, generator: torch.Generator) -> torch.Tensor:

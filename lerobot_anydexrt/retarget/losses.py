@@ -43,7 +43,9 @@ class RobotIndex:
         points = np.asarray(points, dtype=np.float64)
         frames = np.asarray(frames, dtype=np.float32)
         if points.ndim != 3 or points.shape[-1] != 3 or frames.shape != (*points.shape, 3):
-            raise AnyDexRTError(f"Robot samples must be points (N, F, 3) with frames (N, F, 3, 3), got {points.shape} and {frames.shape}.")
+            raise AnyDexRTError(
+                f"Robot samples must be points (N, F, 3) with frames (N, F, 3, 3), got {points.shape} and {frames.shape}."
+            )
         self.n_fingers = points.shape[1]
         # pykdtree: exact nearest neighbours like scipy's cKDTree (same indices), 2.7x faster on a training batch.
         self.trees: list[KDTree] = []
@@ -120,7 +122,9 @@ def to_local(frames: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
     return (frames * v[..., :, None]).sum(-2)
 
 
-def local_motion(dx: torch.Tensor, dy: torch.Tensor, frames_human: torch.Tensor, frames_robot: torch.Tensor) -> torch.Tensor:
+def local_motion(
+    dx: torch.Tensor, dy: torch.Tensor, frames_human: torch.Tensor, frames_robot: torch.Tensor
+) -> torch.Tensor:
     """Negative mean cosine between a human perturbation and the mapped response, each in its local frame.
 
     dx: human perturbations (F, B, 3); dy = f(x + dx) - f(x) (F, B, 3); frames_human: the human sample's

@@ -88,7 +88,9 @@ class Normalizer:
         flat = np.flatnonzero(extent < MIN_EXTENT_M)
         if flat.size:
             which = names[flat[0]] if names is not None else f"number {flat[0]}"
-            raise AnyDexRTError(f"Finger {which} does not move in the data (all its fingertips coincide), so it cannot be normalised.")
+            raise AnyDexRTError(
+                f"Finger {which} does not move in the data (all its fingertips coincide), so it cannot be normalised."
+            )
         return cls(center=center, scale=extent / 2.0)
 
     def _stats(self, like: Array) -> tuple[Array, Array]:
@@ -133,6 +135,8 @@ class Normalizer:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Normalizer:
         try:
-            return cls(center=np.asarray(data["center"], dtype=np.float64), scale=np.asarray(data["scale"], dtype=np.float64))
+            return cls(
+                center=np.asarray(data["center"], dtype=np.float64), scale=np.asarray(data["scale"], dtype=np.float64)
+            )
         except (KeyError, TypeError, ValueError) as exc:
             raise AnyDexRTError(f"Normalisation statistics are malformed ({exc}); re-train the retargeter.") from exc

@@ -29,7 +29,9 @@ def layers_from_state(state: dict[str, np.ndarray], prefix: str) -> Layers:
     layers: Layers = []
     while f"{prefix}w{len(layers)}" in state:
         i = len(layers)
-        layers.append((np.asarray(state[f"{prefix}w{i}"], dtype=np.float64), np.asarray(state[f"{prefix}b{i}"], dtype=np.float64)))
+        layers.append(
+            (np.asarray(state[f"{prefix}w{i}"], dtype=np.float64), np.asarray(state[f"{prefix}b{i}"], dtype=np.float64))
+        )
     return layers
 
 
@@ -64,7 +66,9 @@ class FrameNet:
     def __init__(self, mapper: Layers, classifier: Layers, human: Normalizer, robot: Normalizer):
         n_f, n_p = mapper[0][0].shape[0], (classifier[0][0].shape[0] if classifier else 0)
         if classifier and len(classifier) != len(mapper):
-            raise ArtifactError("The classifier and the mapper of this artifact have different depths; it is damaged, re-train it.")
+            raise ArtifactError(
+                "The classifier and the mapper of this artifact have different depths; it is damaged, re-train it."
+            )
         self.n_fingers, self.n_pairs = n_f, n_p
         c, s = human.center[:n_f], np.repeat(human.scale[:n_f, None], 3, axis=1)
         pair = np.arange(1, n_p + 1)
@@ -72,7 +76,10 @@ class FrameNet:
         finger_cols = np.arange(3 * n_f).reshape(n_f, 3)
         pad = np.full((n_f, 3), _ZERO_SLOT)
         self._index = np.concatenate(
-            [np.concatenate([finger_cols, pad], axis=1), np.concatenate([np.tile(finger_cols[0], (n_p, 1)), finger_cols[pair]], axis=1)]
+            [
+                np.concatenate([finger_cols, pad], axis=1),
+                np.concatenate([np.tile(finger_cols[0], (n_p, 1)), finger_cols[pair]], axis=1),
+            ]
         ).reshape(n_f + n_p, 1, 6)
         self._x = np.zeros(_ZERO_SLOT + 1, dtype=np.float32)
 
@@ -80,17 +87,31 @@ class FrameNet:
         w0 = np.concatenate([w0, np.zeros_like(w0)], axis=1)  # (F, 6, H): the padded inputs weigh nothing
         first = [(w0, b0)]
         if n_p:
-            first.append(_fold_input(classifier[0][0], classifier[0][1], np.concatenate([np.tile(c[0], (n_p, 1)), c[pair]], axis=1),
-                                     np.concatenate([np.tile(s[0], (n_p, 1)), s[pair]], axis=1)))
+            first.append(
+                _fold_input(
+                    classifier[0][0],
+                    classifier[0][1],
+                    np.concatenate([np.tile(c[0], (n_p, 1)), c[pair]], axis=1),
+                    np.concatenate([np.tile(s[0], (n_p, 1)), s[pair]], axis=1),
+                )
+            )
         (wm, bm), (rc, rs) = mapper[-1], (robot.center[:n_f], robot.scale[:n_f, None, None])
         last = [(wm * rs, bm * rs + rc[:, None])]
         if n_p:
             wc, bc = classifier[-1]
-            last.append((np.pad(wc, ((0, 0), (0, 0), (0, 3 - wc.shape[-1]))), np.pad(bc, ((0, 0), (0, 0), (0, 3 - bc.shape[-1])))))
+            last.append(
+                (
+                    np.pad(wc, ((0, 0), (0, 0), (0, 3 - wc.shape[-1]))),
+                    np.pad(bc, ((0, 0), (0, 0), (0, 3 - bc.shape[-1]))),
+                )
+            )
         hidden = [[mapper[i]] + ([classifier[i]] if n_p else []) for i in range(1, len(mapper) - 1)]
         stacks = [first, *hidden, last]
         self._layers = [
-            (np.ascontiguousarray(np.concatenate([w for w, _ in st]), dtype=np.float32), np.ascontiguousarray(np.concatenate([b for _, b in st]), dtype=np.float32))
+            (
+                np.ascontiguousarray(np.concatenate([w for w, _ in st]), dtype=np.float32),
+                np.ascontiguousarray(np.concatenate([b for _, b in st]), dtype=np.float32),
+            )
             for st in stacks
         ]
         self._buffers = [np.empty((n_f + n_p, 1, w.shape[-1]), dtype=np.float32) for w, _ in self._layers]

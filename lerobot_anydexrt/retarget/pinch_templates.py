@@ -77,7 +77,9 @@ def _close_gaps(solver: FingerSolver, q: np.ndarray, finger: np.ndarray, movable
     return q
 
 
-def _close_pairs(solver: FingerSolver, finger: int, radius_m: float, voxel_m: float, limit: int | None = None) -> np.ndarray:
+def _close_pairs(
+    solver: FingerSolver, finger: int, radius_m: float, voxel_m: float, limit: int | None = None
+) -> np.ndarray:
     """Configurations (n, D) pairing finger samples with their nearest thumb sample within `radius_m`:
     the closest pair per `voxel_m` cell of the pair's midpoint, closest cells first, at most `limit`."""
     thumb_rows, thumb_tips = solver.finger_table(0)
@@ -130,10 +132,14 @@ class PinchTemplates:
             mine = finger == f
             closest = gap[mine].min() if mine.any() else np.inf
             keep = mine & (gap <= max(accept_m, closest + accept_m))
-            pairs.append(PairTemplates(f, cols, q[keep][:, cols], np.concatenate([tips[keep, 0], tips[keep, f]], axis=-1)))
+            pairs.append(
+                PairTemplates(f, cols, q[keep][:, cols], np.concatenate([tips[keep, 0], tips[keep, f]], axis=-1))
+            )
         return cls(tuple(pairs))
 
-    def snap_one(self, q: np.ndarray, mapped: np.ndarray, scores: np.ndarray, solver: FingerSolver, threshold: float = 0.5) -> np.ndarray:
+    def snap_one(
+        self, q: np.ndarray, mapped: np.ndarray, scores: np.ndarray, solver: FingerSolver, threshold: float = 0.5
+    ) -> np.ndarray:
         """One frame's joints (D,) with its pinching pairs (score > threshold) closed onto the thumb.
 
         mapped (F, 3) are the mapper's targets, scores (F - 1,) the classifier's. The most confident pair
@@ -158,7 +164,9 @@ class PinchTemplates:
                 q[solver.own[finger]] = solver.nearest_finger_joints(finger, thumb_tip)[0]
         return q
 
-    def snap(self, q: np.ndarray, mapped: np.ndarray, scores: np.ndarray, solver: FingerSolver, threshold: float = 0.5) -> np.ndarray:
+    def snap(
+        self, q: np.ndarray, mapped: np.ndarray, scores: np.ndarray, solver: FingerSolver, threshold: float = 0.5
+    ) -> np.ndarray:
         """`snap_one` on every row of q (N, D), mapped (N, F, 3) and scores (N, F - 1)."""
         q = q.copy()
         for i in np.flatnonzero((scores > threshold).any(-1)):

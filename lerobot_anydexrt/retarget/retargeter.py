@@ -103,7 +103,9 @@ class Retargeter:
         self.use_contact = bool(self.classifier)
         self.n_fingers = len(hand.fingers)
         if not self.mapper or self.mapper[0][0].shape[0] != self.n_fingers:
-            raise ArtifactError(f"The retargeter's weights do not fit hand {hand.name!r} with {self.n_fingers} fingers; re-train it.")
+            raise ArtifactError(
+                f"The retargeter's weights do not fit hand {hand.name!r} with {self.n_fingers} fingers; re-train it."
+            )
         self._r_center, self._r_scale = robot_norm.center, robot_norm.scale[:, None]
         self._last: np.ndarray | None = None
         self.palm_length_m = palm_length_m  # the training operator's (None: unknown, no size match)
@@ -150,7 +152,9 @@ class Retargeter:
         self.reset()
 
     @classmethod
-    def _assemble(cls, hand, tensors, human_norm, robot_norm, solver_config, table, templates, info, palm_length_m) -> Retargeter:
+    def _assemble(
+        cls, hand, tensors, human_norm, robot_norm, solver_config, table, templates, info, palm_length_m
+    ) -> Retargeter:
         from lerobot_anydexrt.hands.tables import table_key
 
         solver = cls._solver(hand, table, solver_config)
@@ -176,7 +180,11 @@ class Retargeter:
         if trained.hand_name != hand.name or tuple(trained.fingers) != tuple(hand.fingers):
             raise AnyDexRTError(f"This training result is for hand {trained.hand_name!r}, not {hand.name!r}.")
         nets = {"mapper": trained.mapper} | ({"classifier": trained.contact} if trained.contact is not None else {})
-        tensors = {f"{name}.{k}": v.detach().cpu().double().numpy() for name, net in nets.items() for k, v in net.state_dict().items()}
+        tensors = {
+            f"{name}.{k}": v.detach().cpu().double().numpy()
+            for name, net in nets.items()
+            for k, v in net.state_dict().items()
+        }
         info = {
             "training": {
                 "config": trained.config.to_dict(),
@@ -187,7 +195,9 @@ class Retargeter:
         }
         table = table or TableRef(sampler=trained.config.robot_sampler, n=trained.config.robot_table_size)
         config = solver_config or SolverConfig()
-        return cls._assemble(hand, tensors, trained.human_norm, trained.robot_norm, config, table, templates, info, trained.palm_length_m)
+        return cls._assemble(
+            hand, tensors, trained.human_norm, trained.robot_norm, config, table, templates, info, trained.palm_length_m
+        )
 
     @classmethod
     def load(cls, directory: str | Path, hand: HandModel | None = None) -> Retargeter:
@@ -228,11 +238,26 @@ class Retargeter:
         import lerobot_anydexrt
 
         manifest = {
-            "hand": {"name": self.hand.name, "spec": _hand_reference(self.hand), "urdf_hash": self.hand.urdf_hash, "fingers": list(self.hand.fingers), "joint_names": self.joint_names},
+            "hand": {
+                "name": self.hand.name,
+                "spec": _hand_reference(self.hand),
+                "urdf_hash": self.hand.urdf_hash,
+                "fingers": list(self.hand.fingers),
+                "joint_names": self.joint_names,
+            },
             "normalization": {"human": self.human_norm.to_dict(), "robot": self.robot_norm.to_dict()},
             "human": {"palm_length_m": self.palm_length_m},
-            "solver": {"table": asdict(self.table), "table_key": self.info["table_key"], "config": self.solver.config.to_dict(), "pinch_templates": self.templates.counts()},
-            "versions": {"lerobot_anydexrt": lerobot_anydexrt.__version__, "torch": torch.__version__, "numpy": np.__version__},
+            "solver": {
+                "table": asdict(self.table),
+                "table_key": self.info["table_key"],
+                "config": self.solver.config.to_dict(),
+                "pinch_templates": self.templates.counts(),
+            },
+            "versions": {
+                "lerobot_anydexrt": lerobot_anydexrt.__version__,
+                "torch": torch.__version__,
+                "numpy": np.__version__,
+            },
             **{k: v for k, v in self.info.items() if k == "training"},
         }
         return artifact.save_artifact(directory, {**self.tensors, **self.templates.to_tensors()}, manifest)

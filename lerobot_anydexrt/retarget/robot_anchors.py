@@ -121,7 +121,9 @@ def robot_anchor_tips(
     t = _check(hand, finger, kind, t)
     f = hand.fingers.index(finger)
     if kind == LATERAL:
-        ends = np.asarray(hand.fingertips(anchor_configurations(hand, finger, kind, np.array([0.0, 1.0]), lam, bend_max)))[:, f]
+        ends = np.asarray(
+            hand.fingertips(anchor_configurations(hand, finger, kind, np.array([0.0, 1.0]), lam, bend_max))
+        )[:, f]
         if ends[1, 1] < ends[0, 1]:
             t = 1.0 - t
     q = anchor_configurations(hand, finger, kind, t, lam, bend_max)

@@ -59,7 +59,9 @@ def approximate_human_anchors(human: HumanData, seed: int = 0) -> AnchorSet:
     op, glove, cloud, rng = _operator_and_cloud(seed)
     anchors = human_anchors(op, rng, measure=glove.keypoints)
     moved = {kind: transfer(tips, cloud.fingertips, human.fingertips) for kind, tips in anchors.hand_tips.items()}
-    return AnchorSet(moved, dict(anchors.t), {**anchors.meta, "approximated_for": human.meta.get("source", "the human data")})
+    return AnchorSet(
+        moved, dict(anchors.t), {**anchors.meta, "approximated_for": human.meta.get("source", "the human data")}
+    )
 
 
 def simulated_contact_data(human: HumanData, n: int = CONTACT_POSES, seed: int = 0) -> HumanData:
@@ -68,4 +70,6 @@ def simulated_contact_data(human: HumanData, n: int = CONTACT_POSES, seed: int =
     q, _ = pinch_set(op, n, rng)
     measured = glove.measure(q, held=True).measured
     tips = transfer(measured.fingertips, cloud.fingertips, human.fingertips)
-    return HumanData(fingertips=tips, frames=measured.frames, labels=measured.labels, meta={"source": "simulated operator 0"})
+    return HumanData(
+        fingertips=tips, frames=measured.frames, labels=measured.labels, meta={"source": "simulated operator 0"}
+    )

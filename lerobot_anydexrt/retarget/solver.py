@@ -90,9 +90,13 @@ class SolverConfig:
 
     def __post_init__(self) -> None:
         if self.blend < 1 or not self.blend_gate_rad > 0:
-            raise AnyDexRTError(f"The solver's blend must be at least 1 and its gate positive, got {self.blend} and {self.blend_gate_rad}.")
+            raise AnyDexRTError(
+                f"The solver's blend must be at least 1 and its gate positive, got {self.blend} and {self.blend_gate_rad}."
+            )
         if self.blend > 1 and self.continuity_m > 0:
-            raise AnyDexRTError("The solver's continuity picks one sample and blending averages several: set blend=1 to use continuity_m.")
+            raise AnyDexRTError(
+                "The solver's continuity picks one sample and blending averages several: set blend=1 to use continuity_m."
+            )
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -153,7 +157,9 @@ class FingerSolver:
     `table_q (M, D)` are joint samples of `hand` (a `SampleTable.q`); `table_tips (M, F, 3)` their tips.
     """
 
-    def __init__(self, hand: SolverHand, table_q: np.ndarray, table_tips: np.ndarray, config: SolverConfig | None = None):
+    def __init__(
+        self, hand: SolverHand, table_q: np.ndarray, table_tips: np.ndarray, config: SolverConfig | None = None
+    ):
         self.hand = hand
         self.config = config or SolverConfig()
         q = np.asarray(table_q, dtype=np.float64)
@@ -230,7 +236,9 @@ class FingerSolver:
         (..., F, k) (or (..., F) when k = 1): the blend of `blend_joints`, the nearest row alone when k = 1."""
         if self.k == 1:
             return self.table_index_q(rows)
-        return self._configurations(blend_joints(sq_dist, self.table_joints[rows], self.config.blend_gate_rad, weight_column=True))
+        return self._configurations(
+            blend_joints(sq_dist, self.table_joints[rows], self.config.blend_gate_rad, weight_column=True)
+        )
 
     def _configurations(self, slots: np.ndarray) -> np.ndarray:
         """Full configurations (..., D) from per-finger padded joint values (..., F, W)."""
@@ -301,7 +309,9 @@ class FingerSolver:
         """Single frame: targets (F, 3) -> joints (D,); the runtime's hot path (no checks, no copies beyond
         need; not for concurrent use from several threads: the query buffer is shared)."""
         if not self.continuity:
-            q = self.joints_from_neighbours(*self.tree.query(self._shift(tips, slice(None), self._shifted), k=self.k, sqr_dists=True))
+            q = self.joints_from_neighbours(
+                *self.tree.query(self._shift(tips, slice(None), self._shifted), k=self.k, sqr_dists=True)
+            )
         else:
             q = self.table_index_q(self.continuous_rows(tips[None], None if q_prev is None else q_prev[None]))[0]
         return self.refine(q[None], tips[None])[0] if self.config.ik_iters > 0 else q

@@ -107,31 +107,56 @@ class TrainConfig:
         object.__setattr__(self, "ablate", tuple(self.ablate))
         object.__setattr__(self, "motion_step_m", tuple(float(v) for v in self.motion_step_m))
         object.__setattr__(self, "hand_scales", tuple(float(v) for v in self.hand_scales))
-        if not self.hand_scales or not all(0 < v for v in self.hand_scales):
-            raise AnyDexRTError(f"hand_scales must be positive factors (1.0 is the recording itself), got {self.hand_scales}.")
+        if not self.hand_scales or not all(v > 0 for v in self.hand_scales):
+            raise AnyDexRTError(
+                f"hand_scales must be positive factors (1.0 is the recording itself), got {self.hand_scales}."
+            )
         unknown = sorted(set(self.ablate) - set(LOSS_TERMS))
         if unknown:
-            raise AnyDexRTError(f"Unknown loss term(s) to ablate: {', '.join(unknown)}; choose from {', '.join(LOSS_TERMS)}.")
-        for name in ("epochs", "points_per_epoch", "batch_size", "anchor_batch", "distance_group", "robot_table_size", "contact_batch", "contact_steps_per_step"):
+            raise AnyDexRTError(
+                f"Unknown loss term(s) to ablate: {', '.join(unknown)}; choose from {', '.join(LOSS_TERMS)}."
+            )
+        for name in (
+            "epochs",
+            "points_per_epoch",
+            "batch_size",
+            "anchor_batch",
+            "distance_group",
+            "robot_table_size",
+            "contact_batch",
+            "contact_steps_per_step",
+        ):
             if int(getattr(self, name)) < 1:
                 raise AnyDexRTError(f"Training setting {name} must be a positive integer, got {getattr(self, name)}.")
         if self.distance_group < 2:
             raise AnyDexRTError(f"distance_group must be at least 2 rows, got {self.distance_group}.")
         if not self.lr > 0 or not 0 < self.lr_final_ratio <= 1:
-            raise AnyDexRTError(f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and {self.lr_final_ratio}.")
+            raise AnyDexRTError(
+                f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and {self.lr_final_ratio}."
+            )
         if not 0 <= self.input_jitter < 1:
-            raise AnyDexRTError(f"input_jitter is a fraction of the finger's half range in [0, 1), got {self.input_jitter}.")
+            raise AnyDexRTError(
+                f"input_jitter is a fraction of the finger's half range in [0, 1), got {self.input_jitter}."
+            )
         if not 0 <= self.contact_average <= 1:
-            raise AnyDexRTError(f"contact_average is a fraction of the classifier's steps in [0, 1], got {self.contact_average}.")
-        if not (0 <= self.contact_shift_m and 0 <= self.contact_scale < 1):
-            raise AnyDexRTError(f"contact_shift_m must be >= 0 and contact_scale in [0, 1), got {self.contact_shift_m} and {self.contact_scale}.")
+            raise AnyDexRTError(
+                f"contact_average is a fraction of the classifier's steps in [0, 1], got {self.contact_average}."
+            )
+        if not (self.contact_shift_m >= 0 and 0 <= self.contact_scale < 1):
+            raise AnyDexRTError(
+                f"contact_shift_m must be >= 0 and contact_scale in [0, 1), got {self.contact_shift_m} and {self.contact_scale}."
+            )
         lo, hi = self.motion_step_m
         if not 0 < lo <= hi:
-            raise AnyDexRTError(f"motion_step_m must be (min, max) with 0 < min <= max metres, got {self.motion_step_m}.")
+            raise AnyDexRTError(
+                f"motion_step_m must be (min, max) with 0 < min <= max metres, got {self.motion_step_m}."
+            )
         if set(self.ablate) == set(LOSS_TERMS):
             raise AnyDexRTError("Every loss term is ablated, so there is nothing to train; keep at least one.")
         if self.full_chamfer and "chamfer" in self.ablate:
-            raise AnyDexRTError("full_chamfer replaces the partial Chamfer term, so it cannot be combined with ablating 'chamfer'.")
+            raise AnyDexRTError(
+                "full_chamfer replaces the partial Chamfer term, so it cannot be combined with ablating 'chamfer'."
+            )
 
     @property
     def steps_per_epoch(self) -> int:
@@ -189,23 +214,39 @@ class TrainingData:
 
     def __post_init__(self) -> None:
         n_f = len(self.fingers)
-        if self.human_tips.ndim != 3 or self.human_tips.shape[1:] != (n_f, 3) or self.human_frames.shape != (*self.human_tips.shape, 3):
+        if (
+            self.human_tips.ndim != 3
+            or self.human_tips.shape[1:] != (n_f, 3)
+            or self.human_frames.shape != (*self.human_tips.shape, 3)
+        ):
             raise AnyDexRTError(
                 f"Human training data must be fingertips (N, {n_f}, 3) with frames (N, {n_f}, 3, 3), "
                 f"got {self.human_tips.shape} and {self.human_frames.shape}."
             )
-        if self.robot_tips.ndim != 3 or self.robot_tips.shape[1:] != (n_f, 3) or self.robot_frames.shape != (*self.robot_tips.shape, 3):
-            raise AnyDexRTError(f"Robot samples must be (M, {n_f}, 3) with frames, got {self.robot_tips.shape} and {self.robot_frames.shape}.")
+        if (
+            self.robot_tips.ndim != 3
+            or self.robot_tips.shape[1:] != (n_f, 3)
+            or self.robot_frames.shape != (*self.robot_tips.shape, 3)
+        ):
+            raise AnyDexRTError(
+                f"Robot samples must be (M, {n_f}, 3) with frames, got {self.robot_tips.shape} and {self.robot_frames.shape}."
+            )
         if len(self.human_anchors) != n_f or len(self.robot_anchors) != n_f:
             raise AnyDexRTError(f"Anchors are needed for each of the {n_f} robot fingers.")
         for finger, h, r in zip(self.fingers, self.human_anchors, self.robot_anchors):
             if np.shape(h) != np.shape(r) or (len(h) and np.shape(h)[1:] != (3,)):
-                raise AnyDexRTError(f"Human and robot anchors of the {finger} must pair up as (K, 3) arrays, got {np.shape(h)} and {np.shape(r)}.")
+                raise AnyDexRTError(
+                    f"Human and robot anchors of the {finger} must pair up as (K, 3) arrays, got {np.shape(h)} and {np.shape(r)}."
+                )
         if (self.contact_tips is None) != (self.contact_labels is None):
             raise AnyDexRTError("Contact training data needs both fingertips and labels.")
         if self.contact_tips is not None:
             n_c = len(self.contact_tips)
-            if self.contact_tips.ndim != 3 or self.contact_tips.shape[1] < n_f or self.contact_labels.shape != (n_c, n_f - 1):
+            if (
+                self.contact_tips.ndim != 3
+                or self.contact_tips.shape[1] < n_f
+                or self.contact_labels.shape != (n_c, n_f - 1)
+            ):
                 raise AnyDexRTError(
                     f"Contact data must be fingertips (N, >= {n_f}, 3) with labels (N, {n_f - 1}), "
                     f"got {self.contact_tips.shape} and {self.contact_labels.shape}."
@@ -259,7 +300,10 @@ def _as_tensor(a: np.ndarray, device: torch.device) -> torch.Tensor:
 
 def _normalised_anchors(anchors: list[np.ndarray], norm: Normalizer, device: torch.device) -> list[torch.Tensor]:
     """Per-finger anchors normalised with that finger's statistics."""
-    return [_as_tensor(norm.subset([f]).normalize(np.asarray(a, np.float64).reshape(-1, 1, 3))[:, 0], device) for f, a in enumerate(anchors)]
+    return [
+        _as_tensor(norm.subset([f]).normalize(np.asarray(a, np.float64).reshape(-1, 1, 3))[:, 0], device)
+        for f, a in enumerate(anchors)
+    ]
 
 
 class _Trainer:
@@ -285,7 +329,9 @@ class _Trainer:
         self.step_scale = _as_tensor(1.0 / self.human_norm.scale, self.device)[:, None, None]
         self.use_anchor = config.uses("anchor") and all(len(a) for a in data.human_anchors)
         if config.uses("anchor") and not self.use_anchor:
-            raise AnyDexRTError("The anchor loss needs at least one anchor per finger; give anchors or ablate 'anchor'.")
+            raise AnyDexRTError(
+                "The anchor loss needs at least one anchor per finger; give anchors or ablate 'anchor'."
+            )
         self.h_anchor = _normalised_anchors(data.human_anchors, self.human_norm, self.device) if self.use_anchor else []
         self.r_anchor = _normalised_anchors(data.robot_anchors, self.robot_norm, self.device) if self.use_anchor else []
         self.has_contact = data.contact_tips is not None
@@ -366,7 +412,11 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
     # The cosine decay is the mapper's; the classifier keeps the constant rate (decayed, it overfitted the
     # training operator: held-out pinch success 0.92 vs 0.94, false alarms twice as often).
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizers[0], _schedule(config))
-    averaged = AveragedModel(classifier, multi_avg_fn=get_ema_multi_avg_fn(config.contact_decay)) if classifier is not None else None
+    averaged = (
+        AveragedModel(classifier, multi_avg_fn=get_ema_multi_avg_fn(config.contact_decay))
+        if classifier is not None
+        else None
+    )
     history: list[dict[str, float]] = []
     bar = tqdm(total=config.total_steps, desc=f"train {hand_name}", unit="step", disable=not config.progress)
     for epoch in range(config.epochs):
@@ -438,13 +488,17 @@ def train(
     table = sample_table(hand, sampler=config.robot_sampler, n=config.robot_table_size)
     if anchors is None:
         if config.uses("anchor"):
-            raise AnyDexRTError("Training with the anchor loss needs anchors; record them, use the simulated operator's, or ablate 'anchor'.")
+            raise AnyDexRTError(
+                "Training with the anchor loss needs anchors; record them, use the simulated operator's, or ablate 'anchor'."
+            )
         human_anchors = robot_anchors = [np.zeros((0, 3))] * n_f
     else:
         human_anchors, robot_anchors = anchor_pairs(hand, anchors)
     if contact_data is None:
         labels = None if human.labels is None else np.asarray(human.labels)[:, : n_f - 1]
-        both_classes = labels is not None and bool(labels.any(axis=0).all() and (~labels.astype(bool)).any(axis=0).all())
+        both_classes = labels is not None and bool(
+            labels.any(axis=0).all() and (~labels.astype(bool)).any(axis=0).all()
+        )
         contact_data = human if both_classes else simulated_contact_data(human, seed=config.seed)
     if contact_data.labels is None:
         raise AnyDexRTError("The contact data has no pinch labels; give labelled pinch / non-pinch poses.")

@@ -52,8 +52,14 @@ class ToyHand:
     def forward(self, q):
         as_numpy = not isinstance(q, torch.Tensor)
         qt = torch.as_tensor(q, dtype=torch.float64)
-        index = torch.tensor([0.0, 0.02, 0.09]) + (_rot(qt[..., 1], "x") @ _planar(0.045, 0.03, qt[..., 2], qt[..., 3])[..., None])[..., 0]
-        thumb = torch.tensor(self.thumb_base) + (_rot(qt[..., 4], "z") @ _planar(0.04, 0.03, qt[..., 5], qt[..., 5] * 0.5)[..., None])[..., 0]
+        index = (
+            torch.tensor([0.0, 0.02, 0.09])
+            + (_rot(qt[..., 1], "x") @ _planar(0.045, 0.03, qt[..., 2], qt[..., 3])[..., None])[..., 0]
+        )
+        thumb = (
+            torch.tensor(self.thumb_base)
+            + (_rot(qt[..., 4], "z") @ _planar(0.04, 0.03, qt[..., 5], qt[..., 5] * 0.5)[..., None])[..., 0]
+        )
         tips = (_rot(qt[..., 0], "z")[..., None, :, :] @ torch.stack([thumb, index], -2)[..., None])[..., 0]
         frames = torch.eye(3, dtype=tips.dtype).expand(*tips.shape[:-1], 3, 3)
         return (tips.numpy(), frames.numpy()) if as_numpy else (tips, frames)
@@ -248,6 +254,12 @@ def test_on_step_sees_every_ik_step_of_the_run():
     """The checkpoint hook (`benchmarks/bench_geort_length.py`): 1-based steps, the model as trained so far."""
     hand, config = ToyHand(), dataclasses.replace(SMALL, steps=4, fk_steps=10)
     seen = []
-    model = train_geort(hand, _human(), config, samples=_uniform(hand, config.fk_samples, config.seed), progress=False,
-                        on_step=lambda step, m: seen.append((step, len(m.history["total"]))))
+    model = train_geort(
+        hand,
+        _human(),
+        config,
+        samples=_uniform(hand, config.fk_samples, config.seed),
+        progress=False,
+        on_step=lambda step, m: seen.append((step, len(m.history["total"]))),
+    )
     assert seen == [(1, 1), (2, 2), (3, 3), (4, 4)] and len(model.history["total"]) == 4

@@ -22,10 +22,26 @@ from lerobot_anydexrt.cli import main
 
 METHODS = ["anydexrt", "geort", "optimization-vector", "dexpilot"]
 TINY = replace(
-    QUICK, name="tiny", seeds=2, train_frames=400, contact_poses=200, held_out=1, eval_frames=6, n_dirs=1, pinch_frames=10,
-    latency_frames=10, anydexrt_steps=4, geort_steps=3, geort_batch=64, geort_fk_steps=5, geort_fk_samples=20_000,
-    rotations=(90.0,), ablation_seeds=0, stability_frames=6, cloud_frames=10,
-)  # fmt: skip
+    QUICK,
+    name="tiny",
+    seeds=2,
+    train_frames=400,
+    contact_poses=200,
+    held_out=1,
+    eval_frames=6,
+    n_dirs=1,
+    pinch_frames=10,
+    latency_frames=10,
+    anydexrt_steps=4,
+    geort_steps=3,
+    geort_batch=64,
+    geort_fk_steps=5,
+    geort_fk_samples=20_000,
+    rotations=(90.0,),
+    ablation_seeds=0,
+    stability_frames=6,
+    cloud_frames=10,
+)
 
 
 def test_plan_covers_every_table_and_puts_table1_first():
@@ -63,7 +79,9 @@ def test_stability_is_the_seed_spread_of_positions():
     base = np.zeros((4, 5, 3))
     shifted = base.copy()
     shifted[..., 0] += 0.002  # every tip 2 mm apart along x between the two seeds
-    assert stability_mm([{"positions": base.tolist()}, {"positions": shifted.tolist()}]) == pytest.approx(2 / np.sqrt(2))
+    assert stability_mm([{"positions": base.tolist()}, {"positions": shifted.tolist()}]) == pytest.approx(
+        2 / np.sqrt(2)
+    )
     assert stability_mm([{"positions": base.tolist()}]) is None  # one seed has no spread
 
 
@@ -74,7 +92,11 @@ def test_ordering_states_where_a_claim_fails_and_checks_the_real_recording_too()
         return {"lmc": {"mean": lmc}, "mapper_lmc": {"mean": mapper}, "stability_mm": spread}
 
     methods = ["anydexrt", "geort", "optimization-vector"]
-    row = lambda ours, geort, opt: {"anydexrt": cell(ours, 90.0, 1.0), "geort": cell(geort, geort, 5.0), "optimization-vector": cell(opt)}  # noqa: E731
+    row = lambda ours, geort, opt: {
+        "anydexrt": cell(ours, 90.0, 1.0),
+        "geort": cell(geort, geort, 5.0),
+        "optimization-vector": cell(opt),
+    }  # noqa: E731
     summary = {
         "table1": {"wuji": row(80.0, 60.0, 70.0), "leap": row(70.0, 40.0, 20.0)},
         "real": {"wuji": row(64.0, 48.0, 66.0)},
@@ -102,7 +124,21 @@ def test_cli_rejects_cuda_without_a_gpu_before_any_work(tmp_path, capsys):
 
     if torch.cuda.is_available():
         pytest.skip("a CUDA GPU is present")
-    assert main(["bench", "--quick", "--device", "cuda", "--out", str(tmp_path / "docs"), "--cache", str(tmp_path / "cache")]) == 2
+    assert (
+        main(
+            [
+                "bench",
+                "--quick",
+                "--device",
+                "cuda",
+                "--out",
+                str(tmp_path / "docs"),
+                "--cache",
+                str(tmp_path / "cache"),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "no CUDA GPU" in err and err.count("\n") == 1
     assert not (tmp_path / "docs").exists() and not (tmp_path / "cache").exists()
@@ -155,7 +191,14 @@ def test_tiny_study_writes_the_page_and_resumes_from_the_cache(tmp_path):
     page = first.page.read_text()
     assert "This is a `tiny` run" in page and "`anydexrt bench --tiny`" in page
     assert "training on cpu (evaluation and timing on the CPU)" in page
-    for section in ("Table 1", "Table 2", "Calibration sensitivity", "Stability over seeds", "Coverage and pinch", "published ordering"):
+    for section in (
+        "Table 1",
+        "Table 2",
+        "Calibration sensitivity",
+        "Stability over seeds",
+        "Coverage and pinch",
+        "published ordering",
+    ):
         assert section in page
     for figure in ("bench-calibration.png", "bench-stability.png", "bench-clouds-wuji.png"):
         assert (out / "figures" / figure).stat().st_size > 1000
@@ -210,7 +253,9 @@ def test_a_run_out_of_time_writes_a_partial_page_and_resumes(tmp_path):
     size = replace(TINY, seeds=1)
     out, cache = tmp_path / "docs", tmp_path / "cache"
     methods = ["anydexrt", "optimization-vector"]
-    partial = run_study(size, ["wuji"], methods, out, cache, "anydexrt bench --tiny", progress=False, stop_after_s=0.0, jobs=2)
+    partial = run_study(
+        size, ["wuji"], methods, out, cache, "anydexrt bench --tiny", progress=False, stop_after_s=0.0, jobs=2
+    )
     assert partial.results == {} and partial.planned == len(plan(["wuji"], methods, size, real=False))
     page = partial.page.read_text()
     assert f"Partial run: 0 of {partial.planned} tasks done" in page

@@ -26,7 +26,9 @@ def small_settings(**overrides) -> CalibrationSettings:
 def make_teleop(calibration_dir, teleop_id="op1", **overrides):
     from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
 
-    config = AnyDexRTManusConfig(**{"id": teleop_id, "calibration_dir": calibration_dir, "glove": "sim", "tracker": "sim", **overrides})
+    config = AnyDexRTManusConfig(
+        **{"id": teleop_id, "calibration_dir": calibration_dir, "glove": "sim", "tracker": "sim", **overrides}
+    )
     config.calibration = small_settings()
     return AnyDexRTManus(config)
 
@@ -55,7 +57,9 @@ def allegro_artifact(calibrated):
     from lerobot_anydexrt.retarget.training import TrainConfig
 
     _, folder = calibrated
-    return retrain_calibration(folder, "allegro", TrainConfig(epochs=1, points_per_epoch=2048, robot_table_size=3000, progress=False))
+    return retrain_calibration(
+        folder, "allegro", TrainConfig(epochs=1, points_per_epoch=2048, robot_table_size=3000, progress=False)
+    )
 
 
 @pytest.fixture(scope="session")
@@ -73,7 +77,10 @@ def recorded(calibrated, tmp_path_factory):
     clock = VirtualClock()
     teleop.clock = clock
     robot = AnyDexRTFlexivWuji(AnyDexRTFlexivWujiConfig(id="rec_robot"))
-    features = {**hw_to_dataset_features(robot.observation_features, "observation"), **hw_to_dataset_features(robot.action_features, "action")}
+    features = {
+        **hw_to_dataset_features(robot.observation_features, "observation"),
+        **hw_to_dataset_features(robot.action_features, "action"),
+    }
     root = tmp_path_factory.mktemp("ds") / "src"
     ds = LeRobotDataset.create(REPO, FPS, features, root=root, robot_type=robot.name, use_videos=False)
     robot.connect()
@@ -85,13 +92,16 @@ def recorded(calibrated, tmp_path_factory):
             obs = robot.get_observation()
             action = teleop.get_action()
             robot.send_action(action)
-            ds.add_frame({**build_dataset_frame(ds.features, obs, "observation"), **build_dataset_frame(ds.features, action, "action"),
-                          "task": f"task {episode}"})
+            ds.add_frame(
+                {
+                    **build_dataset_frame(ds.features, obs, "observation"),
+                    **build_dataset_frame(ds.features, action, "action"),
+                    "task": f"task {episode}",
+                }
+            )
             k += 1
         ds.save_episode()
     ds.finalize()
     teleop.disconnect()
     robot.disconnect()
     return root, folder
-
-

@@ -39,7 +39,10 @@ def test_still_pose_is_captured(posed):
     glove, clock, _ = posed
     window = capture_still(glove, clock, clock.sleep, SETTINGS)
     assert window.fingertips.shape[1:] == (5, 3) and len(window.fingertips) >= 25
-    assert window.keypoints is not None and 0 < window.motion_m(SETTINGS.smooth_frames(len(window.fingertips))) < SETTINGS.max_motion_m
+    assert (
+        window.keypoints is not None
+        and 0 < window.motion_m(SETTINGS.smooth_frames(len(window.fingertips))) < SETTINGS.max_motion_m
+    )
 
 
 def test_held_poses_through_a_manus_glove_are_captured_despite_its_frame_noise():
@@ -90,12 +93,16 @@ def test_frozen_glove_is_refused(posed):
 def test_exploration_needs_enough_samples_per_finger(posed):
     glove, clock, _ = posed
     glove.explore(2)
-    window = explore_finger(glove, 2, clock, clock.sleep, ExploreSettings(min_samples=60, target_voxels=10), SETTINGS, progress=False)
+    window = explore_finger(
+        glove, 2, clock, clock.sleep, ExploreSettings(min_samples=60, target_voxels=10), SETTINGS, progress=False
+    )
     assert len(window.fingertips) >= 60 and np.ptp(window.fingertips[:, 2], axis=0).max() > 0.03
     glove.perform(glove.pose_at(clock()))  # the operator keeps the hand still instead
     clock.sleep(1.0)
     with pytest.raises(CaptureRejected, match="distinct samples of the index") as info:
-        explore_finger(glove, 1, clock, clock.sleep, ExploreSettings(min_samples=60, max_seconds=2.0), SETTINGS, progress=False)
+        explore_finger(
+            glove, 1, clock, clock.sleep, ExploreSettings(min_samples=60, max_seconds=2.0), SETTINGS, progress=False
+        )
     assert info.value.kind == "few"
 
 

@@ -57,7 +57,18 @@ def _session(teleop, script):
     glove.start()
     prompter = _Scripted(SimPrompter(glove, clock), script)
     folder = store.calibration_folder(teleop.calibration_dir, teleop.id)
-    return prompter, lambda: run_calibration(glove, prompter, teleop.hand, "wuji", folder, teleop.config.calibration, clock, clock.sleep, log=lambda m: None, render_targets=False)
+    return prompter, lambda: run_calibration(
+        glove,
+        prompter,
+        teleop.hand,
+        "wuji",
+        folder,
+        teleop.config.calibration,
+        clock,
+        clock.sleep,
+        log=lambda m: None,
+        render_targets=False,
+    )
 
 
 def test_abort_keeps_the_previous_calibration(calibrated):
@@ -107,12 +118,19 @@ def test_lerobot_calibrate_runs_the_guided_flow_headless(calibrated, tmp_path):
     _, folder = calibrated
     calib_dir = tmp_path / "cal"
     args = [
-        str(Path(sys.executable).parent / "lerobot-calibrate"), "--teleop.type=anydexrt_manus", "--teleop.id=cli1",
-        f"--teleop.calibration_dir={calib_dir}", "--teleop.glove=sim", "--teleop.calibration.anchor_lambda=1.5",
+        str(Path(sys.executable).parent / "lerobot-calibrate"),
+        "--teleop.type=anydexrt_manus",
+        "--teleop.id=cli1",
+        f"--teleop.calibration_dir={calib_dir}",
+        "--teleop.glove=sim",
+        "--teleop.calibration.anchor_lambda=1.5",
         f"--teleop.artifact={store.artifact_dir(folder, 'wuji')}",  # connect() loads it instead of building a default
-        *[f"--teleop.calibration.{k}={v}" for k, v in SMALL.items()], "--teleop.calibration.report=false",
+        *[f"--teleop.calibration.{k}={v}" for k, v in SMALL.items()],
+        "--teleop.calibration.report=false",
     ]
-    out = subprocess.run(args, capture_output=True, text=True, timeout=900, stdin=subprocess.DEVNULL, env=os.environ.copy())
+    out = subprocess.run(
+        args, capture_output=True, text=True, timeout=900, stdin=subprocess.DEVNULL, env=os.environ.copy()
+    )
     assert out.returncode == 0, (out.stdout[-3000:], out.stderr[-3000:])
     written = store.calibration_folder(calib_dir, "cli1")
     assert f"calibration saved: {written}" in out.stdout
@@ -120,7 +138,18 @@ def test_lerobot_calibrate_runs_the_guided_flow_headless(calibrated, tmp_path):
     assert store.read_meta(written)["settings"]["anchor_lambda"] == 1.5
     # Bad input ends lerobot-calibrate with one sentence, no traceback, and leaves the calibration alone.
     before = sorted(p.name for p in written.iterdir())
-    bad = subprocess.run([*args, "--teleop.calibration.explore_max_s=0.5"],
-                         capture_output=True, text=True, timeout=900, stdin=subprocess.DEVNULL, env=os.environ.copy())
-    assert bad.returncode != 0 and "calibration not saved:" in bad.stderr and "distinct samples of the thumb" in bad.stderr and "Traceback" not in bad.stderr
+    bad = subprocess.run(
+        [*args, "--teleop.calibration.explore_max_s=0.5"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        stdin=subprocess.DEVNULL,
+        env=os.environ.copy(),
+    )
+    assert (
+        bad.returncode != 0
+        and "calibration not saved:" in bad.stderr
+        and "distinct samples of the thumb" in bad.stderr
+        and "Traceback" not in bad.stderr
+    )
     assert sorted(p.name for p in written.iterdir()) == before

@@ -30,7 +30,9 @@ def test_same_hand_and_artifact_reproduce_the_recorded_actions(recorded, tmp_pat
 
     root, folder = recorded
     out = tmp_path / "same"
-    result = reretarget_dataset(root, "wuji", out, artifact=store.artifact_dir(folder, "wuji"), safety=SafetyConfig(), progress=False)
+    result = reretarget_dataset(
+        root, "wuji", out, artifact=store.artifact_dir(folder, "wuji"), safety=SafetyConfig(), progress=False
+    )
     assert (result.episodes, result.frames) == (len(EPISODES), sum(EPISODES))
     src, a = _table(root)
     dst, b = _table(out)
@@ -94,7 +96,22 @@ def test_reretarget_to_another_hand_renames_hand_slots(recorded, allegro_artifac
 
     root, _ = recorded
     out = tmp_path / "allegro"
-    assert main(["reretarget", "--dataset", str(root), "--hand", "allegro", "--artifact", str(allegro_artifact), "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "reretarget",
+                "--dataset",
+                str(root),
+                "--hand",
+                "allegro",
+                "--artifact",
+                str(allegro_artifact),
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert f"re-retargeted 2 episodes ({sum(EPISODES)} frames) to allegro: {out}" in capsys.readouterr().out
     src, a = _table(root)
     dst, b = _table(out)
@@ -105,7 +122,11 @@ def test_reretarget_to_another_hand_renames_hand_slots(recorded, allegro_artifac
     assert (dst.num_episodes, dst.num_frames) == (src.num_episodes, src.num_frames)
     np.testing.assert_array_equal(a["timestamp"], b["timestamp"])
     hand_q = b["action"][:, 7:]
-    assert np.all(np.isfinite(hand_q)) and np.all(hand_q >= allegro.lower - 1e-6) and np.all(hand_q <= allegro.upper + 1e-6)
+    assert (
+        np.all(np.isfinite(hand_q))
+        and np.all(hand_q >= allegro.lower - 1e-6)
+        and np.all(hand_q <= allegro.upper + 1e-6)
+    )
     # The state's hand slots hold the new hand's previous command; the glove echo is copied unchanged.
     hand_state = b["observation.state"][:, [state_names.index(k) for k in keys.hand_action_keys(allegro)]]
     np.testing.assert_allclose(hand_state[1:], hand_q[:-1], atol=1e-6)
@@ -124,8 +145,13 @@ def test_the_operator_palm_of_the_recording_changes_the_replayed_hand(recorded):
     artifact = store.artifact_dir(folder, "wuji")
     palm = Retargeter.load(artifact).palm_length_m
     assert palm is not None  # a calibration knows its operator's hand
-    inputs = np.tile(np.array([[0.03, 0.06, 0.08], [0.01, 0.03, 0.17], [0.01, 0.0, 0.18], [0.01, -0.02, 0.17], [0.01, -0.04, 0.15]]), (40, 1, 1))
-    replay = lambda p: replay_hand_actions(inputs, 30.0, "wuji", artifact, None, SafetyConfig(), False, operator_palm_m=p)  # noqa: E731
+    inputs = np.tile(
+        np.array([[0.03, 0.06, 0.08], [0.01, 0.03, 0.17], [0.01, 0.0, 0.18], [0.01, -0.02, 0.17], [0.01, -0.04, 0.15]]),
+        (40, 1, 1),
+    )
+    replay = lambda p: replay_hand_actions(
+        inputs, 30.0, "wuji", artifact, None, SafetyConfig(), False, operator_palm_m=p
+    )  # noqa: E731
     same, smaller = replay(palm), replay(0.8 * palm)
     np.testing.assert_allclose(same, replay(None), atol=1e-9)  # the operator's own hand: nothing to scale
     assert np.abs(smaller - same).max() > 1e-3

@@ -14,7 +14,13 @@ def test_report_files_and_warnings(calibrated):
     _, folder = calibrated
     page = folder / "report" / "wuji" / "report.md"
     text = page.read_text()
-    for section in ("## Warnings", "## Fingertip clouds", "## Anchors", "## Contact classifier", "## Motion consistency"):
+    for section in (
+        "## Warnings",
+        "## Fingertip clouds",
+        "## Anchors",
+        "## Contact classifier",
+        "## Motion consistency",
+    ):
         assert section in text
     for figure in ("clouds.png", "anchors.png", "contact_roc.png"):
         assert (page.parent / figure).stat().st_size > 10_000

@@ -27,10 +27,9 @@ def test_staged_folder_replaces_only_on_success(tmp_path):
         _write(staging, "old")
         assert not final.exists()
     assert (final / "a.txt").read_text() == "old"
-    with pytest.raises(RuntimeError):
-        with store.staged_folder(final) as staging:
-            _write(staging, "new")
-            raise RuntimeError("training failed")
+    with pytest.raises(RuntimeError), store.staged_folder(final) as staging:
+        _write(staging, "new")
+        raise RuntimeError("training failed")
     assert (final / "a.txt").read_text() == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["me.anydexrt"]
     with store.staged_folder(final) as staging:
@@ -43,9 +42,8 @@ def test_keyboard_interrupt_keeps_previous(tmp_path):
     final = tmp_path / "me.anydexrt"
     with store.staged_folder(final) as staging:
         _write(staging, "old")
-    with pytest.raises(KeyboardInterrupt):
-        with store.staged_folder(final) as staging:
-            raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt), store.staged_folder(final) as staging:
+        raise KeyboardInterrupt
     assert store.read_meta(final)["teleop_id"] == "me"
 
 

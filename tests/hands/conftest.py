@@ -54,10 +54,7 @@ TOY_URDF = """<?xml version="1.0"?>
 """.format(
     links="\n  ".join(
         f'<link name="{name}"/>'
-        for name in (
-            "thumb_1 thumb_2 thumb_tip index_0 index_1 index_2 index_3 index_tip "
-            "middle_1 middle_2 middle_3 middle_tip ring_1 ring_2 ring_tip"
-        ).split()
+        for name in ["thumb_1", "thumb_2", "thumb_tip", "index_0", "index_1", "index_2", "index_3", "index_tip", "middle_1", "middle_2", "middle_3", "middle_tip", "ring_1", "ring_2", "ring_tip"]
     )
 )
 

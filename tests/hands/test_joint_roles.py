@@ -19,7 +19,12 @@ def _names(hand, indices):
 @pytest.mark.parametrize(
     ("hand_name", "finger", "flexion", "abduction"),
     [
-        ("wuji", "index", ["right_finger2_joint1", "right_finger2_joint3", "right_finger2_joint4"], ["right_finger2_joint2"]),
+        (
+            "wuji",
+            "index",
+            ["right_finger2_joint1", "right_finger2_joint3", "right_finger2_joint4"],
+            ["right_finger2_joint2"],
+        ),
         ("shadow", "index", ["FFJ3", "FFJ2", "FFJ1"], ["FFJ4"]),
         ("shadow", "pinky", ["LFJ5", "LFJ3", "LFJ2", "LFJ1"], ["LFJ4"]),
         # LEAP's abduction joint "0" sits after the MCP joint "1" in the chain; order follows the chain.
@@ -52,7 +57,10 @@ def test_flexing_moves_non_thumb_tips_toward_the_palm(hands):
 
 
 def test_dip_is_coupled_to_pip_only_where_both_are_independent(hands):
-    assert _names(hands["wuji"], hands["wuji"].roles["index"].coupling[:2]) == ["right_finger2_joint3", "right_finger2_joint4"]
+    assert _names(hands["wuji"], hands["wuji"].roles["index"].coupling[:2]) == [
+        "right_finger2_joint3",
+        "right_finger2_joint4",
+    ]
     assert hands["leap"].roles["ring"].coupling[2] == pytest.approx(2 / 3)
     assert hands["xhand"].roles["index"].coupling is None  # only MCP and PIP
     assert hands["inspire"].roles["index"].coupling is None  # DIP follows by <mimic>
@@ -76,5 +84,7 @@ def test_override_naming_a_joint_of_another_finger_is_an_error(write_spec):
     spec = copy.deepcopy(TOY_SPEC)
     spec["fingers"]["index"]["flexion_joints"] = ["middle_mcp"]
     path = write_spec(spec, TOY_URDF)
-    with pytest.raises(HandSpecError, match=r"fingers\.index\.flexion_joints names 'middle_mcp'.*index_abd, index_mcp, index_pip"):
+    with pytest.raises(
+        HandSpecError, match=r"fingers\.index\.flexion_joints names 'middle_mcp'.*index_abd, index_mcp, index_pip"
+    ):
         load_hand(path)

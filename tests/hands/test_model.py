@@ -14,11 +14,15 @@ from .conftest import TOY_SPEC, TOY_URDF
 
 
 def _yourdfpy_tips(urdf_path, hand: HandModel, q: np.ndarray) -> np.ndarray:
-    robot = yourdfpy.URDF.load(str(urdf_path), load_meshes=False, build_collision_scene_graph=False, load_collision_meshes=False)
+    robot = yourdfpy.URDF.load(
+        str(urdf_path), load_meshes=False, build_collision_scene_graph=False, load_collision_meshes=False
+    )
     tips = []
     for row in q:
         robot.update_cfg(dict(zip(hand.joint_names, row)))
-        tips.append([robot.get_transform(hand.spec.fingers[f].tip_link, hand.spec.root_link)[:3, 3] for f in hand.fingers])
+        tips.append(
+            [robot.get_transform(hand.spec.fingers[f].tip_link, hand.spec.root_link)[:3, 3] for f in hand.fingers]
+        )
     return np.array(tips)
 
 
@@ -44,10 +48,22 @@ def test_fingertips_match_yourdfpy_including_mimic_joints(hands, name):
 def test_mimic_chains_default_axes_and_continuous_joints_match_yourdfpy(write_spec, tmp_path):
     hand = load_hand(write_spec(TOY_SPEC, TOY_URDF))
     # Only actuated joints are inputs: index_dip, middle_pip and middle_dip follow by <mimic>.
-    assert hand.joint_names == ["thumb_cmc", "thumb_ip", "index_abd", "index_mcp", "index_pip", "middle_mcp", "ring_mcp", "ring_pip"]
+    assert hand.joint_names == [
+        "thumb_cmc",
+        "thumb_ip",
+        "index_abd",
+        "index_mcp",
+        "index_pip",
+        "middle_mcp",
+        "ring_mcp",
+        "ring_pip",
+    ]
     assert hand.upper[hand.joint_names.index("ring_pip")] == pytest.approx(np.pi)
     # yourdfpy cannot follow a mimic of a mimic; the same hand with middle_dip = 0.6 middle_mcp + 0.05 written out it can.
-    flat_urdf = TOY_URDF.replace('<mimic joint="middle_pip" multiplier="0.5" offset="0.05"/>', '<mimic joint="middle_mcp" multiplier="0.6" offset="0.05"/>')
+    flat_urdf = TOY_URDF.replace(
+        '<mimic joint="middle_pip" multiplier="0.5" offset="0.05"/>',
+        '<mimic joint="middle_mcp" multiplier="0.6" offset="0.05"/>',
+    )
     (tmp_path / "flat").mkdir()
     (tmp_path / "flat" / "toy.urdf").write_text(flat_urdf)
     flat = load_hand(write_spec(TOY_SPEC, name="flat/spec.yaml"))
@@ -117,8 +133,12 @@ def test_frame_points_skip_coincident_joints(write_spec, hands):
 def test_fk_is_differentiable_with_correct_gradients(hands):
     for name in ("inspire", "wuji"):
         hand = hands[name]
-        q = torch.tensor(np.random.default_rng(4).uniform(hand.lower, hand.upper, size=(3, hand.dof)), requires_grad=True)
-        assert torch.autograd.gradcheck(lambda x: torch.cat([t.flatten() for t in hand.forward(x)]), (q,), eps=1e-6, atol=1e-5, fast_mode=True)
+        q = torch.tensor(
+            np.random.default_rng(4).uniform(hand.lower, hand.upper, size=(3, hand.dof)), requires_grad=True
+        )
+        assert torch.autograd.gradcheck(
+            lambda x: torch.cat([t.flatten() for t in hand.forward(x)]), (q,), eps=1e-6, atol=1e-5, fast_mode=True
+        )
         tips, frames = hand.forward(q)
         (tips.sum() + frames.sum()).backward()
         assert q.grad is not None and torch.isfinite(q.grad).all() and q.grad.abs().sum() > 0
@@ -127,7 +147,11 @@ def test_fk_is_differentiable_with_correct_gradients(hands):
 def test_base_rotation_and_tip_offset_are_applied(write_spec):
     plain = load_hand(write_spec(TOY_SPEC, TOY_URDF))
     # The ring tip frame is only turned about z at neutral, so an offset along its z stays along z.
-    spec = {**TOY_SPEC, "base_rotation": [0.0, 0.0, np.pi / 2], "fingers": {**TOY_SPEC["fingers"], "ring": {"tip_link": "ring_tip", "tip_offset": [0, 0, 0.01]}}}
+    spec = {
+        **TOY_SPEC,
+        "base_rotation": [0.0, 0.0, np.pi / 2],
+        "fingers": {**TOY_SPEC["fingers"], "ring": {"tip_link": "ring_tip", "tip_offset": [0, 0, 0.01]}},
+    }
     turned = load_hand(write_spec(spec, name="turned.yaml"))
     q = plain.neutral_q()
     a, b = plain.fingertips(q), turned.fingertips(q)

@@ -39,7 +39,9 @@ def test_human_like_never_hyperextends_a_flexion_joint(hands):
             for joint, sign in zip(roles.flexion, roles.flexion_sign):
                 flexion = sign * (q[:, joint] - neutral[joint])
                 assert flexion.min() >= -1e-12, (hand.name, hand.joint_names[joint])
-                assert flexion.max() > 0.5 * max(hand.upper[joint] - neutral[joint], neutral[joint] - hand.lower[joint]), hand.joint_names[joint]
+                assert flexion.max() > 0.5 * max(
+                    hand.upper[joint] - neutral[joint], neutral[joint] - hand.lower[joint]
+                ), hand.joint_names[joint]
 
 
 def test_human_like_keeps_finger_abduction_within_a_human_range(hands):
@@ -99,4 +101,6 @@ def test_registered_samplers_are_found_by_name(hands, monkeypatch):
     def neutral(hand, n, rng):
         return np.tile(hand.neutral_q(), (n, 1))
 
-    np.testing.assert_array_equal(sample_joints(hands["leap"], "neutral", 3), np.tile(hands["leap"].neutral_q(), (3, 1)))
+    np.testing.assert_array_equal(
+        sample_joints(hands["leap"], "neutral", 3), np.tile(hands["leap"].neutral_q(), (3, 1))
+    )

@@ -13,6 +13,7 @@ from lerobot_anydexrt.hands.spec import DEFAULT_ABDUCTION_LIMIT_DEG, DEFAULT_DIP
 
 from .conftest import SHARED_HANDS, TOY_SPEC, TOY_URDF
 
+
 def _spec(**changes) -> dict:
     spec = copy.deepcopy(TOY_SPEC)
     spec.update(changes)
@@ -54,7 +55,12 @@ def test_relative_and_absolute_urdf_paths(write_spec, tmp_path):
 
 def test_overrides_are_read(write_spec):
     fingers = copy.deepcopy(TOY_SPEC["fingers"])
-    fingers["index"].update(tip_offset=[0, 0, 0.005], flexion_joints=["index_pip", "index_mcp"], abduction_joints=["index_abd"], coupling=0.5)
+    fingers["index"].update(
+        tip_offset=[0, 0, 0.005],
+        flexion_joints=["index_pip", "index_mcp"],
+        abduction_joints=["index_abd"],
+        coupling=0.5,
+    )
     fingers["middle"].update(coupling=False, abduction_limit_deg=False)
     fingers["ring"]["abduction_limit_deg"] = 15
     spec = load_spec(write_spec(_spec(fingers=fingers, base_rotation=[0, 0, 0.1], fixed_joints={"ring_pip": 0.0})))
@@ -63,7 +69,9 @@ def test_overrides_are_read(write_spec):
     assert index.abduction_joints == ("index_abd",) and index.coupling == 0.5
     assert spec.fingers["middle"].coupling is None and spec.fingers["middle"].abduction_limit_deg is None
     assert spec.fingers["ring"].abduction_limit_deg == 15.0
-    assert spec.fingers["thumb"].abduction_limit_deg is None and index.abduction_limit_deg == DEFAULT_ABDUCTION_LIMIT_DEG
+    assert (
+        spec.fingers["thumb"].abduction_limit_deg is None and index.abduction_limit_deg == DEFAULT_ABDUCTION_LIMIT_DEG
+    )
     assert spec.base_rotation == (0.0, 0.0, 0.1) and spec.fixed_joints == {"ring_pip": 0.0}
 
 
@@ -82,9 +90,18 @@ def test_fingerprint_ignores_file_locations_but_not_content(write_spec, tmp_path
         ({"fingers": {"thumb": {"tip_link": "thumb_tip"}}}, "index"),
         ({"fingers": {**TOY_SPEC["fingers"], "toe": {"tip_link": "x"}}}, "toe"),
         ({"fingers": {**TOY_SPEC["fingers"], "index": "index_tip"}}, "fingers.index"),
-        ({"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "tip_offset": [0, 1]}}}, "fingers.index.tip_offset"),
-        ({"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "coupling": 5}}}, "fingers.index.coupling"),
-        ({"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "abduction_limit_deg": -5}}}, "fingers.index.abduction_limit_deg"),
+        (
+            {"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "tip_offset": [0, 1]}}},
+            "fingers.index.tip_offset",
+        ),
+        (
+            {"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "coupling": 5}}},
+            "fingers.index.coupling",
+        ),
+        (
+            {"fingers": {**TOY_SPEC["fingers"], "index": {"tip_link": "index_tip", "abduction_limit_deg": -5}}},
+            "fingers.index.abduction_limit_deg",
+        ),
         ({"base_rotation": "up"}, "base_rotation"),
         ({"fixed_joints": {"ring_pip": "zero"}}, "fixed_joints.ring_pip"),
         ({"urdf": "$NO_SUCH_VARIABLE_ANYDEXRT/toy.urdf"}, "urdf"),
@@ -130,7 +147,11 @@ def test_builtin_spec_with_empty_hand_asset_directory(tmp_path):
     ("spec_changes", "urdf", "named"),
     [
         ({"root_link": "wrist"}, TOY_URDF, "root_link 'wrist'"),
-        ({"fingers": {**TOY_SPEC["fingers"], "ring": {"tip_link": "ring_tipp"}}}, TOY_URDF, "fingers.ring.tip_link 'ring_tipp'"),
+        (
+            {"fingers": {**TOY_SPEC["fingers"], "ring": {"tip_link": "ring_tipp"}}},
+            TOY_URDF,
+            "fingers.ring.tip_link 'ring_tipp'",
+        ),
         ({"root_link": "index_1"}, TOY_URDF, "does not reach root link 'index_1'"),
         ({"fingers": {**TOY_SPEC["fingers"], "ring": {"tip_link": "index_0"}}}, TOY_URDF, "tip of finger 'ring'"),
         ({"fixed_joints": {"elbow": 0.0}}, TOY_URDF, "fixed_joints names 'elbow'"),
@@ -141,8 +162,16 @@ def test_builtin_spec_with_empty_hand_asset_directory(tmp_path):
         ({}, TOY_URDF.replace('name="ring_mcp" type="revolute"', 'name="ring_mcp" type="floating"'), "type 'floating'"),
         ({}, TOY_URDF.replace('<child link="ring_2"/>', '<child link="ring_22"/>'), "child link 'ring_22'"),
         ({}, TOY_URDF.replace('<axis xyz="1 0 0"/>', '<axis xyz="0 0 0"/>'), "<axis> of joint 'thumb_ip'"),
-        ({}, TOY_URDF.replace('<origin xyz="0 0 0.045"/>', '<origin xyz="0 0 4.5cm"/>'), "<origin> of joint 'middle_pip'"),
-        ({}, TOY_URDF.replace('lower="-0.3" upper="0.3"', 'lower="0.3" upper="-0.3"'), "joint 'index_abd' has lower limit"),
+        (
+            {},
+            TOY_URDF.replace('<origin xyz="0 0 0.045"/>', '<origin xyz="0 0 4.5cm"/>'),
+            "<origin> of joint 'middle_pip'",
+        ),
+        (
+            {},
+            TOY_URDF.replace('lower="-0.3" upper="0.3"', 'lower="0.3" upper="-0.3"'),
+            "joint 'index_abd' has lower limit",
+        ),
         ({}, TOY_URDF.replace('<limit lower="0" upper="1.2"/>', ""), "joint 'thumb_cmc' has no <limit>"),
     ],
 )

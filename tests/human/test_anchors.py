@@ -39,7 +39,9 @@ def test_bending_rule_and_lateral_sweep_exactly_when_performed_perfectly():
         np.testing.assert_allclose(own[:, 2], np.minimum(np.arange(5) * np.pi / 8, OP.skeleton.upper[finger, 2]))
         np.testing.assert_allclose(own[:, 3], np.arange(5) * np.pi / 16)
         others = np.delete(q[finger], finger, axis=1)
-        np.testing.assert_allclose(others, np.clip(0.0, OP.skeleton.lower, OP.skeleton.upper)[None].repeat(5, 0)[:, np.arange(5) != finger])
+        np.testing.assert_allclose(
+            others, np.clip(0.0, OP.skeleton.lower, OP.skeleton.upper)[None].repeat(5, 0)[:, np.arange(5) != finger]
+        )
     lateral, _ = anchor_poses(OP, "lateral", np.random.default_rng(0), error_deg=0.0)
     own = lateral[np.arange(5), :, np.arange(5)]
     np.testing.assert_allclose(own[:, :, 1:], 0.0, atol=1e-12)
@@ -79,7 +81,11 @@ def test_interpolation_to_50_and_100_lies_on_the_anchor_polyline(anchors):
 
 def test_glove_measurement_and_rotation(anchors):
     shifted = human_anchors(OP, np.random.default_rng(0), measure=lambda q: OP.skeleton.forward(q) + [0.0, 0.0, 0.01])
-    np.testing.assert_allclose(shifted.hand_tips["lateral"] - anchors.hand_tips["lateral"], np.broadcast_to([0, 0, 0.01], (5, 5, 5, 3)), atol=1e-12)
+    np.testing.assert_allclose(
+        shifted.hand_tips["lateral"] - anchors.hand_tips["lateral"],
+        np.broadcast_to([0, 0, 0.01], (5, 5, 5, 3)),
+        atol=1e-12,
+    )
     turned = anchors.rotated(Rotation.from_euler("y", 90, degrees=True))
     np.testing.assert_allclose(turned.tips("bending")[..., 0], anchors.tips("bending")[..., 2], atol=1e-12)
 

@@ -9,10 +9,16 @@ from lerobot_anydexrt.human.data import load_human
 
 def test_operator_writes_loadable_human_data_and_anchors(tmp_path, capsys):
     out, anchors = tmp_path / "op.npz", tmp_path / "anchors.npz"
-    rc = main(["operator", "--out", str(out), "--n", "400", "--seed", "2", "--operator", "3", "--anchors", str(anchors)])
+    rc = main(
+        ["operator", "--out", str(out), "--n", "400", "--seed", "2", "--operator", "3", "--anchors", str(anchors)]
+    )
     assert rc == 0
     data = load_human(out)
-    assert data.fingertips.shape == (400, 5, 3) and data.keypoints.shape == (400, 21, 3) and data.frames.shape == (400, 5, 3, 3)
+    assert (
+        data.fingertips.shape == (400, 5, 3)
+        and data.keypoints.shape == (400, 21, 3)
+        and data.frames.shape == (400, 5, 3, 3)
+    )
     assert data.meta["operator"] == 3 and data.meta["glove"] == "manus"
     assert np.linalg.norm(data.keypoints - data.keypoints[:, :1], axis=-1).max() < 0.3  # metres
     assert load_anchors(anchors).hand_tips["bending"].shape == (5, 5, 5, 3)

@@ -44,7 +44,9 @@ def test_real_mediapipe_recording_loads_and_round_trips(tmp_path):
     data = load_human(MEDIAPIPE_FILE)
     assert len(data) == 621 and data.keypoints.shape == (621, 21, 3)
     frames = data.frames.astype(np.float64)
-    np.testing.assert_allclose(np.swapaxes(frames, -1, -2) @ frames, np.broadcast_to(np.eye(3), frames.shape), atol=1e-5)
+    np.testing.assert_allclose(
+        np.swapaxes(frames, -1, -2) @ frames, np.broadcast_to(np.eye(3), frames.shape), atol=1e-5
+    )
     again = load_human(save_human(tmp_path / "mp.npz", data))
     np.testing.assert_allclose(again.frames, data.frames, atol=1e-6)
     np.testing.assert_allclose(again.fingertips, data.fingertips, atol=1e-7)
@@ -72,10 +74,18 @@ MALFORMED = {
     "unknown key": (lambda: {"keypoints": _kp(), "joints": np.zeros((4, 20))}, "h.npz", "unknown arrays ['joints']"),
     "not wrist frame": (lambda: {"keypoints": _kp() + [0.3, 0.0, 0.5]}, "h.npz", "not in the wrist frame"),
     "tips without frames": (lambda: {"fingertips": _kp()[:, MEDIAPIPE_TIPS]}, "h.npz", "no `frames`"),
-    "bad frames": (lambda: {"fingertips": _kp()[:, MEDIAPIPE_TIPS], "frames": np.ones((4, 5, 3, 3))}, "h.npz", "not rotation matrices"),
+    "bad frames": (
+        lambda: {"fingertips": _kp()[:, MEDIAPIPE_TIPS], "frames": np.ones((4, 5, 3, 3))},
+        "h.npz",
+        "not rotation matrices",
+    ),
     "row mismatch": (lambda: {"keypoints": _kp(), "labels": np.zeros((3, 4))}, "h.npz", "3 rows"),
     "labels not binary": (lambda: {"keypoints": _kp(), "labels": np.full((4, 4), 2)}, "h.npz", "0 or 1"),
-    "time backwards": (lambda: {"keypoints": _kp(), "timestamps": np.array([0.0, 0.2, 0.1, 0.3])}, "h.npz", "backwards"),
+    "time backwards": (
+        lambda: {"keypoints": _kp(), "timestamps": np.array([0.0, 0.2, 0.1, 0.3])},
+        "h.npz",
+        "backwards",
+    ),
     "strings": (lambda: {"keypoints": np.full((4, 21, 3), "a")}, "h.npz", "dtype"),
     "meta not json": (lambda: {"keypoints": _kp(), "meta": np.array("{oops")}, "h.npz", "JSON"),
 }

@@ -43,6 +43,9 @@ def test_fingertips_alone_have_no_palm():
         palm_length(np.zeros((4, 5, 3)))
 
 
-@pytest.mark.parametrize("value, plausible", [(0.09, True), (90, False), (0.009, False), (float("nan"), False), ("0.09", True), ("big", False), (None, False)])
+@pytest.mark.parametrize(
+    "value, plausible",
+    [(0.09, True), (90, False), (0.009, False), (float("nan"), False), ("0.09", True), ("big", False), (None, False)],
+)
 def test_a_palm_length_is_plausible_only_as_a_number_of_metres(value, plausible):
     assert is_plausible_palm(value) is plausible

@@ -32,7 +32,9 @@ def test_pinch_poses_touch_the_chosen_finger(finger):
     assert pinch_labels(OP.skeleton.forward(q))[:, finger - 1].all()
     assert _in_range(q)
     finger_q = q[:, finger]
-    np.testing.assert_allclose(finger_q[:, 3], np.clip(OP.dip_pip_ratio * finger_q[:, 2], None, OP.skeleton.upper[finger, 3]))
+    np.testing.assert_allclose(
+        finger_q[:, 3], np.clip(OP.dip_pip_ratio * finger_q[:, 2], None, OP.skeleton.upper[finger, 3])
+    )
 
 
 def test_non_pinch_poses_keep_their_distance():
@@ -49,7 +51,9 @@ def test_pinch_set_labels_are_the_true_contacts():
     np.testing.assert_array_equal(labels, pinch_labels(OP.skeleton.forward(q)))
     assert labels.any(axis=1).sum() == 20
     distances = thumb_finger_distances(OP.skeleton.forward(q))
-    assert (distances[labels] <= TOUCH_TOLERANCE_M).all() and (distances[~labels.any(axis=1)] >= HARD_NEGATIVE_RANGE_M[0]).all()
+    assert (distances[labels] <= TOUCH_TOLERANCE_M).all() and (
+        distances[~labels.any(axis=1)] >= HARD_NEGATIVE_RANGE_M[0]
+    ).all()
 
 
 def test_batched_least_squares_solves_each_row_within_bounds():

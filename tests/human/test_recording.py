@@ -38,11 +38,14 @@ def test_rotation_is_applied_to_the_measurement():
     np.testing.assert_allclose(turned.frames, rotate_y(plain, 45.0).frames, atol=1e-6)
 
 
-@pytest.mark.parametrize(("kwargs", "fragment"), [
-    ({"sampler": "random"}, "unknown sampler"),
-    ({"glove": "cyber"}, "unknown glove preset"),
-    ({"rate_hz": 0.0}, "glove rate"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "fragment"),
+    [
+        ({"sampler": "random"}, "unknown sampler"),
+        ({"glove": "cyber"}, "unknown glove preset"),
+        ({"rate_hz": 0.0}, "glove rate"),
+    ],
+)
 def test_bad_arguments_are_user_errors(kwargs, fragment):
     with pytest.raises(AnyDexRTError, match=fragment):
         record(OP, 10, **kwargs)

@@ -65,7 +65,9 @@ def test_segments_are_rigid_and_scale_is_linear():
     q = np.random.default_rng(0).uniform(sk.lower, sk.upper, (50, 5, 4))
     kp = sk.forward(q)
     digits = kp[:, 1:].reshape(50, 5, 4, 3)
-    np.testing.assert_allclose(np.linalg.norm(np.diff(digits, axis=2), axis=-1), np.broadcast_to(sk.segment_lengths, (50, 5, 3)), atol=1e-12)
+    np.testing.assert_allclose(
+        np.linalg.norm(np.diff(digits, axis=2), axis=-1), np.broadcast_to(sk.segment_lengths, (50, 5, 3)), atol=1e-12
+    )
     np.testing.assert_allclose(sk.scaled(0.5).forward(q), 0.5 * kp, atol=1e-12)
     np.testing.assert_allclose(sk.forward(q.reshape(50, len(JOINT_NAMES))), kp)
     assert sk.forward(q.reshape(5, 10, 5, 4)).shape == (5, 10, 21, 3)
@@ -82,8 +84,16 @@ def test_chain_gives_true_jacobians():
             after = sk.chain(moved)
             tip = 4 + 4 * digit
             lever = chain.keypoints[tip] - chain.joint_origins[digit, joint]
-            np.testing.assert_allclose((after.keypoints[tip] - chain.keypoints[tip]) / h, np.cross(chain.joint_axes[digit, joint], lever), atol=1e-5)
-            np.testing.assert_allclose((after.pads[digit] - chain.pads[digit]) / h, np.cross(chain.joint_axes[digit, joint], chain.pads[digit]), atol=1e-5)
+            np.testing.assert_allclose(
+                (after.keypoints[tip] - chain.keypoints[tip]) / h,
+                np.cross(chain.joint_axes[digit, joint], lever),
+                atol=1e-5,
+            )
+            np.testing.assert_allclose(
+                (after.pads[digit] - chain.pads[digit]) / h,
+                np.cross(chain.joint_axes[digit, joint], chain.pads[digit]),
+                atol=1e-5,
+            )
 
 
 def test_myohand_reference_reproduces_its_hand_length():

@@ -35,5 +35,7 @@ def untrained_retargeter(hand_name: str = "wuji", table_n: int = 20_000, with_co
 def human_frames(n: int, seed: int = 0) -> np.ndarray:
     """Plausible human fingertips (n, 5, 3) in the wrist frame, metres."""
     rng = np.random.default_rng(seed)
-    base = np.array([[0.03, 0.06, 0.08], [0.01, 0.03, 0.17], [0.01, 0.0, 0.18], [0.01, -0.02, 0.17], [0.01, -0.04, 0.15]])
+    base = np.array(
+        [[0.03, 0.06, 0.08], [0.01, 0.03, 0.17], [0.01, 0.0, 0.18], [0.01, -0.02, 0.17], [0.01, -0.04, 0.15]]
+    )
     return base + rng.normal(scale=0.01, size=(n, 5, 3))

@@ -30,6 +30,7 @@ def copy(saved, tmp_path):
 
 def test_round_trip_gives_identical_outputs(saved, monkeypatch):
     r, path = saved
+
     def no_pickle(*args, **kwargs):
         raise AssertionError("loading an artifact must not unpickle anything")
 

@@ -19,8 +19,23 @@ def workdir(tmp_path_factory):
     root = tmp_path_factory.mktemp("cli")
     human, anchors, artifact = root / "op0.npz", root / "op0_anchors.npz", root / "artifact"
     assert main(["operator", "--n", "300", "--out", str(human), "--anchors", str(anchors)]) == 0
-    code = main(["train", "--hand", HAND, "--human", str(human), "--anchors", str(anchors), "--steps", "4",
-                 "--table-size", "4000", "--out", str(artifact)])
+    code = main(
+        [
+            "train",
+            "--hand",
+            HAND,
+            "--human",
+            str(human),
+            "--anchors",
+            str(anchors),
+            "--steps",
+            "4",
+            "--table-size",
+            "4000",
+            "--out",
+            str(artifact),
+        ]
+    )
     assert code == 0
     return {"root": root, "human": human, "anchors": anchors, "artifact": artifact}
 
@@ -32,7 +47,10 @@ def test_train_writes_a_loadable_artifact_with_its_settings(workdir):
     manifest = read_manifest(workdir["artifact"])
     config = manifest["training"]["config"]
     assert manifest["hand"]["name"] == HAND
-    assert config["robot_table_size"] == 4000 and config["epochs"] * config["points_per_epoch"] // config["batch_size"] == 4
+    assert (
+        config["robot_table_size"] == 4000
+        and config["epochs"] * config["points_per_epoch"] // config["batch_size"] == 4
+    )
     assert len(manifest["training"]["losses_per_epoch"]) == config["epochs"]
     assert manifest["solver"]["table"]["n"] == 4000
     r = Retargeter.load(workdir["artifact"])
@@ -42,14 +60,34 @@ def test_train_writes_a_loadable_artifact_with_its_settings(workdir):
 def test_train_without_anchors_warns_and_uses_the_simulated_operators(workdir, capsys):
     capsys.readouterr()
     out = workdir["root"] / "no_anchors"
-    assert main(["train", "--hand", HAND, "--human", str(workdir["human"]), "--steps", "1", "--table-size", "4000", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--hand",
+                HAND,
+                "--human",
+                str(workdir["human"]),
+                "--steps",
+                "1",
+                "--table-size",
+                "4000",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert "warning: no --anchors given" in capsys.readouterr().err
     assert (out / "manifest.json").is_file()
 
 
 def test_eval_json_prints_one_object_with_every_figure(workdir, capsys):
     capsys.readouterr()
-    assert main(["eval", "--artifact", str(workdir["artifact"]), "--human", str(workdir["human"]), "--n", "20", "--json"]) == 0
+    assert (
+        main(["eval", "--artifact", str(workdir["artifact"]), "--human", str(workdir["human"]), "--n", "20", "--json"])
+        == 0
+    )
     out = capsys.readouterr().out.strip()
     result = json.loads(out)  # exactly one JSON document: anything else on stdout fails to parse
     assert {"gmc", "lmc", "mapper", "per_finger", "coverage", "pinch", "latency_us"} <= set(result)
@@ -90,7 +128,19 @@ def test_cuda_without_a_gpu_is_a_clear_error(workdir, capsys):
     if torch.cuda.is_available():
         pytest.skip("a CUDA GPU is present")
     capsys.readouterr()
-    code = main(["train", "--hand", HAND, "--human", str(workdir["human"]), "--device", "cuda", "--out", str(workdir["root"] / "gpu")])
+    code = main(
+        [
+            "train",
+            "--hand",
+            HAND,
+            "--human",
+            str(workdir["human"]),
+            "--device",
+            "cuda",
+            "--out",
+            str(workdir["root"] / "gpu"),
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2 and "no CUDA GPU" in err and err.count("\n") == 1
     assert not (workdir["root"] / "gpu").exists()

@@ -166,7 +166,9 @@ def test_duplicate_points_give_finite_gradients():
     total = (
         losses.partial_chamfer(y[:, :8], y[:, :8].detach())  # zero distance to the "nearest" sample
         + losses.distance_preservation(x, y[:, :8], group=4)
-        + losses.local_motion(torch.zeros(F, 8, 3), y[:, 8:] - y[:, :8], torch.eye(3).expand(F, 8, 3, 3), index.nearest(y[:, :8])[1])
+        + losses.local_motion(
+            torch.zeros(F, 8, 3), y[:, 8:] - y[:, :8], torch.eye(3).expand(F, 8, 3, 3), index.nearest(y[:, :8])[1]
+        )
         + losses.anchor_alignment(y[:, :8], y[:, :8].detach())
         + losses.reverse_chamfer(y[:, :8], y[:, :8].detach())
     )

@@ -28,7 +28,9 @@ def test_mapper_shapes_finger_independence_and_stable_names():
     x = torch.randn(2, 6, 4, 3)
     y = mapper(x)
     assert y.shape == (2, 6, 4, 3)
-    torch.testing.assert_close(mapper.forward_fingers(x.reshape(12, 4, 3).transpose(0, 1)).transpose(0, 1), y.reshape(12, 4, 3))
+    torch.testing.assert_close(
+        mapper.forward_fingers(x.reshape(12, 4, 3).transpose(0, 1)).transpose(0, 1), y.reshape(12, 4, 3)
+    )
     # changing one finger's input leaves the other fingers' outputs untouched
     x2 = x.clone()
     x2[..., 1, :] += 1.0
@@ -37,9 +39,12 @@ def test_mapper_shapes_finger_independence_and_stable_names():
     assert not torch.allclose(y2[..., 1, :], y[..., 1, :])
     names = {k: tuple(v.shape) for k, v in mapper.state_dict().items()}
     assert names == {
-        "net.w0": (4, 3, 128), "net.b0": (4, 1, 128),
-        "net.w1": (4, 128, 128), "net.b1": (4, 1, 128),
-        "net.w2": (4, 128, 3), "net.b2": (4, 1, 3),
+        "net.w0": (4, 3, 128),
+        "net.b0": (4, 1, 128),
+        "net.w1": (4, 128, 128),
+        "net.b1": (4, 1, 128),
+        "net.w2": (4, 128, 3),
+        "net.b2": (4, 1, 3),
     }
 
 

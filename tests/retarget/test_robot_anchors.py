@@ -6,9 +6,9 @@ import pytest
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.hands import load_hand
 from lerobot_anydexrt.retarget.robot_anchors import (
+    ANCHOR_KINDS,
     BENDING,
     LATERAL,
-    ANCHOR_KINDS,
     anchor_configurations,
     anchor_kinds,
     anchor_pairs,
@@ -37,7 +37,9 @@ def test_anchors_are_reachable_and_ordered_by_t(wuji, kind):
         tips = robot_anchor_tips(wuji, finger, kind, t)
         f = wuji.fingers.index(finger)
         on_robot = wuji.fingertips(q)[:, f]  # FK of in-limit joints: on the robot's workspace
-        assert np.allclose(tips, on_robot, atol=1e-9) or (kind == LATERAL and np.allclose(tips, on_robot[::-1], atol=1e-9))
+        assert np.allclose(tips, on_robot, atol=1e-9) or (
+            kind == LATERAL and np.allclose(tips, on_robot[::-1], atol=1e-9)
+        )
         assert np.linalg.norm(tips[-1] - tips[0]) > 0.02  # a real sweep, several cm
         steps = np.diff(tips, axis=0)
         assert np.all(np.linalg.norm(steps, axis=-1) > 1e-5)  # every t gives its own anchor
@@ -113,7 +115,9 @@ def test_fingers_without_a_lateral_joint_get_bending_pairs_only():
     assert [len(r) for r in robot] == [150, 100, 100, 100, 100]
     bending = anchors.interpolated().tips(BENDING)
     np.testing.assert_allclose(human[1], bending[1])
-    np.testing.assert_allclose(robot[1], robot_anchor_tips(inspire, "index", BENDING, anchors.interpolated().t[BENDING][1]))
+    np.testing.assert_allclose(
+        robot[1], robot_anchor_tips(inspire, "index", BENDING, anchors.interpolated().t[BENDING][1])
+    )
 
 
 @dataclass

@@ -92,7 +92,10 @@ def test_blending_follows_small_motions_the_nearest_sample_ignores(wuji, solver)
         before, after = (hand.fingertips(s.solve(t))[:, 1] for t in (targets.tips, targets.tips + step))
         moved[name] = np.linalg.norm(after - before, axis=-1)
     assert (moved["blend"] < 1e-5).mean() < 0.05 < (moved["nearest"] < 1e-5).mean()
-    err = {name: np.median(np.linalg.norm(hand.fingertips(s.solve(targets.tips)) - targets.tips, axis=-1)) for name, s in (("blend", solver), ("nearest", nearest))}
+    err = {
+        name: np.median(np.linalg.norm(hand.fingertips(s.solve(targets.tips)) - targets.tips, axis=-1))
+        for name, s in (("blend", solver), ("nearest", nearest))
+    }
     assert err["blend"] < err["nearest"]
 
 
@@ -102,7 +105,9 @@ def test_blend_leaves_out_neighbours_on_another_branch():
     blended = blend_joints(dist, joints, gate_rad=0.4)
     np.testing.assert_allclose(blended, [(4 * joints[0, 0] + joints[0, 1]) / 5], rtol=1e-3)
     np.testing.assert_allclose(blend_joints(dist[:, :1], joints[:, :1], 0.4), joints[:, 0])  # k = 1: the nearest
-    np.testing.assert_allclose(blend_joints(np.zeros((1, 3)), joints, 0.4), [(joints[0, 0] + joints[0, 1]) / 2])  # exact hits stay finite
+    np.testing.assert_allclose(
+        blend_joints(np.zeros((1, 3)), joints, 0.4), [(joints[0, 0] + joints[0, 1]) / 2]
+    )  # exact hits stay finite
 
 
 def test_continuity_and_blending_are_exclusive():

@@ -19,7 +19,16 @@ from lerobot_anydexrt.retarget.simulated_guidance import (
 )
 from lerobot_anydexrt.retarget.training import TrainConfig, train
 
-TINY = dict(epochs=2, points_per_epoch=128, batch_size=128, anchor_batch=8, distance_group=16, contact_batch=32, robot_table_size=3000, progress=False)
+TINY = dict(
+    epochs=2,
+    points_per_epoch=128,
+    batch_size=128,
+    anchor_batch=8,
+    distance_group=16,
+    contact_batch=32,
+    robot_table_size=3000,
+    progress=False,
+)
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +87,9 @@ def test_transfer_matches_the_clouds_boxes_in_the_wrist_frame():
     target = rng.uniform(-1, 1, (2000, 5, 3)) * [0.03, 0.02, 0.04] + 0.1
     wrist_centre, _ = bounding_box(source, principal_axes=False)
     assert np.abs(bounding_box(source)[0] - wrist_centre).max() > 1e-3  # the wedge's two boxes differ
-    np.testing.assert_allclose(transfer(wrist_centre, source, target), bounding_box(target, principal_axes=False)[0], atol=1e-12)
+    np.testing.assert_allclose(
+        transfer(wrist_centre, source, target), bounding_box(target, principal_axes=False)[0], atol=1e-12
+    )
 
 
 def test_simulated_guidance_lands_in_the_users_space(session):

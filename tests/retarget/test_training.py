@@ -30,7 +30,15 @@ def _data(seed=0, n=400, m=3000, with_contact=True):
 
 
 def _config(**kw):
-    base = dict(epochs=3, points_per_epoch=256, batch_size=128, anchor_batch=8, distance_group=16, contact_batch=64, progress=False)
+    base = dict(
+        epochs=3,
+        points_per_epoch=256,
+        batch_size=128,
+        anchor_batch=8,
+        distance_group=16,
+        contact_batch=64,
+        progress=False,
+    )
     return TrainConfig(**(base | kw))
 
 
@@ -76,8 +84,12 @@ def test_full_chamfer_adds_the_reverse_term():
 def test_anchor_training_pulls_anchors_to_their_partners():
     data = _data(with_contact=False)
     result = fit(data, _config(epochs=15, lr=3e-3))
-    error = lambda r: np.mean([np.linalg.norm(r.map_fingertips(np.repeat(h[:, None], 3, 1))[:, f] - ra, axis=-1).mean()  # noqa: E731
-                               for f, (h, ra) in enumerate(zip(data.human_anchors, data.robot_anchors))])
+    error = lambda r: np.mean(
+        [
+            np.linalg.norm(r.map_fingertips(np.repeat(h[:, None], 3, 1))[:, f] - ra, axis=-1).mean()  # noqa: E731
+            for f, (h, ra) in enumerate(zip(data.human_anchors, data.robot_anchors))
+        ]
+    )
     untrained = fit(data, _config(epochs=1, lr=1e-9))
     assert error(result) < 0.5 * error(untrained)
 
@@ -98,13 +110,40 @@ def test_bad_settings_and_data_raise():
     assert cfg.total_steps == cfg.epochs * cfg.steps_per_epoch
     data = _data()
     with pytest.raises(AnyDexRTError):
-        TrainingData(FINGERS, data.human_tips[:, :2], data.human_frames, data.robot_tips, data.robot_frames, data.human_anchors, data.robot_anchors)
+        TrainingData(
+            FINGERS,
+            data.human_tips[:, :2],
+            data.human_frames,
+            data.robot_tips,
+            data.robot_frames,
+            data.human_anchors,
+            data.robot_anchors,
+        )
     with pytest.raises(AnyDexRTError):
-        TrainingData(FINGERS, data.human_tips, data.human_frames, data.robot_tips, data.robot_frames, data.human_anchors,
-                     data.robot_anchors, data.contact_tips, data.contact_labels * 2)
+        TrainingData(
+            FINGERS,
+            data.human_tips,
+            data.human_frames,
+            data.robot_tips,
+            data.robot_frames,
+            data.human_anchors,
+            data.robot_anchors,
+            data.contact_tips,
+            data.contact_labels * 2,
+        )
     with pytest.raises(AnyDexRTError, match="anchor"):
-        fit(TrainingData(FINGERS, data.human_tips, data.human_frames, data.robot_tips, data.robot_frames,
-                         [np.zeros((0, 3))] * 3, [np.zeros((0, 3))] * 3), _config())
+        fit(
+            TrainingData(
+                FINGERS,
+                data.human_tips,
+                data.human_frames,
+                data.robot_tips,
+                data.robot_frames,
+                [np.zeros((0, 3))] * 3,
+                [np.zeros((0, 3))] * 3,
+            ),
+            _config(),
+        )
 
 
 def test_hand_scales_widen_the_human_normaliser_and_reject_bad_factors():
@@ -133,7 +172,9 @@ def test_the_classifier_kept_is_the_average_of_its_steps():
     averaged = fit(data, _config())
     last = fit(data, _config(contact_average=0.0))  # the last step's weights
     # the classifier's steps are the same in both runs; only what is kept differs, and the mapper not at all
-    assert all(torch.equal(x, y) for x, y in zip(averaged.mapper.state_dict().values(), last.mapper.state_dict().values()))
+    assert all(
+        torch.equal(x, y) for x, y in zip(averaged.mapper.state_dict().values(), last.mapper.state_dict().values())
+    )
     assert not torch.equal(averaged.contact.net.w0, last.contact.net.w0)
     assert averaged.history == last.history
     assert TrainConfig().contact_decay == 0.99  # the default run: 200 steps x 4 classifier steps

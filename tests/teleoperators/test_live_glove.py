@@ -46,8 +46,17 @@ def test_sender_end_to_end():
     glove = LiveGlove(0)
     glove.start()
     try:
-        cmd = [sys.executable, "-m", "lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sender",
-               "--port", str(glove.port), "--seconds", "1.0", "--rate", "100"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sender",
+            "--port",
+            str(glove.port),
+            "--seconds",
+            "1.0",
+            "--rate",
+            "100",
+        ]
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
         assert out.returncode == 0, out.stderr
         sent = int(out.stdout.split()[1])

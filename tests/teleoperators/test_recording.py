@@ -61,11 +61,17 @@ def test_dataset_glove_stream_replays_the_echo(recorded):
 
 
 def test_lerobot_replay_drives_the_mock_robot(recorded):
-    run_script([
-        lerobot_script("lerobot-replay"), "--robot.type=anydexrt_flexiv_wuji", "--robot.id=demo_robot",
-        f"--dataset.repo_id={DEMO_REPO_ID}", f"--dataset.root={recorded['root']}", "--dataset.episode=0",
-        "--play_sounds=false",
-    ])
+    run_script(
+        [
+            lerobot_script("lerobot-replay"),
+            "--robot.type=anydexrt_flexiv_wuji",
+            "--robot.id=demo_robot",
+            f"--dataset.repo_id={DEMO_REPO_ID}",
+            f"--dataset.root={recorded['root']}",
+            "--dataset.episode=0",
+            "--play_sounds=false",
+        ]
+    )
 
 
 @pytest.fixture(scope="module")
@@ -99,7 +105,9 @@ def test_training_copy_moves_the_operator_echo_out_of_the_state(recorded, traini
     for key in ("action", "timestamp", "episode_index"):
         np.testing.assert_array_equal(np.asarray(b[key]), np.asarray(a[key]))
     # The statistics a policy normalises with are those of the slots it is given (LeRobot's writer).
-    np.testing.assert_allclose(dst.meta.stats["observation.state"]["mean"], state[:, robot].mean(axis=0), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        dst.meta.stats["observation.state"]["mean"], state[:, robot].mean(axis=0), rtol=1e-5, atol=1e-6
+    )
     np.testing.assert_allclose(dst.meta.stats["observation.operator"]["max"], state[:, echo].max(axis=0), rtol=1e-6)
     np.testing.assert_array_equal(dst[7]["observation.images.sim"].numpy(), src[7]["observation.images.sim"].numpy())
     # The copy holds no echo in its state, so it cannot be copied again.
@@ -115,13 +123,30 @@ def test_training_copy_moves_the_operator_echo_out_of_the_state(recorded, traini
 def test_lerobot_train_runs_act_on_the_training_copy(training_copy, tmp_path):
     """ACT with a randomly initialised backbone (no download), a tiny transformer, 3 CPU steps, a checkpoint."""
     out = tmp_path / "act"
-    run_script([
-        lerobot_script("lerobot-train"), f"--dataset.repo_id={DEMO_REPO_ID}_train", f"--dataset.root={training_copy}",
-        "--policy.type=act", "--policy.device=cpu", "--policy.push_to_hub=false",
-        "--policy.pretrained_backbone_weights=null", "--policy.chunk_size=10", "--policy.n_action_steps=10",
-        "--policy.dim_model=64", "--policy.dim_feedforward=128", "--policy.n_encoder_layers=1",
-        "--policy.n_decoder_layers=1", "--policy.use_vae=false", "--steps=3", "--save_freq=3", "--batch_size=2",
-        "--num_workers=0", "--log_freq=1", "--wandb.enable=false", f"--output_dir={out}",
-    ])
+    run_script(
+        [
+            lerobot_script("lerobot-train"),
+            f"--dataset.repo_id={DEMO_REPO_ID}_train",
+            f"--dataset.root={training_copy}",
+            "--policy.type=act",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            "--policy.pretrained_backbone_weights=null",
+            "--policy.chunk_size=10",
+            "--policy.n_action_steps=10",
+            "--policy.dim_model=64",
+            "--policy.dim_feedforward=128",
+            "--policy.n_encoder_layers=1",
+            "--policy.n_decoder_layers=1",
+            "--policy.use_vae=false",
+            "--steps=3",
+            "--save_freq=3",
+            "--batch_size=2",
+            "--num_workers=0",
+            "--log_freq=1",
+            "--wandb.enable=false",
+            f"--output_dir={out}",
+        ]
+    )
     model = out / "checkpoints" / "last" / "pretrained_model"
     assert (model / "model.safetensors").is_file() and (model / "config.json").is_file()

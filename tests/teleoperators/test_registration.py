@@ -21,7 +21,9 @@ def _script(name):
 
 
 def _help(*args):
-    out = subprocess.run([*args, "--help"], capture_output=True, text=True, timeout=240, env=os.environ.copy(), stdin=subprocess.DEVNULL)
+    out = subprocess.run(
+        [*args, "--help"], capture_output=True, text=True, timeout=240, env=os.environ.copy(), stdin=subprocess.DEVNULL
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     return out.stdout
 
@@ -33,6 +35,12 @@ def test_lerobot_record_lists_the_teleoperator_type():
 
 def test_lerobot_teleoperate_shows_the_teleoperator_settings():
     text = _help(_script("lerobot-teleoperate"), "--teleop.type=anydexrt_manus")
-    for flag in ("--teleop.glove", "--teleop.tracker", "--teleop.live_port", "--teleop.safety.max_joint_vel",
-                 "--teleop.mounting.tracker_to_wrist_rpy_deg", "--teleop.artifact"):
+    for flag in (
+        "--teleop.glove",
+        "--teleop.tracker",
+        "--teleop.live_port",
+        "--teleop.safety.max_joint_vel",
+        "--teleop.mounting.tracker_to_wrist_rpy_deg",
+        "--teleop.artifact",
+    ):
         assert flag in text, flag

@@ -91,7 +91,9 @@ def test_stale_input_holds_then_stops_and_requires_re_engage():
 
 
 def test_joint_limits_and_workspace_are_clamped():
-    pipe = make(engage_delay_s=0.0, smoothing_alpha=1.0, max_joint_vel=1e3, max_linear_vel=1e3, engage_max_joint_error_rad=10)
+    pipe = make(
+        engage_delay_s=0.0, smoothing_alpha=1.0, max_joint_vel=1e3, max_linear_vel=1e3, engage_max_joint_error_rad=10
+    )
     far = WRIST.copy()
     far[:3] += [5.0, -5.0, 5.0]
     run(pipe, 1, np.zeros(D))
@@ -144,7 +146,10 @@ def test_clutch_moves_relative_to_the_pose_at_engage():
     wrist0 = poses.from_xyz_rpy([1.0, 2.0, 3.0], [0, 0, 30])
     clutch.anchor(wrist0, HOME_TCP)
     np.testing.assert_allclose(clutch.target(wrist0), HOME_TCP, atol=1e-12)
-    moved = poses.join(poses.split(wrist0)[0] + [0.2, 0, 0], poses.split(poses.from_xyz_rpy([0, 0, 0], [0, 0, 90]))[1] * poses.split(wrist0)[1])
+    moved = poses.join(
+        poses.split(wrist0)[0] + [0.2, 0, 0],
+        poses.split(poses.from_xyz_rpy([0, 0, 0], [0, 0, 90]))[1] * poses.split(wrist0)[1],
+    )
     target = clutch.target(moved)
     np.testing.assert_allclose(target[:3], HOME_TCP[:3] + [0.1, 0, 0], atol=1e-12)
     rel = poses.split(target)[1] * poses.split(HOME_TCP)[1].inv()

@@ -75,7 +75,9 @@ TIPS = np.tile([0.0, 0.0, 0.15], (5, 1))
 
 @pytest.fixture
 def teleop():
-    cfg = AnyDexRTManusConfig(id="glove_test", glove="sim", tracker="none", safety=SafetyConfig(engage_delay_s=0.0, smoothing_alpha=1.0))
+    cfg = AnyDexRTManusConfig(
+        id="glove_test", glove="sim", tracker="none", safety=SafetyConfig(engage_delay_s=0.0, smoothing_alpha=1.0)
+    )
     t = AnyDexRTManus(cfg)
     t.hand = StubHand()
     t.retargeter = StubRetargeter()
@@ -164,9 +166,16 @@ def test_a_foreign_calibration_json_does_not_break_the_constructor(tmp_path):
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{"glove": "vr"}, {"tracker": "kinect"}, {"glove": "replay"}, {"home_tcp": [0.0] * 3}, {"glove_preset": "dataglove"},
-     {"safety": SafetyConfig(smoothing_alpha=0.0)}, {"safety": SafetyConfig(hold_after_s=1.0, stop_after_s=0.5)},
-     {"safety": SafetyConfig(workspace_min=[1, 0, 0], workspace_max=[0, 1, 1])}],
+    [
+        {"glove": "vr"},
+        {"tracker": "kinect"},
+        {"glove": "replay"},
+        {"home_tcp": [0.0] * 3},
+        {"glove_preset": "dataglove"},
+        {"safety": SafetyConfig(smoothing_alpha=0.0)},
+        {"safety": SafetyConfig(hold_after_s=1.0, stop_after_s=0.5)},
+        {"safety": SafetyConfig(workspace_min=[1, 0, 0], workspace_max=[0, 1, 1])},
+    ],
 )
 def test_bad_settings_are_clear_errors(kwargs):
     with pytest.raises(TeleopConfigError, match="--teleop"):
@@ -176,7 +185,9 @@ def test_bad_settings_are_clear_errors(kwargs):
 def test_connect_for_calibration_loads_no_retargeter(monkeypatch):
     """lerobot-calibrate connects with calibrate=False: no default may be trained before the session starts."""
     loads = []
-    t = AnyDexRTManus(AnyDexRTManusConfig(id="calib_connect", glove="sim", tracker="none", safety=SafetyConfig(engage_delay_s=0.0)))
+    t = AnyDexRTManus(
+        AnyDexRTManusConfig(id="calib_connect", glove="sim", tracker="none", safety=SafetyConfig(engage_delay_s=0.0))
+    )
     t.hand = StubHand()
     monkeypatch.setattr(t, "load_retargeter", lambda: loads.append(1) or setattr(t, "retargeter", StubRetargeter()))
     t.connect(calibrate=False)

@@ -62,7 +62,9 @@ def test_sim_stream_starts_from_the_open_hand_and_later_cycles_wrap(sim_pair):
 
 def test_sim_glove_model_can_drop_frames():
     clock = FakeClock()
-    glove = SimGlove(rate=100, seed=1, clock=clock, glove_model=lambda q, rng: None if rng.random() < 0.5 else np.zeros((21, 3)))
+    glove = SimGlove(
+        rate=100, seed=1, clock=clock, glove_model=lambda q, rng: None if rng.random() < 0.5 else np.zeros((21, 3))
+    )
     glove.start()
     seqs = set()
     for _ in range(200):
@@ -116,9 +118,8 @@ def test_replay_rejects_bad_arrays():
 
 def test_replay_opens_human_data_files(tmp_path):
     from lerobot_anydexrt.human.data import HumanData, save_human
-    from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.replay import open_replay
-
     from lerobot_anydexrt.human.skeleton import HandSkeleton
+    from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.replay import open_replay
 
     kp = HandSkeleton.from_anthropometry().forward(np.random.default_rng(2).uniform(0, 0.8, (30, 5, 4)))
     np.save(tmp_path / "geort.npy", kp)

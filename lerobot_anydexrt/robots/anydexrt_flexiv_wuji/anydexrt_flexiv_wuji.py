@@ -24,10 +24,10 @@ from __future__ import annotations
 import logging
 import math
 import time
-from itertools import chain
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from functools import cached_property
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -81,7 +81,9 @@ class AnyDexRTFlexivWuji(Robot):
         self.hand = make_hand(config, self.hand_model)
         self.cameras = make_cameras_from_configs(config.cameras)
         if config.sim_camera:
-            self.cameras[SIM_CAMERA_KEY] = SimCamera(self._render_state, config.sim_camera_height, config.sim_camera_width)
+            self.cameras[SIM_CAMERA_KEY] = SimCamera(
+                self._render_state, config.sim_camera_height, config.sim_camera_width
+            )
         self.faults = FaultLog(logger, str(self))
         self._clock = time.monotonic
         self._connected = False
@@ -89,7 +91,10 @@ class AnyDexRTFlexivWuji(Robot):
         self._last_tcp = np.zeros(7)
         self._last_q = np.zeros(len(self._hand_keys))
         self._last_time = 0.0
-        self._measured_tcp, self._measured_q = np.asarray(config.mock_home_tcp, dtype=float), self.hand_model.neutral_q()
+        self._measured_tcp, self._measured_q = (
+            np.asarray(config.mock_home_tcp, dtype=float),
+            self.hand_model.neutral_q(),
+        )
 
     # --- calibration: none needed; never parse a stray {id}.json as motor calibration ---------------
 
@@ -182,7 +187,9 @@ class AnyDexRTFlexivWuji(Robot):
         try:
             yield
         except BaseException as exc:
-            self.faults.report("hardware" if isinstance(exc, HardwareError) else f"error.{type(exc).__name__}", str(exc))
+            self.faults.report(
+                "hardware" if isinstance(exc, HardwareError) else f"error.{type(exc).__name__}", str(exc)
+            )
             self._shutdown(disable_joints=True)
             raise
 
@@ -200,14 +207,18 @@ class AnyDexRTFlexivWuji(Robot):
                     images[key] = cam.read_latest()
                 if getattr(cam, "use_depth", False):
                     images[f"{key}_depth"] = cam.read_latest_depth()
-        obs: dict[str, Any] = dict(zip(self._state_keys, chain(arm.q.tolist(), arm.tcp.tolist(), q.tolist()), strict=True))
+        obs: dict[str, Any] = dict(
+            zip(self._state_keys, chain(arm.q.tolist(), arm.tcp.tolist(), q.tolist()), strict=True)
+        )
         obs.update(self._echo)
         obs.update(images)
         return obs
 
     def _render_state(self) -> np.ndarray:
         """The sim camera's frame of the last measured hand joints and TCP position."""
-        hand_unit = (np.asarray(self._measured_q, dtype=float) - self._lower) / np.maximum(self._upper - self._lower, 1e-9)
+        hand_unit = (np.asarray(self._measured_q, dtype=float) - self._lower) / np.maximum(
+            self._upper - self._lower, 1e-9
+        )
         tcp_unit = (self._measured_tcp[:3] - self._workspace_min) / (self._workspace_max - self._workspace_min)
         return render_bars(hand_unit, tcp_unit, self.config.sim_camera_height, self.config.sim_camera_width)
 

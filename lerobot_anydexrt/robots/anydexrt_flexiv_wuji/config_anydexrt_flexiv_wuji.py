@@ -115,7 +115,9 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
                 f"can_node_ids must be distinct CANopen node ids in 1..{CAN_MAX_NODE_ID}; fix --robot.can_node_ids."
             )
         if not (8 <= self.sim_camera_height <= 1024 and 8 <= self.sim_camera_width <= 1024):
-            raise AnyDexRTError("sim_camera_height and sim_camera_width must be 8..1024 pixels; fix --robot.sim_camera_*.")
+            raise AnyDexRTError(
+                "sim_camera_height and sim_camera_width must be 8..1024 pixels; fix --robot.sim_camera_*."
+            )
         if self.sim_camera and SIM_CAMERA_KEY in self.cameras:
             raise AnyDexRTError(
                 f"--robot.sim_camera=true adds a camera named {SIM_CAMERA_KEY!r}; rename the configured camera {SIM_CAMERA_KEY!r}."

@@ -41,7 +41,9 @@ def render_bars(hand_unit: np.ndarray, tcp_unit: np.ndarray, height: int, width:
 class SimCamera(Camera):
     """A camera whose frame is `render()`; owned by the robot, so it never opens a device."""
 
-    def __init__(self, render: Callable[[], NDArray[np.uint8]], height: int, width: int, fps: int | None = None) -> None:
+    def __init__(
+        self, render: Callable[[], NDArray[np.uint8]], height: int, width: int, fps: int | None = None
+    ) -> None:
         # Camera.__init__ only copies fps / width / height from a config; there is no config to parse here.
         self.fps, self.width, self.height = fps, width, height
         self.use_rgb = True

@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
 from lerobot.teleoperators.teleoperator import Teleoperator
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
 
@@ -115,7 +114,9 @@ class AnyDexRTManus(Teleoperator):
         factor = self.retargeter.set_operator(palm_m)
         self._palm_m = palm_m
         if factor != 1.0:
-            logger.info("operator palm %.1f mm: hand scaled by %.3f to the retargeter's training hand", 1000 * palm_m, factor)
+            logger.info(
+                "operator palm %.1f mm: hand scaled by %.3f to the retargeter's training hand", 1000 * palm_m, factor
+            )
 
     def configure(self) -> None:
         """Nothing to configure on the glove side; kept for the LeRobot interface."""
@@ -171,7 +172,13 @@ class AnyDexRTManus(Teleoperator):
             self._raw_tracker = sample.pose
             wrist = self.mounting.wrist_in_base(sample.pose)
         cmd = self.safety.step(self.clock(), hand_target, wrist, self.glove.age(), self.tracker.age())
-        values = chain(cmd.tcp.tolist(), cmd.hand_q.tolist(), self._raw_tips.ravel().tolist(), self._raw_tracker.tolist(), [self._palm_m or 0.0])
+        values = chain(
+            cmd.tcp.tolist(),
+            cmd.hand_q.tolist(),
+            self._raw_tips.ravel().tolist(),
+            self._raw_tracker.tolist(),
+            [self._palm_m or 0.0],
+        )
         return dict(zip(self.action_features, values, strict=True))
 
     def _glove_target(self) -> np.ndarray | None:

@@ -69,13 +69,17 @@ def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_
         logger.warning(
             "No calibration for teleop id %r: training a retargeter for %s from the simulated operator (once, cached in %s). "
             "Run lerobot-calibrate for your own hand.",
-            teleop_id, config.hand, default,
+            teleop_id,
+            config.hand,
+            default,
         )
         build_default_artifact(config.hand, config.glove_preset, config.seed, default)
     return default
 
 
-def load_retargeter(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None, hand: HandModel) -> Retargeter:
+def load_retargeter(
+    config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None, hand: HandModel
+) -> Retargeter:
     """The retargeter `resolve_artifact` picks, loaded for `hand`.
 
     A cached simulated-operator default that no longer loads (written by an older version of the

@@ -123,7 +123,9 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
                 f"--teleop.operator_palm_m={self.operator_palm_m} is not a palm length in metres ({PLAUSIBLE_PALM_M[0]}-{PLAUSIBLE_PALM_M[1]})"
             )
         if self.glove == "replay" and self.replay_path is None:
-            raise TeleopConfigError("--teleop.glove=replay needs --teleop.replay_path (a human-data file or a dataset root)")
+            raise TeleopConfigError(
+                "--teleop.glove=replay needs --teleop.replay_path (a human-data file or a dataset root)"
+            )
         ws_min, ws_max = self.safety.workspace_min, self.safety.workspace_max
         if len(ws_min) != 3 or len(ws_max) != 3 or any(lo >= hi for lo, hi in zip(ws_min, ws_max)):
             raise TeleopConfigError("--teleop.safety.workspace_min/max need 3 values each, min below max on every axis")

@@ -30,7 +30,9 @@ def lerobot_script(name: str) -> str:
     beside = Path(sys.executable).parent / name
     found = str(beside) if beside.is_file() else shutil.which(name)
     if found is None:
-        raise AnyDexRTError(f"`{name}` was not found; install LeRobot's scripts with pip install 'lerobot[core-scripts]'.")
+        raise AnyDexRTError(
+            f"`{name}` was not found; install LeRobot's scripts with pip install 'lerobot[core-scripts]'."
+        )
     return found
 
 
@@ -40,19 +42,31 @@ def record_command(
     """The `lerobot-record` command line of the demo (no Hub push, no display, no video encoding)."""
     return [
         lerobot_script("lerobot-record"),
-        "--robot.type=anydexrt_flexiv_wuji", "--robot.id=demo_robot", "--robot.sim_camera=true",
-        "--teleop.type=anydexrt_manus", "--teleop.id=demo_glove",
-        f"--dataset.repo_id={repo_id}", f"--dataset.root={root}", f"--dataset.num_episodes={episodes}",
-        f"--dataset.episode_time_s={episode_s}", f"--dataset.reset_time_s={reset_s}", f"--dataset.fps={fps}",
-        f"--dataset.single_task={DEMO_TASK}", "--dataset.push_to_hub=false", "--dataset.video=false",
-        "--display_data=false", "--play_sounds=false",
-    ]  # fmt: skip
+        "--robot.type=anydexrt_flexiv_wuji",
+        "--robot.id=demo_robot",
+        "--robot.sim_camera=true",
+        "--teleop.type=anydexrt_manus",
+        "--teleop.id=demo_glove",
+        f"--dataset.repo_id={repo_id}",
+        f"--dataset.root={root}",
+        f"--dataset.num_episodes={episodes}",
+        f"--dataset.episode_time_s={episode_s}",
+        f"--dataset.reset_time_s={reset_s}",
+        f"--dataset.fps={fps}",
+        f"--dataset.single_task={DEMO_TASK}",
+        "--dataset.push_to_hub=false",
+        "--dataset.video=false",
+        "--display_data=false",
+        "--play_sounds=false",
+    ]
 
 
 def run_script(args: list[str], timeout_s: float = 900.0) -> subprocess.CompletedProcess[str]:
     """Run a LeRobot script headless (stdin closed, so the timers drive it); a failure names its last output."""
     try:
-        out = subprocess.run(args, capture_output=True, text=True, timeout=timeout_s, stdin=subprocess.DEVNULL, env=os.environ.copy())
+        out = subprocess.run(
+            args, capture_output=True, text=True, timeout=timeout_s, stdin=subprocess.DEVNULL, env=os.environ.copy()
+        )
     except subprocess.TimeoutExpired:
         raise AnyDexRTError(f"{Path(args[0]).name} did not finish within {timeout_s:.0f} s.") from None
     if out.returncode != 0:

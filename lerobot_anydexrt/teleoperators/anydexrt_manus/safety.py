@@ -16,7 +16,15 @@ from enum import Enum
 import numpy as np
 
 from lerobot_anydexrt.faults import FaultLog
-from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.pose import join, normalized, quat, quat_from_rotvec, quat_inv, quat_mul, quat_to_rotvec
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.pose import (
+    join,
+    normalized,
+    quat,
+    quat_from_rotvec,
+    quat_inv,
+    quat_mul,
+    quat_to_rotvec,
+)
 
 from .config_anydexrt_manus import SafetyConfig
 
@@ -150,7 +158,8 @@ class SafetyPipeline:
         gap = float(np.max(np.abs(np.clip(hand_target, self.lower, self.upper) - self._cmd.hand_q)))
         if self._followed and gap > self.cfg.engage_max_joint_error_rad:
             self.faults.report(
-                "safety.engage_refused", f"hand pose {gap:.2f} rad from where the robot hand was left; match that pose to re-engage"
+                "safety.engage_refused",
+                f"hand pose {gap:.2f} rad from where the robot hand was left; match that pose to re-engage",
             )
             return
         self.clutch.anchor(wrist, self._cmd.tcp)

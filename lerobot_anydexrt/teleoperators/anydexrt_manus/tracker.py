@@ -114,11 +114,15 @@ class OpenVRTracker(TrackerSource):
         try:
             import openvr
         except ImportError as exc:
-            raise HardwareError("The openvr tracker needs pyopenvr: pip install 'lerobot_teleoperator_anydexrt[vive]'.") from exc
+            raise HardwareError(
+                "The openvr tracker needs pyopenvr: pip install 'lerobot_teleoperator_anydexrt[vive]'."
+            ) from exc
         try:
             self._system = openvr.init(openvr.VRApplication_Other)
         except openvr.OpenVRError as exc:
-            raise HardwareError(f"SteamVR is not available ({exc}); install and start SteamVR (requireHmd=false for tracker-only use).") from exc
+            raise HardwareError(
+                f"SteamVR is not available ({exc}); install and start SteamVR (requireHmd=false for tracker-only use)."
+            ) from exc
         self._vr = openvr
         self._index = self._find_index()
 
@@ -133,7 +137,9 @@ class OpenVRTracker(TrackerSource):
                 found.append(serial)
         self.stop()
         listed = ", ".join(found) if found else "none"
-        raise HardwareError(f"No Vive tracker with serial {self.serial or '(any)'} is connected (found: {listed}); set --teleop.tracker_serial.")
+        raise HardwareError(
+            f"No Vive tracker with serial {self.serial or '(any)'} is connected (found: {listed}); set --teleop.tracker_serial."
+        )
 
     def stop(self) -> None:
         if self._vr is not None:
@@ -144,7 +150,9 @@ class OpenVRTracker(TrackerSource):
         if self._system is None or self._index is None:
             return self._last
         vr = self._vr
-        device_poses = self._system.getDeviceToAbsoluteTrackingPose(vr.TrackingUniverseStanding, 0, vr.k_unMaxTrackedDeviceCount)
+        device_poses = self._system.getDeviceToAbsoluteTrackingPose(
+            vr.TrackingUniverseStanding, 0, vr.k_unMaxTrackedDeviceCount
+        )
         pose = device_poses[self._index]
         if not (pose.bPoseIsValid and pose.eTrackingResult == vr.TrackingResult_Running_OK):
             self.faults.report("tracker.lost", f"tracker {self.serial or self._index} has no valid pose")

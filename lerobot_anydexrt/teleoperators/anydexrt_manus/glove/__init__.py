@@ -29,5 +29,10 @@ def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> G
     from .live import LiveGlove
 
     return LiveGlove(
-        config.live_port, host=config.live_host, fmt=config.live_format, transport=config.live_transport, faults=faults, clock=clock
+        config.live_port,
+        host=config.live_host,
+        fmt=config.live_format,
+        transport=config.live_transport,
+        faults=faults,
+        clock=clock,
     )

@@ -89,7 +89,9 @@ class LiveGlove(GloveSource):
             sock.bind((self.host, self.port))
         except OSError as exc:
             sock.close()
-            raise HardwareError(f"Cannot listen for the glove on UDP {self.host}:{self.port} ({exc.strerror}); pick a free --teleop.live_port.") from exc
+            raise HardwareError(
+                f"Cannot listen for the glove on UDP {self.host}:{self.port} ({exc.strerror}); pick a free --teleop.live_port."
+            ) from exc
         sock.settimeout(_POLL_S)
         self.port = sock.getsockname()[1]  # the port actually bound when 0 asked for any
 
@@ -105,7 +107,9 @@ class LiveGlove(GloveSource):
         try:
             import zmq
         except ImportError as exc:
-            raise HardwareError("The zmq glove transport needs pyzmq: pip install 'lerobot_teleoperator_anydexrt[zmq]'.") from exc
+            raise HardwareError(
+                "The zmq glove transport needs pyzmq: pip install 'lerobot_teleoperator_anydexrt[zmq]'."
+            ) from exc
         ctx = zmq.Context.instance()
         sub = ctx.socket(zmq.SUB)
         sub.setsockopt(zmq.SUBSCRIBE, b"")

@@ -82,7 +82,9 @@ def encode(
 def decode(data: bytes) -> Payload:
     """Parse a v1 datagram; raise `DatagramError` (kinds `truncated`, `magic`, `version`, `crc`, `kind`)."""
     if len(data) < _HEADER.size + _CRC.size:
-        raise DatagramError("truncated", f"datagram of {len(data)} bytes is shorter than the {_HEADER.size}-byte header")
+        raise DatagramError(
+            "truncated", f"datagram of {len(data)} bytes is shorter than the {_HEADER.size}-byte header"
+        )
     magic, version, kind, flags, _, session, seq, source_time = _HEADER.unpack_from(data)
     if magic != MAGIC:
         raise DatagramError("magic", "datagram does not start with the ADXG magic")
@@ -122,9 +124,13 @@ def decode_bidex(data: bytes) -> Payload:
     except (UnicodeDecodeError, ValueError) as exc:
         raise DatagramError("garbage", "Bidex message is not a comma-separated list of numbers") from exc
     if values.size == 40:
-        raise DatagramError("kind", "Bidex ergonomics messages (40 angles) carry no positions; publish the skeleton form")
+        raise DatagramError(
+            "kind", "Bidex ergonomics messages (40 angles) carry no positions; publish the skeleton form"
+        )
     if values.size != 1 + BIDEX_NODES * 7:
-        raise DatagramError("truncated", f"Bidex skeleton message has {values.size} values, expected {1 + BIDEX_NODES * 7}")
+        raise DatagramError(
+            "truncated", f"Bidex skeleton message has {values.size} values, expected {1 + BIDEX_NODES * 7}"
+        )
     nodes = values[1:].reshape(BIDEX_NODES, 7)
     pos, quat_xyzw = nodes[:, :3], nodes[0, 3:]
     norm = np.linalg.norm(quat_xyzw)

@@ -63,7 +63,9 @@ def dataset_glove_stream(root: str | Path, episode: int) -> tuple[np.ndarray, fl
     names = info.get("features", {}).get(STATE, {}).get("names") or []
     missing = [k for k in glove_keys() if k not in names]
     if missing:
-        raise HumanDataError(f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); record it with --teleop.type=anydexrt_manus.")
+        raise HumanDataError(
+            f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); record it with --teleop.type=anydexrt_manus."
+        )
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     ds = LeRobotDataset(info.get("repo_id", "local/replay"), root=root, episodes=[episode])

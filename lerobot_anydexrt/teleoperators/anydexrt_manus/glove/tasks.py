@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from lerobot_anydexrt.frames import FINGERS
 from lerobot_anydexrt.human.operator import SimulatedOperator
 from lerobot_anydexrt.human.pinch import pinch_poses
