@@ -6,7 +6,8 @@ on one torch thread), the cached read of the same table, and for comparison the 
 default thread count. Targets (issue 2): build < 10 s per hand on 2 cores, cached < 1 s. Wall and CPU
 time are both given: the machine may be shared, and CPU time shows the cost free of other load.
 
-    ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/bench_hands.py [--n 100000] [--out docs/bench-hands.md]
+    ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/bench_hands.py \
+        [--n 100000] [--out docs/bench-hands.md]
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import platform
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 
 BUILD_TARGET_S = 10.0
@@ -38,12 +40,12 @@ def run(n: int) -> list[dict]:
 
     rows = []
     for name in builtin_hands():
-        hand, load_s, _ = _timed(lambda: load_hand(name))
-        table, build_s, build_cpu = _timed(lambda: sample_table(hand, "human_like", n=n, seed=0))
-        cached, read_s, read_cpu = _timed(lambda: sample_table(hand, "human_like", n=n, seed=0))
+        hand, load_s, _ = _timed(partial(load_hand, name))
+        table, build_s, build_cpu = _timed(partial(sample_table, hand, "human_like", n=n, seed=0))
+        cached, read_s, read_cpu = _timed(partial(sample_table, hand, "human_like", n=n, seed=0))
         assert (cached.tips == table.tips).all()
         _, multi_s, multi_cpu = _timed(
-            lambda: build_table(hand, "human_like", n=n, seed=0, threads=torch.get_num_threads())
+            partial(build_table, hand, "human_like", n=n, seed=0, threads=torch.get_num_threads())
         )
         rows.append(
             dict(
@@ -84,7 +86,8 @@ def report(rows: list[dict], n: int, command: str) -> str:
         ok = r["build"] < BUILD_TARGET_S and r["read"] < CACHED_TARGET_S
         lines.append(
             f"| {r['hand']} | {r['dof']} | {r['load']:.2f} | {r['build']:.2f} / {r['build_cpu']:.2f} | "
-            f"{r['read']:.3f} / {r['read_cpu']:.3f} | {'met' if ok else 'MISSED'} | {r['multi']:.2f} / {r['multi_cpu']:.2f} |"
+            f"{r['read']:.3f} / {r['read_cpu']:.3f} | {'met' if ok else 'MISSED'} | {r['multi']:.2f} / "
+            f"{r['multi_cpu']:.2f} |"
         )
     lines += [
         "",

@@ -84,7 +84,8 @@ def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str, l
         "",
         f"Command: `{command}`",
         "",
-        f"Machine: {platform.machine()}, {os.cpu_count()} CPU cores visible, {platform.platform()}, Python {platform.python_version()}.",
+        f"Machine: {platform.machine()}, {os.cpu_count()} CPU cores visible, {platform.platform()}, Python "
+        f"{platform.python_version()}.",
         f"Date: {datetime.date.today().isoformat()}. Duration {seconds:.0f} s at a target of {fps:.0f} Hz "
         f"({1e3 / fps:.1f} ms); {len(r['period'])} periods ({len(r['period']) / seconds:.1f} Hz achieved); "
         f"engaged {100 * r['engaged'].mean():.0f} % of steps.",

@@ -25,6 +25,7 @@ def read_versioned_json(
         raise error(f"{path} is not an AnyDexRT {what}.")
     if data.get("format_version") != version:
         raise error(
-            f"{path} has format version {data.get('format_version')!r}; this package reads version {version}, so {remedy}."
+            f"{path} has format version {data.get('format_version')!r}; this package reads version {version}, so "
+            f"{remedy}."
         )
     return data

@@ -31,7 +31,8 @@ if TYPE_CHECKING:
 
 _WORDS = {
     LATERAL: "Lay your hand flat, {finger} straight, and rotate it sideways to match the picture ({k}/{n}).",
-    BENDING: "Keep the {finger} in the palm's plane and bend it like the picture: both inner joints equally, the tip joint less ({k}/{n}).",
+    BENDING: "Keep the {finger} in the palm's plane and bend it like the picture: both inner joints equally, the tip "
+    "joint less ({k}/{n}).",
 }
 _THUMB_BENDING = "Bend your thumb like the robot thumb in the picture ({k}/{n}); an approximate match is fine."
 # Shortest span (metres) of a digit's captured anchor poses that still says where that digit goes.
@@ -115,6 +116,7 @@ def check_spans(anchors: AnchorSet) -> None:
             span = float(np.ptp(tips, axis=0).max())
             if span < MIN_ANCHOR_SPAN_M:
                 raise CalibrationError(
-                    f"The {FINGERS[f]}'s {kind} anchor poses span only {span * 1000:.1f} mm, so they cannot place the finger; "
+                    f"The {FINGERS[f]}'s {kind} anchor poses span only {span * 1000:.1f} mm, so they cannot place "
+                    "the finger; "
                     "redo them, following the pictured poses."
                 )

@@ -60,7 +60,8 @@ class CaptureSettings:
             and 0 < self.smooth_s < self.window_s
         ):
             raise CalibrationError(
-                "Capture settings need a positive window, motion tolerance and gap, a smoothing time shorter than the window, and at least 2 frames."
+                "Capture settings need a positive window, motion tolerance and gap, a smoothing time shorter than "
+                "the window, and at least 2 frames."
             )
 
     def smooth_frames(self, n_frames: int) -> int:
@@ -109,7 +110,8 @@ def read_frames(
         elif now - last_new > settings.max_gap_s:
             raise CaptureRejected(
                 "frozen",
-                f"The glove delivered no new frame for {now - last_new:.2f} s (frozen or disconnected); check it and capture again.",
+                f"The glove delivered no new frame for {now - last_new:.2f} s (frozen or disconnected); check it "
+                "and capture again.",
             )
         sleep(POLL_S)
     return frames
@@ -123,7 +125,8 @@ def read_window(
     if len(frames) < settings.min_frames:
         raise CaptureRejected(
             "frozen",
-            f"The glove delivered only {len(frames)} frames in {duration_s:.1f} s (at least {settings.min_frames} needed); check it.",
+            f"The glove delivered only {len(frames)} frames in {duration_s:.1f} s (at least {settings.min_frames} "
+            "needed); check it.",
         )
     tips = np.stack([f.fingertips for f in frames]).astype(np.float64)
     if np.all(tips == tips[0]):
@@ -142,7 +145,8 @@ def capture_still(source: GloveSource, clock: Clock, sleep: Sleep, settings: Cap
     if motion > settings.max_motion_m:
         raise CaptureRejected(
             "moving",
-            f"A fingertip moved {motion * 1000:.0f} mm during the capture (at most {settings.max_motion_m * 1000:.0f} mm); "
+            f"A fingertip moved {motion * 1000:.0f} mm during the capture (at most "
+            f"{settings.max_motion_m * 1000:.0f} mm); "
             "hold the pose still and capture again.",
         )
     return window

@@ -77,7 +77,8 @@ def _capture(step: Step, source: GloveSource, clock: Clock, sleep: Sleep, settin
     if window.keypoints is None:
         raise CaptureRejected(
             "invalid",
-            "The glove sends fingertips only; calibration needs its 21 hand keypoints (set the SDK client to send keypoints).",
+            "The glove sends fingertips only; calibration needs its 21 hand keypoints (set the SDK client to send "
+            "keypoints).",
         )
     return window
 

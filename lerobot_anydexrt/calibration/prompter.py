@@ -42,8 +42,9 @@ class Step:
 
     kind: `explore` (sweep `finger` through its range), `anchor` (hold anchor `index` of `anchor_kind`
     `lateral` / `bending` for `finger`), `pinch` (thumb pad on `finger`'s pad), `near` (thumb close to a
-    finger without touching) or `open` (open hand, fingers apart). `target` is the pose to imitate as human joint angles (5, 4) when the step has one
-    (the simulated operator performs it), `image` the rendered picture of that pose.
+    finger without touching) or `open` (open hand, fingers apart). `target` is the pose to imitate as human
+    joint angles (5, 4) when the step has one (the simulated operator performs it), `image` the rendered
+    picture of that pose.
     """
 
     kind: str

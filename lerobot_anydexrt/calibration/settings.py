@@ -55,7 +55,8 @@ class CalibrationSettings:
             )
         if not self.anchor_lambda >= 1.0:
             raise CalibrationError(
-                f"--teleop.calibration.anchor_lambda must be >= 1 (the paper uses 2, Rijpkema 1.5), got {self.anchor_lambda}."
+                "--teleop.calibration.anchor_lambda must be >= 1 (the paper uses 2, Rijpkema 1.5), got "
+                f"{self.anchor_lambda}."
             )
         if self.contact_repeats < 2:
             raise CalibrationError(

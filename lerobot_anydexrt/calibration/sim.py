@@ -4,10 +4,11 @@
 physiological tremor, so frames are never bit-identical, as with a living hand), or sweep one digit
 through its range. It is measured by a glove session (`human.glove.SimulatedGlove`, the one the `sim`
 backend streams from): per-session bias, gain and skeleton errors, per-frame noise and dropped frames,
-so the headless calibration's captures and stillness checks see what a real glove would deliver. `SimPrompter` reads each calibration step and makes the operator perform it the way
-a person would: anchors imitated with a few degrees of error (`human.anchors`), pinches solved on the operator's own
-skeleton so the true fingertips touch (`human.pinch`), near misses 1.5-3 cm apart, open hands. Everything runs on a
-`VirtualClock`, so a full calibration takes seconds of computer time, and is a pure function of the seed.
+so the headless calibration's captures and stillness checks see what a real glove would deliver.
+`SimPrompter` reads each calibration step and makes the operator perform it the way a person would:
+anchors imitated with a few degrees of error (`human.anchors`), pinches solved on the operator's own
+skeleton so the true fingertips touch (`human.pinch`), near misses 1.5-3 cm apart, open hands. Everything
+runs on a `VirtualClock`, so a full calibration takes seconds and is a pure function of the seed.
 """
 
 from __future__ import annotations

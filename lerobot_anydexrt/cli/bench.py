@@ -63,7 +63,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--stop-after",
         type=float,
         metavar="MIN",
-        help="start no task after MIN minutes and write the page from the tasks done (marked partial); the same command resumes",
+        help="start no task after MIN minutes and write the page from the tasks done (marked partial); the same "
+        "command resumes",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

@@ -64,7 +64,8 @@ def run(args: argparse.Namespace) -> int:
     hand = load_hand(args.hand)
     trainer_op, tester_op = SimulatedOperator.create(0, args.seed), SimulatedOperator.create(1, args.seed)
     print(
-        f"[1/4] operator {trainer_op.index} (hand scale {trainer_op.scale:.2f}) records {args.train_frames} glove frames and the anchor poses"
+        f"[1/4] operator {trainer_op.index} (hand scale {trainer_op.scale:.2f}) records {args.train_frames} glove "
+        "frames and the anchor poses"
     )
     training_data = record(trainer_op, args.train_frames, seed=args.seed, progress=None).measured
     glove = SimulatedGlove(trainer_op, seed=args.seed)
@@ -76,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
     artifact = retargeter.save(args.out / f"artifact-{hand.name}")
 
     print(
-        f"[3/4] held-out operator {tester_op.index} (hand scale {tester_op.scale:.2f}): retargeting {args.test_frames} glove frames"
+        f"[3/4] held-out operator {tester_op.index} (hand scale {tester_op.scale:.2f}): retargeting "
+        f"{args.test_frames} glove frames"
     )
     test_data = record(tester_op, args.test_frames, seed=args.seed + 1, progress=None).measured
     report = evaluate(retargeter, test_data, n=min(500, args.test_frames), seed=args.seed)
@@ -86,14 +88,16 @@ def run(args: argparse.Namespace) -> int:
         from lerobot_anydexrt.teleoperators.anydexrt_manus.demo_record import record_demo
 
         print(
-            f"[4/4] lerobot-record: {args.episodes} episodes of {args.episode_s:g} s (sim glove, sim tracker, mock arm, mock {hand.name} hand)"
+            f"[4/4] lerobot-record: {args.episodes} episodes of {args.episode_s:g} s (sim glove, sim tracker, mock "
+            f"arm, mock {hand.name} hand)"
         )
         # One dataset folder per run: lerobot-record never overwrites one, and a second `make demo` must work.
         root = args.out / time.strftime("dataset-%Y%m%d-%H%M%S")
         summary = record_demo(root, episodes=args.episodes, episode_s=args.episode_s)
         print(json.dumps(summary, indent=2, default=str))
         print(
-            f"next: `anydexrt training-copy --dataset {root} --out {root}_train`, then lerobot-train on the copy (docs/teleop-recording.md)"
+            f"next: `anydexrt training-copy --dataset {root} --out {root}_train`, then lerobot-train on the copy "
+            "(docs/teleop-recording.md)"
         )
     return 0
 
@@ -103,9 +107,12 @@ def _summary(hand: str, train_s: float, report: dict, artifact: Path) -> str:
     lines = [
         f"  hand {hand}: trained in {train_s:.1f} s, artifact {artifact}",
         f"  motion consistency, end to end (robot FK of the joints): GMC {report['gmc']:.1f}  LMC {report['lmc']:.1f}",
-        f"  motion consistency, mapper level (mapped fingertips):   GMC {report['mapper']['gmc']:.1f}  LMC {report['mapper']['lmc']:.1f}",
-        f"  coverage {100 * report['coverage']:.1f} %, pinch success {_percent(report['pinch']['success_rate'])} on {report['pinch']['n']} true pinch frames",
-        f"  speed: retarget median {lat['median']:.0f} us, p95 {lat['p95']:.0f} us per frame ({1e6 / lat['median']:.0f} Hz)",
+        f"  motion consistency, mapper level (mapped fingertips):   GMC {report['mapper']['gmc']:.1f}  LMC "
+        f"{report['mapper']['lmc']:.1f}",
+        f"  coverage {100 * report['coverage']:.1f} %, pinch success {_percent(report['pinch']['success_rate'])} "
+        f"on {report['pinch']['n']} true pinch frames",
+        f"  speed: retarget median {lat['median']:.0f} us, p95 {lat['p95']:.0f} us per frame "
+        f"({1e6 / lat['median']:.0f} Hz)",
     ]
     return "\n".join(lines)
 

@@ -63,7 +63,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=0.0,
         metavar="DEG",
-        help="rotate the measured data and anchors about the wrist y axis, as a misaligned glove would (default %(default)s)",
+        help="rotate the measured data and anchors about the wrist y axis, as a misaligned glove would (default "
+        "%(default)s)",
     )
     parser.add_argument(
         "--anchors",

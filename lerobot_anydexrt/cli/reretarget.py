@@ -22,7 +22,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--artifact",
         metavar="DIR",
-        help="retargeter artifact to use; default: the calibration of --teleop-id for HAND, else the simulated-operator default",
+        help="retargeter artifact to use; default: the calibration of --teleop-id for HAND, else the "
+        "simulated-operator default",
     )
     p.add_argument(
         "--teleop-id",

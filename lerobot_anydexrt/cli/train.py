@@ -60,7 +60,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--table-size",
         type=int,
         metavar="N",
-        help="robot samples in the solver and frame look-up table (default 100000; smaller trains faster, less precisely)",
+        help="robot samples in the solver and frame look-up table (default 100000; smaller trains faster, less "
+        "precisely)",
     )
     p.add_argument("--out", metavar="DIR", help="artifact directory to write (required with --human)")
     p.set_defaults(func=run)
@@ -122,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
     out = Retargeter.from_trained(trained, hand).save(args.out)
     last = trained.history[-1] if trained.history else {}
     print(
-        f"trained {hand.name} in {trained.train_seconds:.1f} s (final loss {last.get('total', float('nan')):.4g}); artifact: {out}"
+        f"trained {hand.name} in {trained.train_seconds:.1f} s (final loss {last.get('total', float('nan')):.4g}); "
+        f"artifact: {out}"
     )
     return 0

@@ -49,7 +49,8 @@ def _names(info: dict[str, Any], feature: str, root: Path) -> list[str]:
     names = info.get("features", {}).get(feature, {}).get("names")
     if not isinstance(names, list) or not names:
         raise AnyDexRTError(
-            f"Dataset {root} has no named `{feature}` feature; it was not recorded with the anydexrt_manus teleoperator."
+            f"Dataset {root} has no named `{feature}` feature; it was not recorded with the anydexrt_manus "
+            "teleoperator."
         )
     return names
 
@@ -83,7 +84,8 @@ def read_recording(root: str | Path, need: str) -> Recording:
     action = _names(info, ACTION, root)
     if [k for k in action if not k.startswith("hand.")] != keys.arm_action_keys():
         raise AnyDexRTError(
-            f"The actions of {root} are not arm TCP + hand joints of the anydexrt_flexiv_wuji robot; this tool handles only those."
+            f"The actions of {root} are not arm TCP + hand joints of the anydexrt_flexiv_wuji robot; this tool "
+            "handles only those."
         )
     dataset = LeRobotDataset(info.get("repo_id") or "local/source", root=root)
     table = dataset.hf_dataset.with_format("numpy")

@@ -68,7 +68,8 @@ class HandReport:
             )
             last, prev = hand.frame_joints[finger]
             lines += [
-                f"  {finger}: tip link {hand.spec.fingers[finger].tip_link} at {np.round(tips[f] * 1000, 1).tolist()} mm (neutral)",
+                f"  {finger}: tip link {hand.spec.fingers[finger].tip_link} at "
+                f"{np.round(tips[f] * 1000, 1).tolist()} mm (neutral)",
                 f"      joints {names(hand.finger_joints[finger])}",
                 f"      flexion {flexion} | abduction {names(roles.abduction)}{limit} | DIP coupling {coupling}",
                 f"      frame from last joint {last} and previous {prev}",

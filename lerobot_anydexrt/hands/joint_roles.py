@@ -6,8 +6,9 @@ its most distal actuated joint moves the tip; that joint flexes toward the large
 the finger when it moves the tip mostly along p (+x for a finger along +z) and *abducts* it when it
 moves the tip mostly across the plane (along y); the flexing sign is the sign of that motion along p.
 This works for thumbs, whose curl plane need not face the palm normal. A joint that only twists the
-straight finger is judged again with the finger half bent (Allegro's abduction joints lie along it). The human-like sampler and the
-robot anchors need these roles and no URDF states them; a spec can override them per finger.
+straight finger is judged again with the finger half bent (Allegro's abduction joints lie along it).
+The human-like sampler and the robot anchors need these roles and no URDF states them; a spec can
+override them per finger.
 """
 
 from __future__ import annotations
@@ -104,7 +105,7 @@ def _tip_jacobian(hand: HandModel, q: np.ndarray) -> np.ndarray:
 
 
 def _palmar_direction(hand: HandModel, jacobian: np.ndarray, distal: np.ndarray, joints: list[int]) -> np.ndarray:
-    """Unit palmar direction of one finger, orthogonal to its distal direction, from its tip Jacobian (3, D) at a pose."""
+    """Unit palmar direction of a finger, orthogonal to its distal direction, from its tip Jacobian (3, D)."""
     palm = np.array([1.0, 0.0, 0.0])  # fallback: the palm normal of the shared convention
     direction, sign = palm, 1.0
     if joints:

@@ -85,7 +85,8 @@ class UrdfTree:
         for joint in self.joints.values():
             if joint.mimic is not None and joint.mimic.joint not in self.joints:
                 raise HandSpecError(
-                    f"URDF {path}: joint '{joint.name}' mimics unknown joint '{joint.mimic.joint}'; fix its <mimic joint=...>."
+                    f"URDF {path}: joint '{joint.name}' mimics unknown joint '{joint.mimic.joint}'; fix its <mimic "
+                    "joint=...>."
                 )
 
     def _attr(self, element: ET.Element, key: str, where: str) -> str:
@@ -207,7 +208,7 @@ class UrdfTree:
         return MimicMap(joint.name, multiplier, offset)
 
     def pruned_xml(self, root_link: str, keep_joints: set[str]) -> str:
-        """This URDF reduced to `keep_joints` and their links, rooted at `root_link`: only what pytorch-kinematics needs."""
+        """This URDF reduced to `keep_joints` and their links, rooted at `root_link` (what pytorch-kinematics needs)."""
         keep_links = {root_link} | {self.joints[j].child for j in keep_joints}
         robot = ET.Element("robot", {"name": self._root.get("name", "hand")})
         for element in self._root:

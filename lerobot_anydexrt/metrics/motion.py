@@ -99,12 +99,12 @@ def motion_consistency(
     tips = tips.reshape(n, n_fingers, n_k, n_fingers, 3)[s_idx, f_idx, k_idx, f_idx]
     delta = tips - tips0[:, :, None]
 
-    g, l, zero = _cosines(d, delta, human_frames[:, :n_fingers, None], frames0[:, :, None], zero_tol)
+    g, local, zero = _cosines(d, delta, human_frames[:, :n_fingers, None], frames0[:, :, None], zero_tol)
 
     def by_finger(a: np.ndarray) -> np.ndarray:  # (N, F, K) -> observations (N K, F)
         return a.transpose(0, 2, 1).reshape(-1, n_fingers)
 
-    return _aggregate(by_finger(g), by_finger(l), by_finger(zero), np.ones((n * n_k, n_fingers), bool), eps)
+    return _aggregate(by_finger(g), by_finger(local), by_finger(zero), np.ones((n * n_k, n_fingers), bool), eps)
 
 
 def frame_to_frame_consistency(
@@ -137,8 +137,8 @@ def frame_to_frame_consistency(
         raise AnyDexRTError(
             f"finger(s) {', '.join(still)} never move in the trajectory; give a recording where they do."
         )
-    g, l, zero = _cosines(human, tips1 - tips0[t], human_frames[t, :n_fingers], frames0[t], zero_tol)
-    return _aggregate(g, l, zero, valid, None)
+    g, local, zero = _cosines(human, tips1 - tips0[t], human_frames[t, :n_fingers], frames0[t], zero_tol)
+    return _aggregate(g, local, zero, valid, None)
 
 
 def human_motion_directions(

@@ -44,7 +44,8 @@ class RobotIndex:
         frames = np.asarray(frames, dtype=np.float32)
         if points.ndim != 3 or points.shape[-1] != 3 or frames.shape != (*points.shape, 3):
             raise AnyDexRTError(
-                f"Robot samples must be points (N, F, 3) with frames (N, F, 3, 3), got {points.shape} and {frames.shape}."
+                f"Robot samples must be points (N, F, 3) with frames (N, F, 3, 3), got {points.shape} and "
+                f"{frames.shape}."
             )
         self.n_fingers = points.shape[1]
         # pykdtree: exact nearest neighbours like scipy's cKDTree (same indices), 2.7x faster on a training batch.

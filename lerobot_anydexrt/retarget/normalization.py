@@ -63,7 +63,8 @@ class Normalizer:
         scale = np.asarray(self.scale, dtype=np.float64)
         if center.ndim != 2 or center.shape[1] != 3 or scale.shape != (center.shape[0],):
             raise AnyDexRTError(
-                f"A normaliser needs centres of shape (F, 3) and scales of shape (F,), got {center.shape} and {scale.shape}."
+                f"A normaliser needs centres of shape (F, 3) and scales of shape (F,), got {center.shape} and "
+                f"{scale.shape}."
             )
         if not (np.all(np.isfinite(center)) and np.all(np.isfinite(scale)) and np.all(scale > 0)):
             raise AnyDexRTError("A normaliser needs finite centres and positive finite scales.")

@@ -50,7 +50,7 @@ class PairTemplates:
         object.__setattr__(self, "_tree", KDTree(np.ascontiguousarray(self.tips)) if len(self.tips) else None)
 
     def nearest(self, keys: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
-        """Squared distances and rows (n, k) of the `k` templates nearest to keys (n, 6) = (mapped thumb, mapped finger)."""
+        """Squared distances and rows (n, k) of the `k` templates nearest to keys (n, 6) (mapped thumb, finger)."""
         k = min(k, len(self.q))
         dist, rows = self._tree.query(np.ascontiguousarray(keys, dtype=np.float64), k=k, sqr_dists=True)
         return dist.reshape(len(keys), k), rows.astype(np.intp).reshape(len(keys), k)

@@ -129,7 +129,8 @@ class Retargeter:
             if not is_plausible_palm(palm_length_m):
                 lo, hi = PLAUSIBLE_PALM_M
                 raise AnyDexRTError(
-                    f"The operator's palm length must be {1000 * lo:.0f}-{1000 * hi:.0f} mm in metres, got {palm_length_m!r}."
+                    f"The operator's palm length must be {1000 * lo:.0f}-{1000 * hi:.0f} mm in metres, got "
+                    f"{palm_length_m!r}."
                 )
             factor = self.palm_length_m / float(palm_length_m)
         self.operator_scale = factor

@@ -1,47 +1,16 @@
 """Solver f_s: robot joints from retargeted fingertips by nearest-neighbour search, one search per finger.
 
-Why per finger: a single search over all fingertips concatenated (15-D) misses targets by 16-23 mm and
-returns the same sample for small motions (see `../shared/notes/method-findings.md`). Each finger's tip
-depends only on that finger's own joints, so each finger searches its own table: the fingertips of a
-human-like sample table (`hands.tables.sample_table`) paired with the values of that finger's joints.
+Each finger's tip depends only on its own joints, so each finger searches its own table (the fingertips of
+a human-like sample table paired with that finger's joint values); a joint shared by several fingers is held
+at the hand's neutral value so the per-finger answers compose into one configuration. All finger tables sit
+in one kd-tree, each shifted along x by `FINGER_OFFSET_M`, so one query answers every finger; each table is
+deduplicated on a voxel grid (`dedup_m`) because samples on a curve (one-DoF fingers) make queries slow.
 
-How it is fast: every finger's table is stacked into ONE kd-tree (pykdtree: ~12 us per query against ~55 us for scipy's cKDTree), each finger shifted by a large
-offset along x (`FINGER_OFFSET_M`), so a single query of F shifted targets answers all fingers at once
-(the cost of five separate queries is their Python overhead). A low-DoF finger (Inspire) puts 100k
-samples on a curve, which makes kd-tree queries from off the curve 100-200x slower; each finger's table
-is therefore deduplicated on a voxel grid of its tips (`dedup_m`), keeping one sample per voxel.
-
-Joints shared between fingers (Shadow's two wrist joints move every fingertip) follow one rule: a joint
-that appears in the joint group of more than one finger is held at the hand's neutral value, and every
-finger's table is recomputed with it there, so the per-finger answers compose into one configuration
-that reproduces each finger's tip exactly. Human fingertips are wrist-relative, so there is nothing for
-a shared wrist joint to follow; a hand whose shared joint matters for reach loses that reach.
-
-Continuity (optional, off by default): the paper seeds the search with the last configuration. Adding a
-joint-space term to the search distance lowered motion consistency in a probe, so the option here looks
-at the `candidates` nearest samples of each finger and, among those whose tip is within `continuity_m`
-of the nearest one, takes the one closest in joint space to the previous solution (or to `q_init`).
-Measured on five hands with held-out operators (`benchmarks/bench_retargeter.py`, docs/retargeter.md)
-it roughly halves the p99 joint jump between frames but lowers end-to-end LMC by 1-5 points and
-frame-to-frame LMC by 6-13 (it answers small motions with the same sample more often), so it is off
-(`continuity_m = 0`).
-
-Blending (the default, `blend` neighbours): a finger's joints are the inverse-distance-weighted mean of
-its `blend` nearest samples' joints instead of the nearest sample's alone. The nearest sample is
-piecewise constant: 8-18 % of 5 mm perturbations left the robot tip where it was (a zero response), and
-a pinch snapped to one template stepped between templates. Blending makes the answer continuous in the
-target; neighbours whose joints differ from the nearest one's by more than `blend_gate_rad` (another
-branch of the finger's reach: LEAP's pinch templates) are left out, since a mean across branches lands
-in neither (the thumb's table is redundant almost everywhere). Measured in a probe on held-out operators
-(seed 0; `benchmarks/bench_retargeter.py` tabulates it, docs/retargeter.md "Solver variants"): zero
-responses 13-18 % -> 1-4 %, end-to-end LMC +3 to +8 points on the five hands with multi-DoF fingers
-(Ability and Inspire, one DoF per finger, -1), target error down by a third on Wuji; 4 neighbours are
-within a point of 8 and ~5 us cheaper; the whole blend costs ~30 us per frame (docs/bench-latency.md).
-`blend = 1` is the paper's plain nearest neighbour.
-
-Optional damped least-squares IK iterations on each finger's own joints (`ik_iters`, off by default)
-refine the sample towards the target; clipped to the range the sample table covers, so a human-like
-table's "no hyperextension" survives the refinement.
+A finger's joints are the inverse-distance-weighted mean of its `blend` nearest samples (continuous in the
+target), leaving out neighbours more than `blend_gate_rad` away in joint space (another branch of the
+reach); `blend = 1` is the paper's nearest sample. `continuity_m` (off) prefers, among near-equal samples,
+the one closest to the previous solution; `ik_iters` (off) refines the sample by damped least squares within
+the table's joint range. Why these defaults: docs/decisions.md ("Solver").
 """
 
 from __future__ import annotations
@@ -91,11 +60,13 @@ class SolverConfig:
     def __post_init__(self) -> None:
         if self.blend < 1 or not self.blend_gate_rad > 0:
             raise AnyDexRTError(
-                f"The solver's blend must be at least 1 and its gate positive, got {self.blend} and {self.blend_gate_rad}."
+                f"The solver's blend must be at least 1 and its gate positive, got {self.blend} and "
+                f"{self.blend_gate_rad}."
             )
         if self.blend > 1 and self.continuity_m > 0:
             raise AnyDexRTError(
-                "The solver's continuity picks one sample and blending averages several: set blend=1 to use continuity_m."
+                "The solver's continuity picks one sample and blending averages several: set blend=1 to use "
+                "continuity_m."
             )
 
     def to_dict(self) -> dict[str, Any]:

@@ -92,11 +92,10 @@ def test_ordering_states_where_a_claim_fails_and_checks_the_real_recording_too()
         return {"lmc": {"mean": lmc}, "mapper_lmc": {"mean": mapper}, "stability_mm": spread}
 
     methods = ["anydexrt", "geort", "optimization-vector"]
-    row = lambda ours, geort, opt: {
-        "anydexrt": cell(ours, 90.0, 1.0),
-        "geort": cell(geort, geort, 5.0),
-        "optimization-vector": cell(opt),
-    }  # noqa: E731
+
+    def row(ours, geort, opt):
+        return {"anydexrt": cell(ours, 90.0, 1.0), "geort": cell(geort, geort, 5.0), "optimization-vector": cell(opt)}
+
     summary = {
         "table1": {"wuji": row(80.0, 60.0, 70.0), "leap": row(70.0, 40.0, 20.0)},
         "real": {"wuji": row(64.0, 48.0, 66.0)},

@@ -149,9 +149,10 @@ def test_the_operator_palm_of_the_recording_changes_the_replayed_hand(recorded):
         np.array([[0.03, 0.06, 0.08], [0.01, 0.03, 0.17], [0.01, 0.0, 0.18], [0.01, -0.02, 0.17], [0.01, -0.04, 0.15]]),
         (40, 1, 1),
     )
-    replay = lambda p: replay_hand_actions(
-        inputs, 30.0, "wuji", artifact, None, SafetyConfig(), False, operator_palm_m=p
-    )  # noqa: E731
+
+    def replay(palm_m):
+        return replay_hand_actions(inputs, 30.0, "wuji", artifact, None, SafetyConfig(), False, operator_palm_m=palm_m)
+
     same, smaller = replay(palm), replay(0.8 * palm)
     np.testing.assert_allclose(same, replay(None), atol=1e-9)  # the operator's own hand: nothing to scale
     assert np.abs(smaller - same).max() > 1e-3

@@ -22,7 +22,8 @@ TOY_URDF = """<?xml version="1.0"?>
     <origin xyz="0 0.04 0.02" rpy="-0.8 0 0"/><axis xyz="0 1 0"/><limit lower="0" upper="1.2"/></joint>
   <joint name="thumb_ip" type="revolute"><parent link="thumb_1"/><child link="thumb_2"/>
     <origin xyz="0 0 0"/><axis xyz="1 0 0"/><limit lower="-0.2" upper="1.4"/></joint>
-  <joint name="thumb_tip_joint" type="fixed"><parent link="thumb_2"/><child link="thumb_tip"/><origin xyz="0 0 0.07"/></joint>
+  <joint name="thumb_tip_joint" type="fixed"><parent link="thumb_2"/><child link="thumb_tip"/>
+    <origin xyz="0 0 0.07"/></joint>
 
   <joint name="index_abd" type="revolute"><parent link="palm"/><child link="index_0"/>
     <origin xyz="0 0.02 0.08"/><axis xyz="1 0 0"/><limit lower="-0.3" upper="0.3"/></joint>
@@ -33,7 +34,8 @@ TOY_URDF = """<?xml version="1.0"?>
   <joint name="index_dip" type="revolute"><parent link="index_2"/><child link="index_3"/>
     <origin xyz="0 0 0.03"/><axis xyz="0 1 0"/><limit lower="-0.5" upper="1.6"/>
     <mimic joint="index_pip" multiplier="0.5" offset="0.1"/></joint>
-  <joint name="index_tip_joint" type="fixed"><parent link="index_3"/><child link="index_tip"/><origin xyz="0 0 0.02"/></joint>
+  <joint name="index_tip_joint" type="fixed"><parent link="index_3"/><child link="index_tip"/>
+    <origin xyz="0 0 0.02"/></joint>
 
   <joint name="middle_mcp" type="revolute"><parent link="palm"/><child link="middle_1"/>
     <origin xyz="0 0 0.085"/><axis xyz="0 1 0"/><limit lower="-0.3" upper="1.5"/></joint>
@@ -43,18 +45,36 @@ TOY_URDF = """<?xml version="1.0"?>
   <joint name="middle_dip" type="revolute"><parent link="middle_2"/><child link="middle_3"/>
     <origin xyz="0 0 0.03"/><axis xyz="0 1 0"/><limit lower="-0.5" upper="2.0"/>
     <mimic joint="middle_pip" multiplier="0.5" offset="0.05"/></joint>
-  <joint name="middle_tip_joint" type="fixed"><parent link="middle_3"/><child link="middle_tip"/><origin xyz="0 0 0.02"/></joint>
+  <joint name="middle_tip_joint" type="fixed"><parent link="middle_3"/><child link="middle_tip"/>
+    <origin xyz="0 0 0.02"/></joint>
 
   <joint name="ring_mcp" type="revolute"><parent link="palm"/><child link="ring_1"/>
     <origin xyz="0 -0.02 0.08" rpy="0 0 1.5707963"/><limit lower="-0.3" upper="1.5"/></joint>
   <joint name="ring_pip" type="continuous"><parent link="ring_1"/><child link="ring_2"/>
     <origin xyz="0 0 0.04"/></joint>
-  <joint name="ring_tip_joint" type="fixed"><parent link="ring_2"/><child link="ring_tip"/><origin xyz="0 0 0.03"/></joint>
+  <joint name="ring_tip_joint" type="fixed"><parent link="ring_2"/><child link="ring_tip"/>
+    <origin xyz="0 0 0.03"/></joint>
 </robot>
 """.format(
     links="\n  ".join(
         f'<link name="{name}"/>'
-        for name in ["thumb_1", "thumb_2", "thumb_tip", "index_0", "index_1", "index_2", "index_3", "index_tip", "middle_1", "middle_2", "middle_3", "middle_tip", "ring_1", "ring_2", "ring_tip"]
+        for name in [
+            "thumb_1",
+            "thumb_2",
+            "thumb_tip",
+            "index_0",
+            "index_1",
+            "index_2",
+            "index_3",
+            "index_tip",
+            "middle_1",
+            "middle_2",
+            "middle_3",
+            "middle_tip",
+            "ring_1",
+            "ring_2",
+            "ring_tip",
+        ]
     )
 )
 

@@ -59,7 +59,8 @@ def test_mimic_chains_default_axes_and_continuous_joints_match_yourdfpy(write_sp
         "ring_pip",
     ]
     assert hand.upper[hand.joint_names.index("ring_pip")] == pytest.approx(np.pi)
-    # yourdfpy cannot follow a mimic of a mimic; the same hand with middle_dip = 0.6 middle_mcp + 0.05 written out it can.
+    # yourdfpy cannot follow a mimic of a mimic; the same hand with middle_dip = 0.6 middle_mcp + 0.05 written out
+    # it can.
     flat_urdf = TOY_URDF.replace(
         '<mimic joint="middle_pip" multiplier="0.5" offset="0.05"/>',
         '<mimic joint="middle_mcp" multiplier="0.6" offset="0.05"/>',
@@ -136,9 +137,11 @@ def test_fk_is_differentiable_with_correct_gradients(hands):
         q = torch.tensor(
             np.random.default_rng(4).uniform(hand.lower, hand.upper, size=(3, hand.dof)), requires_grad=True
         )
-        assert torch.autograd.gradcheck(
-            lambda x: torch.cat([t.flatten() for t in hand.forward(x)]), (q,), eps=1e-6, atol=1e-5, fast_mode=True
-        )
+
+        def flat_forward(x, hand=hand):
+            return torch.cat([t.flatten() for t in hand.forward(x)])
+
+        assert torch.autograd.gradcheck(flat_forward, (q,), eps=1e-6, atol=1e-5, fast_mode=True)
         tips, frames = hand.forward(q)
         (tips.sum() + frames.sum()).backward()
         assert q.grad is not None and torch.isfinite(q.grad).all() and q.grad.abs().sum() > 0

@@ -32,7 +32,10 @@ def human():
 def linear_response():
     """Factory of responses tips = x_j A^T (+ optional per-finger override), frames = R_frames T_H(x_j)."""
 
-    def make(A=np.eye(3), R_frames=np.eye(3), n_fingers=5, tip_fn=None):
+    def make(A=None, R_frames=None, n_fingers=5, tip_fn=None):
+        A = np.eye(3) if A is None else A
+        R_frames = np.eye(3) if R_frames is None else R_frames
+
         def respond(x, state, with_frames):
             tips = x[:, :n_fingers] @ np.asarray(A).T
             if tip_fn is not None:

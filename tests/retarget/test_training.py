@@ -84,12 +84,15 @@ def test_full_chamfer_adds_the_reverse_term():
 def test_anchor_training_pulls_anchors_to_their_partners():
     data = _data(with_contact=False)
     result = fit(data, _config(epochs=15, lr=3e-3))
-    error = lambda r: np.mean(
-        [
-            np.linalg.norm(r.map_fingertips(np.repeat(h[:, None], 3, 1))[:, f] - ra, axis=-1).mean()  # noqa: E731
-            for f, (h, ra) in enumerate(zip(data.human_anchors, data.robot_anchors))
-        ]
-    )
+
+    def error(r):
+        return np.mean(
+            [
+                np.linalg.norm(r.map_fingertips(np.repeat(h[:, None], 3, 1))[:, f] - ra, axis=-1).mean()
+                for f, (h, ra) in enumerate(zip(data.human_anchors, data.robot_anchors))
+            ]
+        )
+
     untrained = fit(data, _config(epochs=1, lr=1e-9))
     assert error(result) < 0.5 * error(untrained)
 

@@ -120,7 +120,8 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             )
         if self.sim_camera and SIM_CAMERA_KEY in self.cameras:
             raise AnyDexRTError(
-                f"--robot.sim_camera=true adds a camera named {SIM_CAMERA_KEY!r}; rename the configured camera {SIM_CAMERA_KEY!r}."
+                f"--robot.sim_camera=true adds a camera named {SIM_CAMERA_KEY!r}; rename the configured camera "
+                f"{SIM_CAMERA_KEY!r}."
             )
         _check_positive(
             max_tcp_linear_vel=self.max_tcp_linear_vel,

@@ -92,7 +92,7 @@ class AnyDexRTManus(Teleoperator):
         return self.retargeter is not None
 
     def calibrate(self) -> None:
-        """`lerobot-calibrate`: the guided anchor calibration of this id (`lerobot_anydexrt.calibration`), then load it."""
+        """`lerobot-calibrate`: the guided anchor calibration of this id (`lerobot_anydexrt.calibration`), loaded."""
         from lerobot_anydexrt.calibration.session import calibrate_from_lerobot
 
         calibrate_from_lerobot(self)
@@ -221,7 +221,8 @@ class AnyDexRTManus(Teleoperator):
             lo, hi = PLAUSIBLE_PALM_M
             self.faults.report(
                 "glove.palm",
-                f"the glove's palm measures {1000 * palm:.0f} mm, not {1000 * lo:.0f}-{1000 * hi:.0f}: the hand is not size-matched; "
+                f"the glove's palm measures {1000 * palm:.0f} mm, not {1000 * lo:.0f}-{1000 * hi:.0f}: the hand is "
+                "not size-matched; "
                 "set --teleop.operator_palm_m",
             )
 

@@ -58,7 +58,8 @@ def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_
         path = Path(config.artifact).expanduser()
         if not (path / MANIFEST_FILE).is_file():
             raise ArtifactError(
-                f"No retargeter artifact at {path} (no {MANIFEST_FILE}); train one with `anydexrt train` or drop --teleop.artifact."
+                f"No retargeter artifact at {path} (no {MANIFEST_FILE}); train one with `anydexrt train` or drop "
+                "--teleop.artifact."
             )
         return path
     calibrated = calibrated_artifact_dir(config, calibration_dir, teleop_id)
@@ -67,7 +68,8 @@ def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_
     default = default_artifact_dir(config.hand, config.glove_preset, config.seed)
     if not (default / MANIFEST_FILE).is_file():
         logger.warning(
-            "No calibration for teleop id %r: training a retargeter for %s from the simulated operator (once, cached in %s). "
+            "No calibration for teleop id %r: training a retargeter for %s from the simulated operator (once, "
+            "cached in %s). "
             "Run lerobot-calibrate for your own hand.",
             teleop_id,
             config.hand,

@@ -120,7 +120,8 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
 
         if self.operator_palm_m is not None and not is_plausible_palm(self.operator_palm_m):
             raise TeleopConfigError(
-                f"--teleop.operator_palm_m={self.operator_palm_m} is not a palm length in metres ({PLAUSIBLE_PALM_M[0]}-{PLAUSIBLE_PALM_M[1]})"
+                f"--teleop.operator_palm_m={self.operator_palm_m} is not a palm length in metres "
+                f"({PLAUSIBLE_PALM_M[0]}-{PLAUSIBLE_PALM_M[1]})"
             )
         if self.glove == "replay" and self.replay_path is None:
             raise TeleopConfigError(

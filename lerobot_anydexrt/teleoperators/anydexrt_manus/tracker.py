@@ -45,10 +45,10 @@ class TrackerSource(abc.ABC):
     def __init__(self, clock: Clock = time.monotonic) -> None:
         self.clock = clock
 
-    def start(self) -> None:
+    def start(self) -> None:  # noqa: B027 - an optional hook: a backend with nothing to open keeps it
         """Open the tracking system; raise `HardwareError` when unavailable."""
 
-    def stop(self) -> None:
+    def stop(self) -> None:  # noqa: B027 - an optional hook: a backend with nothing to release keeps it
         """Release the tracking system; safe to call twice."""
 
     @abc.abstractmethod
@@ -138,7 +138,8 @@ class OpenVRTracker(TrackerSource):
         self.stop()
         listed = ", ".join(found) if found else "none"
         raise HardwareError(
-            f"No Vive tracker with serial {self.serial or '(any)'} is connected (found: {listed}); set --teleop.tracker_serial."
+            f"No Vive tracker with serial {self.serial or '(any)'} is connected (found: {listed}); set "
+            "--teleop.tracker_serial."
         )
 
     def stop(self) -> None:

@@ -90,7 +90,8 @@ class LiveGlove(GloveSource):
         except OSError as exc:
             sock.close()
             raise HardwareError(
-                f"Cannot listen for the glove on UDP {self.host}:{self.port} ({exc.strerror}); pick a free --teleop.live_port."
+                f"Cannot listen for the glove on UDP {self.host}:{self.port} ({exc.strerror}); pick a free "
+                "--teleop.live_port."
             ) from exc
         sock.settimeout(_POLL_S)
         self.port = sock.getsockname()[1]  # the port actually bound when 0 asked for any

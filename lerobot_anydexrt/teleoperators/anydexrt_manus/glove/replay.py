@@ -64,7 +64,8 @@ def dataset_glove_stream(root: str | Path, episode: int) -> tuple[np.ndarray, fl
     missing = [k for k in glove_keys() if k not in names]
     if missing:
         raise HumanDataError(
-            f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); record it with --teleop.type=anydexrt_manus."
+            f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); record it with "
+            "--teleop.type=anydexrt_manus."
         )
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
