@@ -10,7 +10,6 @@ Ctrl-C, a glove fault or a training error leaves the previous calibration exactl
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,27 +18,19 @@ import numpy as np
 from lerobot_anydexrt.calibration import anchors as anchor_steps
 from lerobot_anydexrt.calibration import store
 from lerobot_anydexrt.calibration.capture import CaptureRejected, Clock, Sleep, Window, capture_still
+from lerobot_anydexrt.calibration.captures import Captures, save_captures
 from lerobot_anydexrt.calibration.explore import explore_finger
 from lerobot_anydexrt.calibration.prompter import CONTACT_KINDS, Answer, CalibrationAborted, Prompter, Step
+from lerobot_anydexrt.calibration.report import write_report
+from lerobot_anydexrt.calibration.retrain import train_from_captures
 from lerobot_anydexrt.calibration.settings import CalibrationSettings
 from lerobot_anydexrt.frames import FINGERS
-from lerobot_anydexrt.human.anchors import AnchorSet
 from lerobot_anydexrt.human.data import PINCH_PAIRS, HumanData
+from lerobot_anydexrt.settings import cache_dir
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.base import GloveSource
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
-
-
-@dataclass(frozen=True)
-class Captures:
-    """What the operator produced: exploration samples (train / held out), anchor captures, contact data."""
-
-    human: HumanData
-    human_holdout: HumanData
-    anchors: AnchorSet  # the captured K0 poses per digit and type (P1)
-    contact: HumanData  # labels (N, 4) per PINCH_PAIRS
-    contact_holdout: HumanData
 
 
 def plan(hand: HandModel, settings: CalibrationSettings, image_dir: Path, render: bool = True) -> list[Step]:
@@ -144,34 +135,6 @@ def assemble(steps: list[Step], windows: list[Window], settings: CalibrationSett
     return Captures(human, human_holdout, anchors, parts["train"], parts["holdout"])
 
 
-def save_captures(folder: Path, captures: Captures) -> None:
-    """Write the captured data into a (staging) calibration folder."""
-    from lerobot_anydexrt.human.anchors import save_anchors
-    from lerobot_anydexrt.human.data import save_human
-
-    save_human(folder / store.HUMAN_FILE, captures.human)
-    save_human(folder / store.HUMAN_HOLDOUT_FILE, captures.human_holdout)
-    save_human(folder / store.CONTACT_FILE, captures.contact)
-    save_human(folder / store.CONTACT_HOLDOUT_FILE, captures.contact_holdout)
-    save_anchors(folder / store.ANCHORS_FILE, captures.anchors)
-
-
-def load_captures(folder: str | Path) -> Captures:
-    """The captured data of a calibration folder (for re-training and the report)."""
-    from lerobot_anydexrt.human.anchors import load_anchors
-    from lerobot_anydexrt.human.data import load_human
-
-    folder = Path(folder)
-    store.read_meta(folder)
-    return Captures(
-        human=load_human(folder / store.HUMAN_FILE),
-        human_holdout=load_human(folder / store.HUMAN_HOLDOUT_FILE),
-        anchors=load_anchors(folder / store.ANCHORS_FILE),
-        contact=load_human(folder / store.CONTACT_FILE),
-        contact_holdout=load_human(folder / store.CONTACT_HOLDOUT_FILE),
-    )
-
-
 def run_calibration(
     source: GloveSource,
     prompter: Prompter,
@@ -191,10 +154,6 @@ def run_calibration(
     the artifact is stored under it, where the teleoperator looks. `render_targets=False` skips the
     target-pose pictures (nobody looks at them in a headless session).
     """
-    from lerobot_anydexrt.calibration.report import write_report
-    from lerobot_anydexrt.calibration.retrain import train_from_captures
-    from lerobot_anydexrt.settings import cache_dir
-
     meta = {"hand": hand.name, **(meta or {})}
     steps = plan(hand, settings, cache_dir() / "calibration-targets", render_targets)
     prompter.info(f"AnyDexRT calibration: {len(steps)} steps (5 explorations, anchors, contact captures).")

@@ -16,17 +16,19 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from lerobot_anydexrt.calibration import store
+from lerobot_anydexrt.calibration.captures import Captures, load_captures
 from lerobot_anydexrt.frames import FINGERS, palm_normal_from_keypoints
+from lerobot_anydexrt.hands.tables import sample_table
+from lerobot_anydexrt.metrics import end_to_end, mapper_level, motion_consistency
+from lerobot_anydexrt.retarget import Retargeter
+from lerobot_anydexrt.retarget.artifact import MANIFEST_FILE
 from lerobot_anydexrt.retarget.normalization import bounding_box
-
-if TYPE_CHECKING:
-    from lerobot_anydexrt.calibration.flow import Captures
-    from lerobot_anydexrt.retarget import Retargeter
+from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
 
 # Warn below this many training samples of a finger (the flow's default minimum).
 RECOMMENDED_SAMPLES = 300
@@ -101,8 +103,6 @@ def _scored(human, n: int) -> tuple[np.ndarray, np.ndarray]:
 def _motion(
     retargeter: Retargeter, captures: Captures, robot_tips: np.ndarray, robot_frames: np.ndarray
 ) -> dict[str, Any]:
-    from lerobot_anydexrt.metrics import end_to_end, mapper_level, motion_consistency
-
     tips, frames = _scored(captures.human_holdout, MAX_SCORED)
     mapper = motion_consistency(mapper_level(retargeter.map_fingertips, robot_tips, robot_frames), tips, frames)
     e2e = motion_consistency(end_to_end(retargeter.retarget_batch, retargeter.hand), tips, frames)
@@ -259,11 +259,6 @@ def write_report(
     folder: str | Path, hand_ref: str, retargeter: Retargeter | None = None, captures: Captures | None = None
 ) -> Path:
     """Write `report/<hand>/report.md` (+ figures, `report.json`) for the hand's retargeter; returns its path."""
-    from lerobot_anydexrt.calibration.flow import load_captures
-    from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.retarget import Retargeter
-    from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
-
     folder = Path(folder)
     captures = captures or load_captures(folder)
     retargeter = retargeter or Retargeter.load(store.artifact_dir(folder, hand_ref))
@@ -325,7 +320,6 @@ def _one_finger(tips: np.ndarray, finger: int) -> np.ndarray:
 
 def write_reports(name_or_path: str | Path, hand: str | None = None) -> list[Path]:
     """Regenerate the report of every retargeter in a calibration (or of `hand` only); returns the pages."""
-    from lerobot_anydexrt.retarget.artifact import MANIFEST_FILE
 
     folder = store.resolve_folder(name_or_path)
     store.read_meta(folder)

@@ -10,26 +10,22 @@ anchors are interpolated (P2) and paired with the hand's own robot anchors (P3).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from lerobot_anydexrt.calibration import store
 from lerobot_anydexrt.calibration.anchors import check_spans
+from lerobot_anydexrt.calibration.captures import Captures, load_captures
+from lerobot_anydexrt.calibration.report import write_report
 from lerobot_anydexrt.calibration.settings import CalibrationSettings
-
-if TYPE_CHECKING:
-    from lerobot_anydexrt.calibration.flow import Captures
-    from lerobot_anydexrt.hands.model import HandModel
-    from lerobot_anydexrt.retarget import Retargeter
-    from lerobot_anydexrt.retarget.training import TrainConfig
+from lerobot_anydexrt.hands import load_hand
+from lerobot_anydexrt.hands.model import HandModel
+from lerobot_anydexrt.retarget import Retargeter
+from lerobot_anydexrt.retarget.training import TrainConfig, train
 
 
 def train_from_captures(
     hand: HandModel, captures: Captures, settings: CalibrationSettings, config: TrainConfig | None = None
 ) -> Retargeter:
     """A runtime retargeter for `hand` trained on the captures (progress bar while training)."""
-    from lerobot_anydexrt.retarget import Retargeter
-    from lerobot_anydexrt.retarget.training import train
-
     check_spans(captures.anchors)
     trained = train(
         hand, captures.human, captures.anchors, config or settings.train_config(), contact_data=captures.contact
@@ -41,8 +37,6 @@ def load_calibration(
     name_or_path: str | Path, calibration_dir: str | Path | None = None
 ) -> tuple[Path, Captures, CalibrationSettings]:
     """A stored calibration (by teleoperator id or folder): its folder, captures and settings."""
-    from lerobot_anydexrt.calibration.flow import load_captures
-
     folder = store.resolve_folder(name_or_path, calibration_dir)
     meta = store.read_meta(folder)
     return folder, load_captures(folder), CalibrationSettings.from_meta(meta)
@@ -58,9 +52,6 @@ def retrain_calibration(
     """Train `hand_ref` from a stored calibration; written to `out`, or by default stored in the calibration
     (where the teleoperator looks) with its report, replacing a previous artifact for that hand only once
     the new one is complete."""
-    from lerobot_anydexrt.calibration.report import write_report
-    from lerobot_anydexrt.hands import load_hand
-
     folder, captures, settings = load_calibration(name_or_path, calibration_dir)
     hand = load_hand(hand_ref)
     retargeter = train_from_captures(hand, captures, settings, config)

@@ -14,14 +14,12 @@ override them per finger.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from lerobot_anydexrt.errors import HandSpecError
-
-if TYPE_CHECKING:
-    from lerobot_anydexrt.hands.model import HandModel
+from lerobot_anydexrt.hands.spec import HandSpec
 
 # A joint moving the tip less than this (per radian) sideways or palmar twists the finger about its own axis:
 # it neither flexes nor abducts (LEAP's thumb joint 13 at neutral).
@@ -32,6 +30,26 @@ FD_STEP_RAD = 1e-3
 RANGE_ASYMMETRY = 0.1
 # PIP and DIP are the last two flexion joints; coupling needs MCP, PIP and DIP all independent.
 MIN_FLEXION_JOINTS_FOR_COUPLING = 3
+
+
+class KinematicHand(Protocol):
+    """What the roles are read from: a hand's joints, spec and forward kinematics (`HandModel` satisfies it)."""
+
+    spec: HandSpec
+    fingers: tuple[str, ...]
+    joint_names: list[str]
+    finger_joints: dict[str, np.ndarray]
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def dof(self) -> int: ...
+
+    def neutral_q(self) -> np.ndarray: ...
+
+    def fingertips(self, q: np.ndarray) -> np.ndarray: ...
+
+    def fingertip_frames(self, q: np.ndarray) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -45,7 +63,7 @@ class FingerRoles:
     abduction_limit: float | None = None  # radians either side of neutral in human-like poses (None: URDF range)
 
 
-def finger_roles(hand: HandModel) -> dict[str, FingerRoles]:
+def finger_roles(hand: KinematicHand) -> dict[str, FingerRoles]:
     """Roles of every finger: derived from the Jacobian, replaced where the spec overrides them."""
     neutral = hand.neutral_q()
     palmar, lateral = _tip_motion(hand, neutral)
@@ -86,7 +104,7 @@ def finger_roles(hand: HandModel) -> dict[str, FingerRoles]:
     return roles
 
 
-def _tip_motion(hand: HandModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _tip_motion(hand: KinematicHand, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Tip speed per joint (F, D) along each finger's palmar and lateral directions at pose q."""
     jacobian = _tip_jacobian(hand, q)
     distal = hand.fingertip_frames(q)[..., 0]  # (F, 3)
@@ -97,14 +115,14 @@ def _tip_motion(hand: HandModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return palmar, lateral
 
 
-def _tip_jacobian(hand: HandModel, q: np.ndarray) -> np.ndarray:
+def _tip_jacobian(hand: KinematicHand, q: np.ndarray) -> np.ndarray:
     """(F, 3, D) central differences of the fingertips at q, all 2D poses in one batched FK call."""
     steps = FD_STEP_RAD * np.eye(hand.dof)
     tips = hand.fingertips(np.concatenate([q + steps, q - steps]).astype(np.float32)).astype(np.float64)
     return np.moveaxis((tips[: hand.dof] - tips[hand.dof :]) / (2 * FD_STEP_RAD), 0, -1)
 
 
-def _palmar_direction(hand: HandModel, jacobian: np.ndarray, distal: np.ndarray, joints: list[int]) -> np.ndarray:
+def _palmar_direction(hand: KinematicHand, jacobian: np.ndarray, distal: np.ndarray, joints: list[int]) -> np.ndarray:
     """Unit palmar direction of a finger, orthogonal to its distal direction, from its tip Jacobian (3, D)."""
     palm = np.array([1.0, 0.0, 0.0])  # fallback: the palm normal of the shared convention
     direction, sign = palm, 1.0
@@ -120,7 +138,7 @@ def _palmar_direction(hand: HandModel, jacobian: np.ndarray, distal: np.ndarray,
 
 
 def _override(
-    hand: HandModel, finger: str, key: str, names: tuple[str, ...] | None, joints: list[int]
+    hand: KinematicHand, finger: str, key: str, names: tuple[str, ...] | None, joints: list[int]
 ) -> list[int] | None:
     """Indices of the spec's joint names for `key`, in the finger's proximal -> distal order."""
     if names is None:

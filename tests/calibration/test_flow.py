@@ -10,7 +10,7 @@ from .conftest import make_teleop
 
 
 def test_headless_calibration_stores_everything_the_teleoperator_needs(calibrated):
-    from lerobot_anydexrt.calibration.flow import load_captures
+    from lerobot_anydexrt.calibration.captures import load_captures
     from lerobot_anydexrt.retarget import Retargeter
     from lerobot_anydexrt.teleoperators.anydexrt_manus.artifact import resolve_artifact
 

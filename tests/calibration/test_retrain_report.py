@@ -80,7 +80,7 @@ def test_retrain_for_another_hand_without_capture(calibrated, allegro_artifact):
 def test_anchor_set_that_cannot_place_a_finger_is_refused(calibrated):
     import dataclasses
 
-    from lerobot_anydexrt.calibration.flow import load_captures
+    from lerobot_anydexrt.calibration.captures import load_captures
     from lerobot_anydexrt.calibration.retrain import train_from_captures
     from lerobot_anydexrt.calibration.settings import CalibrationSettings
     from lerobot_anydexrt.hands import load_hand
