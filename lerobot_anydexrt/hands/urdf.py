@@ -2,7 +2,8 @@
 
 pytorch-kinematics does the forward kinematics, but it ignores `<mimic>` and fails on bad files with
 tracebacks; reading the XML here first lets every problem name the file and the element, and lets the
-model keep only the links between the root and the fingertips.
+model keep only the links between the root and the fingertips. yourdfpy is no substitute: it accepts
+files the model cannot use and follows no mimic chains (docs/decisions.md, "URDF reading").
 """
 
 from __future__ import annotations
