@@ -126,16 +126,13 @@ def main() -> None:
         f"Command: `{' '.join([Path(sys.executable).name, *sys.argv])}`  ",
         f"Date: {datetime.date.today().isoformat()}; machine: {platform.processor() or platform.machine()}, "
         f"{os.cpu_count()} logical CPUs shared with other jobs (1-minute load average {load_start:.1f} at the start, "
-        f"{os.getloadavg()[0]:.1f} at the end), Python {platform.python_version()}, torch {torch.__version__}, "
-        f"numpy {np.__version__}; "
-        "one thread, batch 1.  ",
+        f"{os.getloadavg()[0]:.1f} at the end), Python {platform.python_version()}, torch {torch.__version__}, numpy "
+        f"{np.__version__}; one thread, batch 1.  ",
         f"Hand: {ours.hand.name}; artifact `{Path(args.artifact).name}` (trained, solver "
-        f"{ours.solver.config.to_dict()}); "
-        f"{len(frames)} frames of `{Path(args.human).name}` in order (stateful, as in teleoperation), the "
-        "operator's hand "
-        f"scaled by {ours.operator_scale:.3f} to the training hand (`set_operator`, folded into the first layer); "
-        f"solver table {ours.table.sampler} n={ours.table.n}. Artifact and frames as in the commands of the "
-        "script's docstring.",
+        f"{ours.solver.config.to_dict()}); {len(frames)} frames of `{Path(args.human).name}` in order (stateful, as "
+        f"in teleoperation), the operator's hand scaled by {ours.operator_scale:.3f} to the training hand "
+        f"(`set_operator`, folded into the first layer); solver table {ours.table.sampler} n={ours.table.n}. "
+        "Artifact and frames as in the commands of the script's docstring.",
         "",
         "| method | wall median (µs) | wall p95 (µs) | thread CPU median (µs) | frames timed |",
         "|---|---|---|---|---|",
@@ -145,13 +142,11 @@ def main() -> None:
         ],
         "",
         f"AnyDexRT is **{ratio:.0f}×** faster than dex-retargeting (ratio of wall medians; {ratio_cpu:.0f}× in "
-        "thread CPU time), "
-        f"same frames, same run. Target: median ≤ 100 µs per frame: this run {verdict} it ({np.median(w_ours):.0f} "
-        "µs wall).",
+        f"thread CPU time), same frames, same run. Target: median ≤ 100 µs per frame: this run {verdict} it "
+        f"({np.median(w_ours):.0f} µs wall).",
         "",
-        f"The pinch snap ran on {100 * fires.mean():.0f} % of the frames: wall median "
-        f"{np.median(w_ours[fires]):.1f} µs on those, "
-        f"{np.median(w_ours[~fires]):.1f} µs on the others."
+        f"The pinch snap ran on {100 * fires.mean():.0f} % of the frames: wall median {np.median(w_ours[fires]):.1f} "
+        f"µs on those, {np.median(w_ours[~fires]):.1f} µs on the others."
         if fires.any()
         else "The pinch snap ran on none of the frames.",
         "",

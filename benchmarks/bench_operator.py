@@ -83,10 +83,8 @@ def report(r: dict, command: str) -> str:
             "# Simulated operator: writing human data",
             "",
             f"`anydexrt operator` (trajectory sampler at 120 Hz, glove preset `manus`, seed 0), {r['operators']} "
-            "operators "
-            f"of {r['written'] // r['operators']:,} samples each: fingertips, keypoints, frames, labels, true "
-            "fingertips, "
-            "timestamps, written to `.npz` (read back afterwards, untimed, to check the count).",
+            f"operators of {r['written'] // r['operators']:,} samples each: fingertips, keypoints, frames, labels, "
+            "true fingertips, timestamps, written to `.npz` (read back afterwards, untimed, to check the count).",
             "",
             "| job | samples | wall (s) | CPU (s) | target |",
             "|---|---|---|---|---|",

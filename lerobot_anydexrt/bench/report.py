@@ -147,14 +147,13 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         *(
             [
                 f"> **This is a `{size.name}` run** ({size.seeds} seed(s), {size.anydexrt_steps} AnyDexRT steps, "
-                f"{size.geort_steps} GeoRT IK steps, {size.eval_frames} frames per held-out operator): fewer "
-                "seeds, samples and "
-                "steps than the full study, same code path. Regenerate the full study with the same command "
-                "without `--quick`."
+                f"{size.geort_steps} GeoRT IK steps, {size.eval_frames} frames per held-out operator): fewer seeds, "
+                "samples and steps than the full study, same code path. Regenerate the full study with the same "
+                "command without `--quick`."
                 + (
                     f" GeoRT gets {size.geort_steps} of its {FULL.geort_steps} IK steps here, which leaves it far "
-                    "from converged (see its "
-                    "mapped extent): its rows are a smoke reading, not a fair measure of GeoRT."
+                    "from converged (see its mapped extent): its rows are a smoke reading, not a fair measure of "
+                    "GeoRT."
                     if size.geort_steps < FULL.geort_steps
                     else ""
                 ),
@@ -166,10 +165,9 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         *(
             [
                 f"> **Partial run: {run['tasks_done']} of {run['tasks']} tasks done** (the run was given a time "
-                "budget). "
-                "Tables show the tasks done (`n` counts the seeds of each cell); cells of tasks not run yet are "
-                "empty, and "
-                "the ordering checks cover only what is there. The same command resumes from the cache.",
+                "budget). Tables show the tasks done (`n` counts the seeds of each cell); cells of tasks not run "
+                "yet are empty, and the ordering checks cover only what is there. The same command resumes from the "
+                "cache.",
                 "",
             ]
             if run.get("tasks_done", run["tasks"]) < run["tasks"]
@@ -177,9 +175,8 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         ),
         f"Command: `{run['command']}`  ",
         f"Date: {run['date']}; wall time of this invocation {run['wall_seconds'] / 60:.1f} min ({run['tasks_run']} "
-        "task(s) run, "
-        f"{run['tasks_cached']} from the cache); the {run.get('tasks_done', run['tasks'])} tasks done took "
-        f"{run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
+        f"task(s) run, {run['tasks_cached']} from the cache); the {run.get('tasks_done', run['tasks'])} tasks done "
+        f"took {run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
         f"Machine: {run['machine']['processor']}, {run['machine']['cpu_count']} logical CPUs, "
         + (
             f"{run['jobs']} tasks at once (worker processes sharing the threads), "
@@ -198,31 +195,27 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         "",
         "## Protocol",
         "",
-        f"- Training data (learning methods): simulated operator {TRAINING_OPERATOR} with the `manus` simulated glove, "
-        f"{size.train_frames} free-motion frames, the paper's anchors through the same glove, {size.contact_poses} "
-        "labelled pinch poses. "
-        "GeoRT trains on the same fingertips (raw metres, shared wrist frame); the optimisers are configured from "
-        "the hand model "
-        "(offline protocol: no filter, no temporal term, fixed initial guess).",
+        f"- Training data (learning methods): simulated operator {TRAINING_OPERATOR} with the `manus` simulated "
+        f"glove, {size.train_frames} free-motion frames, the paper's anchors through the same glove, "
+        f"{size.contact_poses} labelled pinch poses. GeoRT trains on the same fingertips (raw metres, shared wrist "
+        "frame); the optimisers are configured from the hand model (offline protocol: no filter, no temporal term, "
+        "fixed initial guess).",
         f"- Test data: {size.held_out} held-out operators "
         f"({', '.join(f'{o["operator"]} (hand scale {o["hand_scale"]:.2f})' for o in run['operators'])}), "
         f"each {size.eval_frames} trajectory frames through their own glove session, and {size.pinch_frames} "
-        "labelled pinch poses; "
-        f"each operator's hand scaled about the wrist to the training hand's palm length (factors "
+        "labelled pinch poses; each operator's hand scaled about the wrist to the training hand's palm length "
+        "(factors "
         f"{', '.join(f'{o.get("size_factor", 1.0):.3f}' for o in run['operators'])}; "
-        "`Retargeter.set_operator` at run time), "
-        "the same frames for every method.",
+        "`Retargeter.set_operator` at run time), the same frames for every method.",
         f"- GMC / LMC: eps = 5 mm, {size.n_dirs} random directions per frame and finger (seed 0 for every method), "
-        "averaged per finger, "
-        "then over fingers, then over operators. **End to end** = FK of the solved joints (what the robot does); "
-        "**mapper** = the "
-        "mapped tips before the solver (frame of the nearest human-like robot sample), only for methods with a mapper.",
+        "averaged per finger, then over fingers, then over operators. **End to end** = FK of the solved joints "
+        "(what the robot does); **mapper** = the mapped tips before the solver (frame of the nearest human-like "
+        "robot sample), only for methods with a mapper.",
         f"- Seeds: {size.seeds} for the stochastic methods (mean ± sample std); the optimisers are deterministic "
         "(one run).",
-        f"- AnyDexRT: default `TrainConfig` for {size.anydexrt_steps} steps; GeoRT: {size.geort_fk_steps} "
-        "neural-FK steps on "
-        f"{size.geort_fk_samples} uniform samples, {size.geort_steps} IK steps of batch {size.geort_batch} (its "
-        "paper's weights, AdamW 1e-4; its paper: batch 2048).",
+        f"- AnyDexRT: default `TrainConfig` for {size.anydexrt_steps} steps; GeoRT: {size.geort_fk_steps} neural-FK "
+        f"steps on {size.geort_fk_samples} uniform samples, {size.geort_steps} IK steps of batch {size.geort_batch} "
+        "(its paper's weights, AdamW 1e-4; its paper: batch 2048).",
         "",
         "## Table 1: motion consistency on held-out operators",
         "",
@@ -285,8 +278,8 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         "## Coverage and pinch success",
         "",
         "C-space coverage (%, end-to-end tips of the held-out trajectories, 5 mm voxels, 1 cm radius) / pinch "
-        "success (%, robot "
-        "thumb-finger < 1 cm on true human pinch frames, glove-measured input) / its median robot gap (mm):",
+        "success (%, robot thumb-finger < 1 cm on true human pinch frames, glove-measured input) / its median robot "
+        "gap (mm):",
         "",
         *_table(
             ["hand", *labels],
@@ -319,9 +312,8 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         "## Table 2: hyper-parameters and speed",
         "",
         f"Per-frame stateful call, batch 1, torch limited to one thread, {size.latency_frames} held-out frames in "
-        "order, measured in "
-        f"this run (hand {next(iter(t2.values()))['hand']}, seed 0; the optimisers with dex-retargeting's "
-        "teleoperation settings).",
+        f"order, measured in this run (hand {next(iter(t2.values()))['hand']}, seed 0; the optimisers with "
+        "dex-retargeting's teleoperation settings).",
         "",
         *_table(
             ["method", "# HP", "what is tuned", "Hz (median)", "Hz (p95 frame)", "median Hz over hands"],
@@ -382,9 +374,8 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         lines += [
             f"## Calibration sensitivity ({CALIBRATION_HAND})",
             "",
-            "Training and test data rotated alike about one wrist axis (a misaligned glove frame); seed 0; 0° is "
-            "the Table 1 run. "
-            "End-to-end LMC (%), mapper LMC in brackets:",
+            "Training and test data rotated alike about one wrist axis (a misaligned glove frame); seed 0; 0° is the "
+            "Table 1 run. End-to-end LMC (%), mapper LMC in brackets:",
             "",
             f"![calibration]({figure_names['calibration']})",
             "",
@@ -409,8 +400,8 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         "## Stability over seeds",
         "",
         "Spread of the retargeted (end-to-end) fingertip positions over training seeds: per frame and finger the "
-        "norm of the "
-        f"per-axis std over seeds, averaged over {size.stability_frames} held-out frames and the fingers (mm).",
+        f"norm of the per-axis std over seeds, averaged over {size.stability_frames} held-out frames and the fingers "
+        "(mm).",
         "",
         f"![stability]({figure_names['stability']})",
         "",
@@ -425,9 +416,8 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             f"## Real-data check: `{run['real_data']}`",
             "",
             "Trained on the first 80 % of the recording (anchors: the simulated operator's carried into its space; "
-            "contact poses: "
-            "the simulated operator's), scored on the last 20 %. End to end, GMC / LMC (%), and the mapper LMC of "
-            "the methods with a mapper:",
+            "contact poses: the simulated operator's), scored on the last 20 %. End to end, GMC / LMC (%), and the "
+            "mapper LMC of the methods with a mapper:",
             "",
             *_table(
                 ["hand", *labels, *[f"{METHODS[m].label} mapper LMC" for m in mapped]],

@@ -211,8 +211,8 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
             METHODS[m].label for m, v in drops.items() if m != "anydexrt" and None not in (v, ours) and v <= ours
         ]
         claim = (
-            f"AnyDexRT's end-to-end LMC flat (within {FLAT_LMC_POINTS:g} points) under rotations about {axis} "
-            "while the baselines drop"
+            f"AnyDexRT's end-to-end LMC flat (within {FLAT_LMC_POINTS:g} points) under rotations about {axis} while "
+            "the baselines drop"
         )
         checks.append(_check(claim, failed, missing, len(drops)) | {"largest_drop": drops})
     t2 = summary["table2"]

@@ -117,6 +117,5 @@ def check_spans(anchors: AnchorSet) -> None:
             if span < MIN_ANCHOR_SPAN_M:
                 raise CalibrationError(
                     f"The {FINGERS[f]}'s {kind} anchor poses span only {span * 1000:.1f} mm, so they cannot place "
-                    "the finger; "
-                    "redo them, following the pictured poses."
+                    "the finger; redo them, following the pictured poses."
                 )

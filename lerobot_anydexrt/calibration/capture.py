@@ -110,8 +110,8 @@ def read_frames(
         elif now - last_new > settings.max_gap_s:
             raise CaptureRejected(
                 "frozen",
-                f"The glove delivered no new frame for {now - last_new:.2f} s (frozen or disconnected); check it "
-                "and capture again.",
+                f"The glove delivered no new frame for {now - last_new:.2f} s (frozen or disconnected); check it and "
+                "capture again.",
             )
         sleep(POLL_S)
     return frames
@@ -146,7 +146,6 @@ def capture_still(source: GloveSource, clock: Clock, sleep: Sleep, settings: Cap
         raise CaptureRejected(
             "moving",
             f"A fingertip moved {motion * 1000:.0f} mm during the capture (at most "
-            f"{settings.max_motion_m * 1000:.0f} mm); "
-            "hold the pose still and capture again.",
+            f"{settings.max_motion_m * 1000:.0f} mm); hold the pose still and capture again.",
         )
     return window

@@ -51,8 +51,8 @@ class ExploreSettings:
         ):
             raise CaptureRejected(
                 "invalid",
-                "Exploration needs at least 10 samples and 1 voxel per finger, a positive time limit and a "
-                "smoothing factor in (0, 1].",
+                "Exploration needs at least 10 samples and 1 voxel per finger, a positive time limit and a smoothing "
+                "factor in (0, 1].",
             )
 
 

@@ -173,15 +173,14 @@ def _warnings(data: ReportData, recommended: int) -> list[str]:
     for finger, n in data.samples_per_finger.items():
         if n < recommended:
             out.append(
-                f"The {finger} has only {n} exploration samples (recommended {recommended}); recalibrate and move "
-                "it more widely."
+                f"The {finger} has only {n} exploration samples (recommended {recommended}); recalibrate and move it "
+                "more widely."
             )
     for finger, mm in data.anchor_residual_mm.items():
         if mm > ANCHOR_WARN_M * 1000:
             out.append(
                 f"The {finger}'s anchors end {mm:.0f} mm from their robot partners after mapping; redo its anchor "
-                "poses "
-                "more carefully, or train longer."
+                "poses more carefully, or train longer."
             )
     for finger, ratio in data.extent_ratio.items():
         if ratio < COLLAPSE_RATIO:
@@ -194,8 +193,7 @@ def _warnings(data: ReportData, recommended: int) -> list[str]:
             axis = "palm normal (+x)" if name.startswith("palm") else "finger direction (+z)"
             out.append(
                 f"The glove's {axis} is {angle:.0f} degrees off the wrist-frame convention; the glove frame looks "
-                "rotated: "
-                "check the SDK client's axes (the retargeter tolerates it, but other tools may not)."
+                "rotated: check the SDK client's axes (the retargeter tolerates it, but other tools may not)."
             )
     return out
 

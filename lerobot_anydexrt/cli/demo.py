@@ -109,8 +109,8 @@ def _summary(hand: str, train_s: float, report: dict, artifact: Path) -> str:
         f"  motion consistency, end to end (robot FK of the joints): GMC {report['gmc']:.1f}  LMC {report['lmc']:.1f}",
         f"  motion consistency, mapper level (mapped fingertips):   GMC {report['mapper']['gmc']:.1f}  LMC "
         f"{report['mapper']['lmc']:.1f}",
-        f"  coverage {100 * report['coverage']:.1f} %, pinch success {_percent(report['pinch']['success_rate'])} "
-        f"on {report['pinch']['n']} true pinch frames",
+        f"  coverage {100 * report['coverage']:.1f} %, pinch success {_percent(report['pinch']['success_rate'])} on "
+        f"{report['pinch']['n']} true pinch frames",
         f"  speed: retarget median {lat['median']:.0f} us, p95 {lat['p95']:.0f} us per frame "
         f"({1e6 / lat['median']:.0f} Hz)",
     ]

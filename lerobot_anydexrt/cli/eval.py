@@ -40,8 +40,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  end to end   GMC {result['gmc']:.1f}  LMC {result['lmc']:.1f}")
     print(f"  mapper level GMC {result['mapper']['gmc']:.1f}  LMC {result['mapper']['lmc']:.1f}")
     print(
-        f"  coverage {100 * result['coverage']:.1f} %   pinch success {100 * result['pinch']['success_rate']:.1f} "
-        f"% of {result['pinch']['n']}"
+        f"  coverage {100 * result['coverage']:.1f} %   pinch success {100 * result['pinch']['success_rate']:.1f} % "
+        f"of {result['pinch']['n']}"
     )
     print(f"  latency median {result['latency_us']['median']:.0f} us, p95 {result['latency_us']['p95']:.0f} us")
     return 0

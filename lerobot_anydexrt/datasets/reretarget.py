@@ -86,8 +86,8 @@ def recorded_palm(state: np.ndarray, names: list[str]) -> float | None:
     if np.ptp(measured) > 1e-6:
         raise AnyDexRTError(
             "The episodes were recorded with operator palms of "
-            f"{1000 * measured.min():.1f}-{1000 * measured.max():.1f} mm "
-            "(several operators); re-retarget them apart or give one with --operator-palm-m."
+            f"{1000 * measured.min():.1f}-{1000 * measured.max():.1f} mm (several operators); re-retarget them apart "
+            "or give one with --operator-palm-m."
         )
     return float(measured[0])
 

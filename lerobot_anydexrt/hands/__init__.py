@@ -30,8 +30,8 @@ def load_spec(name_or_spec_path: str | Path) -> HandSpec:
     if path.is_file() or path.suffix in (".yaml", ".yml") or len(path.parts) > 1:
         return HandSpec.from_yaml(path)
     raise HandSpecError(
-        f"unknown hand '{name_or_spec_path}'; use a built-in hand ({', '.join(builtin_hands())}) or a path to a "
-        "spec YAML file."
+        f"unknown hand '{name_or_spec_path}'; use a built-in hand ({', '.join(builtin_hands())}) or a path to a spec "
+        "YAML file."
     )
 
 

@@ -84,8 +84,8 @@ class HandModel:
             chain = pk.build_chain_from_urdf(self._chain_xml)
         except Exception as exc:  # noqa: BLE001 - the checks above should leave nothing for it to reject
             raise self._fail(
-                f"pytorch-kinematics cannot build the finger chains ({type(exc).__name__}: {exc}); check the "
-                "URDF's joints."
+                f"pytorch-kinematics cannot build the finger chains ({type(exc).__name__}: {exc}); check the URDF's "
+                "joints."
             ) from None
         chain_joints = chain.get_joint_parameter_names()
         self._mimic_matrix = np.zeros((len(chain_joints), self.dof))
@@ -131,8 +131,8 @@ class HandModel:
                 )
             if not any(j.movable for j in path):
                 raise self._fail(
-                    f"finger '{finger}' has no movable joint between root link '{root}' and tip link '{tip}'; "
-                    "check tip_link."
+                    f"finger '{finger}' has no movable joint between root link '{root}' and tip link '{tip}'; check "
+                    "tip_link."
                 )
             paths[finger] = path
         return paths

@@ -48,8 +48,7 @@ def operator_palm_length(keypoints: np.ndarray) -> float:
     if not is_plausible_palm(value):
         lo, hi = PLAUSIBLE_PALM_M
         raise HumanDataError(
-            f"The palm (wrist to middle knuckle) measures {1000 * value:.0f} mm, not "
-            f"{1000 * lo:.0f}-{1000 * hi:.0f} mm: "
-            "are the keypoints in metres and in MediaPipe order?"
+            f"The palm (wrist to middle knuckle) measures {1000 * value:.0f} mm, not {1000 * lo:.0f}-{1000 * hi:.0f} "
+            "mm: are the keypoints in metres and in MediaPipe order?"
         )
     return value

@@ -194,7 +194,7 @@ class Retargeter:
                 "train_seconds": trained.train_seconds,
             }
         }
-        table = table or TableRef(sampler=trained.config.robot_sampler, n=trained.config.robot_table_size)
+        table = table or TableRef(sampler=trained.config.constants.robot_sampler, n=trained.config.robot_table_size)
         config = solver_config or SolverConfig()
         return cls._assemble(
             hand, tensors, trained.human_norm, trained.robot_norm, config, table, templates, info, trained.palm_length_m

@@ -44,90 +44,42 @@ if TYPE_CHECKING:
 LOSS_TERMS: tuple[str, ...] = ("chamfer", "distance", "motion", "anchor")
 
 
-@dataclass(frozen=True)
-class TrainConfig:
-    """Everything that decides a training run; stored in the artifact manifest."""
+def _check_positive(owner: object, names: tuple[str, ...]) -> None:
+    for name in names:
+        if int(getattr(owner, name)) < 1:
+            raise AnyDexRTError(f"Training setting {name} must be a positive integer, got {getattr(owner, name)}.")
 
-    epochs: int = 20
-    # Resampled human points per finger per epoch; steps per epoch = ceil(points / batch).
-    points_per_epoch: int = 20_480
-    batch_size: int = 2048
-    # Not the paper's 1e-4: in the 30 s budget (200 steps) a constant 1e-4 left Wuji's anchors 24 mm off
-    # and the map shrunk (mapper LMC 74 on a held-out operator), while 1e-3 decayed to 5e-5 converges to
-    # ~2 mm anchor error (LMC 80-92); 1e-4 needs ~600 steps, 3x the time (`notes/method-findings.md`).
-    # 2e-3 rather than 1e-3: converged further in the same steps, each seed's map lands closer to the
-    # others' (docs/retargeter.md at e5be0a8 -> 6458d36, held-out operators, 5 seeds: mapped-tip spread
-    # down on all seven hands, LEAP 2.09 -> 1.85 mm; Allegro e2e LMC std 0.72 -> 0.36; anchor error
-    # ~1 mm lower; mapper LMC 0.4-0.8 lower), as 300 steps at 1e-3 did in a probe at 1.5x the time. The
-    # classifier's rate too: kept at 1e-3 in a probe, the real recording's e2e LMC moved by -1.4 / +2.9
-    # (`anydexrt bench`'s real-data task at full / quick size), no consistent direction.
+
+@dataclass(frozen=True)
+class TrainingConstants:
+    """The method's tuned internals: chosen on validation operators (docs/decisions.md), not per-run settings."""
+
+    # Adam's rate for the mapper and the classifier, decayed (cosine) to lr * lr_final_ratio over the run.
     lr: float = 2e-3
-    # Cosine decay of the mapper's learning rate to lr * lr_final_ratio over the run (1.0: constant).
     lr_final_ratio: float = 0.05
-    seed: int = 0
-    device: str = "cpu"
-    ablate: tuple[str, ...] = ()
-    full_chamfer: bool = False
     anchor_batch: int = 32
     # Rows per all-pairs group of the distance loss (group - 1 random partners per sample).
     distance_group: int = 64
     # Length range (metres) of the random perturbation of each sample for the motion loss.
     motion_step_m: tuple[float, float] = (0.001, 0.01)
-    # Std of Gaussian noise added to each human sample at every step, in normalised units (a fraction of
-    # the finger's half range, so the same for every hand). Another operator's fingertips lie outside the
-    # recording's cloud (LEAP middle: median 14 mm from it), where an unregularised map extrapolates
-    # differently for every seed; trained on the cloud's neighbourhood it does so less (docs/retargeter.md
-    # at 62ee08e -> 20a5dfd, 5 seeds: LEAP mapped-tip spread 2.26 -> 2.09 mm, Allegro mapper LMC std
-    # 0.58 -> 0.34, Shadow e2e std 0.52 -> 0.21; Allegro e2e std 0.50 -> 0.72). 0.2 did no better on LEAP.
+    # Std of the Gaussian noise added to each human sample at every step, as a fraction of the finger's half
+    # range: trained on the cloud's neighbourhood, the map extrapolates to another operator's tips alike per seed.
     input_jitter: float = 0.12
-    # Copies of the recording at other hand sizes (scaled about the wrist). Off by default: the runtime
-    # scales each operator's hand to the training hand's palm length instead (`human.hand_size`), which
-    # held-out operators score better with than with copies at 0.8-1.2 (`docs/retargeter.md`, the size
-    # match section). For a fingertip-only recording, which has no palm to measure, (0.8, 0.9, 1.0, 1.1,
-    # 1.2) makes other hands map into the robot's workspace at all.
-    hand_scales: tuple[float, ...] = (1.0,)
     robot_sampler: str = "human_like"
-    robot_table_size: int = 100_000
-    # 1024, not 256: with small batches the classifier's boundary moved with the seed, and with it the
-    # frames the pinch snap fires on (e2e LMC std over 5 seeds: Allegro 1.24 -> 0.33, Wuji 0.84 -> 0.45).
+    # Large batches, so the classifier's boundary (and the frames the pinch snap fires on) does not move with the seed.
     contact_batch: int = 1024
     contact_steps_per_step: int = 4
-    # The classifier kept is an exponential moving average of its weights whose time constant is this
-    # fraction of its steps (0: the last step's weights; 800 steps: decay 0.99). The last iterate's
-    # boundary carried the noise of its last batches, and with it the frames the pinch snap fires on moved
-    # with the seed; a fixed decay would average in the untrained start of a short run.
+    # The classifier kept is a moving average of its weights with a time constant of this fraction of its
+    # steps (0: the last step's): the last iterate carries the noise of its last batches.
     contact_average: float = 0.125
     # Augmentation of the classifier's batches (`contact_augmentation`): shift (metres per axis) and
     # scale (fraction) of each pair; the thumb-finger vector is always turned to a random direction.
     contact_shift_m: float = 0.03
     contact_scale: float = 0.15
-    progress: bool = True
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "ablate", tuple(self.ablate))
         object.__setattr__(self, "motion_step_m", tuple(float(v) for v in self.motion_step_m))
-        object.__setattr__(self, "hand_scales", tuple(float(v) for v in self.hand_scales))
-        if not self.hand_scales or not all(v > 0 for v in self.hand_scales):
-            raise AnyDexRTError(
-                f"hand_scales must be positive factors (1.0 is the recording itself), got {self.hand_scales}."
-            )
-        unknown = sorted(set(self.ablate) - set(LOSS_TERMS))
-        if unknown:
-            raise AnyDexRTError(
-                f"Unknown loss term(s) to ablate: {', '.join(unknown)}; choose from {', '.join(LOSS_TERMS)}."
-            )
-        for name in (
-            "epochs",
-            "points_per_epoch",
-            "batch_size",
-            "anchor_batch",
-            "distance_group",
-            "robot_table_size",
-            "contact_batch",
-            "contact_steps_per_step",
-        ):
-            if int(getattr(self, name)) < 1:
-                raise AnyDexRTError(f"Training setting {name} must be a positive integer, got {getattr(self, name)}.")
+        _check_positive(self, ("anchor_batch", "distance_group", "contact_batch", "contact_steps_per_step"))
         if self.distance_group < 2:
             raise AnyDexRTError(f"distance_group must be at least 2 rows, got {self.distance_group}.")
         if not self.lr > 0 or not 0 < self.lr_final_ratio <= 1:
@@ -153,6 +105,40 @@ class TrainConfig:
             raise AnyDexRTError(
                 f"motion_step_m must be (min, max) with 0 < min <= max metres, got {self.motion_step_m}."
             )
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """The settings of a training run; with `constants`, everything that decides it (stored in the manifest)."""
+
+    epochs: int = 20
+    # Resampled human points per finger per epoch; steps per epoch = ceil(points / batch).
+    points_per_epoch: int = 20_480
+    batch_size: int = 2048
+    seed: int = 0
+    device: str = "cpu"
+    ablate: tuple[str, ...] = ()
+    full_chamfer: bool = False
+    # Copies of the recording at other hand sizes (scaled about the wrist). The runtime size-matches each
+    # operator instead; a fingertip-only recording, with no palm to measure, needs e.g. (0.8, ..., 1.2).
+    hand_scales: tuple[float, ...] = (1.0,)
+    robot_table_size: int = 100_000
+    progress: bool = True
+    constants: TrainingConstants = TrainingConstants()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ablate", tuple(self.ablate))
+        object.__setattr__(self, "hand_scales", tuple(float(v) for v in self.hand_scales))
+        if not self.hand_scales or not all(v > 0 for v in self.hand_scales):
+            raise AnyDexRTError(
+                f"hand_scales must be positive factors (1.0 is the recording itself), got {self.hand_scales}."
+            )
+        unknown = sorted(set(self.ablate) - set(LOSS_TERMS))
+        if unknown:
+            raise AnyDexRTError(
+                f"Unknown loss term(s) to ablate: {', '.join(unknown)}; choose from {', '.join(LOSS_TERMS)}."
+            )
+        _check_positive(self, ("epochs", "points_per_epoch", "batch_size", "robot_table_size"))
         if set(self.ablate) == set(LOSS_TERMS):
             raise AnyDexRTError("Every loss term is ablated, so there is nothing to train; keep at least one.")
         if self.full_chamfer and "chamfer" in self.ablate:
@@ -171,7 +157,7 @@ class TrainConfig:
     @property
     def contact_decay(self) -> float:
         """Per-step decay of the classifier's weight average (0: keep the last step's weights)."""
-        window = self.contact_average * self.total_steps * self.contact_steps_per_step
+        window = self.constants.contact_average * self.total_steps * self.constants.contact_steps_per_step
         return 1.0 - 1.0 / window if window > 1 else 0.0
 
     def uses(self, term: str) -> bool:
@@ -180,18 +166,23 @@ class TrainConfig:
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)
         data["ablate"] = list(self.ablate)
-        data["motion_step_m"] = list(self.motion_step_m)
         data["hand_scales"] = list(self.hand_scales)
+        data["constants"]["motion_step_m"] = list(self.constants.motion_step_m)
         return data
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
-        data = {"input_jitter": 0.0, **data}  # manifests written before the setting trained without it
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
+        """A manifest's settings; one written before the split keeps its constants beside the settings."""
+        data = dict(data)
+        names = {f.name for f in fields(TrainingConstants)}
+        if "constants" in data:
+            constants = dict(data.pop("constants"))
+        else:  # a flat manifest; those written before input jitter existed trained without it
+            constants = {"input_jitter": 0.0, **{k: data.pop(k) for k in names & set(data)}}
+        unknown = sorted((set(data) - {f.name for f in fields(cls)}) | (set(constants) - names))
         if unknown:
             raise AnyDexRTError(f"Unknown training setting(s): {', '.join(unknown)}.")
-        return cls(**data)
+        return cls(**data, constants=TrainingConstants(**constants))
 
 
 @dataclass(frozen=True)
@@ -361,16 +352,16 @@ class _Trainer:
         fingers = torch.arange(n_f, device=self.device)[:, None]
         rows = self._randint(self.x.shape[1], (n_f, b))
         x, frames_h = self.x[fingers, rows], self.frames[fingers, rows]
-        if cfg.input_jitter:
-            x = x + cfg.input_jitter * self._randn(n_f, b, 3)
+        if cfg.constants.input_jitter:
+            x = x + cfg.constants.input_jitter * self._randn(n_f, b, 3)
         parts = [x]
         if cfg.uses("motion"):
-            lo, hi = cfg.motion_step_m
+            lo, hi = cfg.constants.motion_step_m
             length = (lo + (hi - lo) * self._rand(n_f, b, 1)) * self.step_scale
             dx = torch.nn.functional.normalize(self._randn(n_f, b, 3), dim=-1) * length
             parts.append(x + dx)
         if self.use_anchor:
-            picks = [self._randint(len(a), (cfg.anchor_batch,)) for a in self.h_anchor]
+            picks = [self._randint(len(a), (cfg.constants.anchor_batch,)) for a in self.h_anchor]
             parts.append(torch.stack([a[i] for a, i in zip(self.h_anchor, picks)]))
         out = mapper.forward_fingers(torch.cat(parts, dim=1))
         y = out[:, :b]
@@ -383,16 +374,16 @@ class _Trainer:
                 robot = torch.stack([p[self._randint(len(p), (b,))] for p in self.index.points])
                 terms["chamfer"] = terms["chamfer"] + losses.reverse_chamfer(y, robot)
         if cfg.uses("distance"):
-            terms["distance"] = losses.distance_preservation(x, y, cfg.distance_group)
+            terms["distance"] = losses.distance_preservation(x, y, cfg.constants.distance_group)
         if cfg.uses("motion"):
             terms["motion"] = losses.local_motion(dx, out[:, b : 2 * b] - y, frames_h, frames_r)
         if self.use_anchor:
             robot_anchor = torch.stack([a[i] for a, i in zip(self.r_anchor, picks)])
-            terms["anchor"] = losses.anchor_alignment(out[:, -cfg.anchor_batch :], robot_anchor)
+            terms["anchor"] = losses.anchor_alignment(out[:, -cfg.constants.anchor_batch :], robot_anchor)
         return terms
 
     def contact_loss(self, classifier: ContactClassifier) -> torch.Tensor:
-        cfg = self.config
+        cfg = self.config.constants
         rows = self._randint(len(self.c_tips), (cfg.contact_batch,))
         tips = augment_pinch_batch(self.c_tips[rows], cfg.contact_shift_m, cfg.contact_scale, self.gen)
         return losses.contact_bce(classifier.logits(self.human_norm.normalize(tips)), self.c_y[rows], self.c_pos_weight)
@@ -400,7 +391,7 @@ class _Trainer:
 
 def _schedule(config: TrainConfig) -> Any:
     """Cosine decay from lr to lr * lr_final_ratio over the run, as a LambdaLR factor."""
-    total, floor = max(config.total_steps - 1, 1), config.lr_final_ratio
+    total, floor = max(config.total_steps - 1, 1), config.constants.lr_final_ratio
     return lambda step: floor + (1.0 - floor) * 0.5 * (1.0 + math.cos(math.pi * min(step, total) / total))
 
 
@@ -412,7 +403,7 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
     mapper = FingertipMapper(trainer.n_f, init).to(trainer.device)
     classifier = ContactClassifier(trainer.n_f - 1, init).to(trainer.device) if trainer.has_contact else None
     models = [mapper] + ([classifier] if classifier is not None else [])
-    optimizers = [torch.optim.Adam(m.parameters(), lr=config.lr) for m in models]
+    optimizers = [torch.optim.Adam(m.parameters(), lr=config.constants.lr) for m in models]
     # The cosine decay is the mapper's; the classifier keeps the constant rate (decayed, it overfitted the
     # training operator: held-out pinch success 0.92 vs 0.94, false alarms twice as often).
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizers[0], _schedule(config))
@@ -434,13 +425,13 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
             logged = {k: float(v.detach()) for k, v in terms.items()} | {"total": float(total.detach())}
             if classifier is not None:
                 bce = 0.0
-                for _ in range(config.contact_steps_per_step):
+                for _ in range(config.constants.contact_steps_per_step):
                     loss = trainer.contact_loss(classifier)
                     optimizers[1].zero_grad(set_to_none=True)
                     loss.backward()
                     optimizers[1].step()
                     averaged.update_parameters(classifier)
-                    bce += float(loss.detach()) / config.contact_steps_per_step
+                    bce += float(loss.detach()) / config.constants.contact_steps_per_step
                 logged["contact"] = bce
             scheduler.step()
             for k, v in logged.items():
@@ -476,7 +467,7 @@ def train(
 ) -> TrainedRetargeter:
     """Train a retargeter for `hand` on a human recording, with the operator's anchors.
 
-    The robot samples are the hand's cached `config.robot_sampler` table; the robot anchors come from the
+    The robot samples are the hand's cached `config.constants.robot_sampler` table; the robot anchors come from the
     hand model (`robot_anchors`), paired with the interpolated human anchors by t. `anchors` may be None
     only when the anchor term is ablated. Contact data: `contact_data` (labelled pinch / non-pinch
     poses), else the recording itself when its labels hold both classes for every thumb-finger pair,
@@ -489,7 +480,7 @@ def train(
 
     config = config or TrainConfig()
     n_f = len(hand.fingers)
-    table = sample_table(hand, sampler=config.robot_sampler, n=config.robot_table_size)
+    table = sample_table(hand, sampler=config.constants.robot_sampler, n=config.robot_table_size)
     if anchors is None:
         if config.uses("anchor"):
             raise AnyDexRTError(

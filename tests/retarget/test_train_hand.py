@@ -17,17 +17,15 @@ from lerobot_anydexrt.retarget.simulated_guidance import (
     simulated_free_motion,
     transfer,
 )
-from lerobot_anydexrt.retarget.training import TrainConfig, train
+from lerobot_anydexrt.retarget.training import TrainConfig, TrainingConstants, train
 
 TINY = dict(
     epochs=2,
     points_per_epoch=128,
     batch_size=128,
-    anchor_batch=8,
-    distance_group=16,
-    contact_batch=32,
     robot_table_size=3000,
     progress=False,
+    constants=TrainingConstants(anchor_batch=8, distance_group=16, contact_batch=32),
 )
 
 

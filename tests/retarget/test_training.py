@@ -1,9 +1,19 @@
+import json
+from dataclasses import fields
+
 import numpy as np
 import pytest
 import torch
 
 from lerobot_anydexrt.errors import AnyDexRTError
-from lerobot_anydexrt.retarget.training import LOSS_TERMS, TrainConfig, TrainedRetargeter, TrainingData, fit
+from lerobot_anydexrt.retarget.training import (
+    LOSS_TERMS,
+    TrainConfig,
+    TrainedRetargeter,
+    TrainingConstants,
+    TrainingData,
+    fit,
+)
 
 FINGERS = ("thumb", "index", "middle")
 
@@ -30,16 +40,13 @@ def _data(seed=0, n=400, m=3000, with_contact=True):
 
 
 def _config(**kw):
-    base = dict(
-        epochs=3,
-        points_per_epoch=256,
-        batch_size=128,
-        anchor_batch=8,
-        distance_group=16,
-        contact_batch=64,
-        progress=False,
-    )
-    return TrainConfig(**(base | kw))
+    """A small run; keyword arguments go to `TrainConfig` or, for the method's constants, `TrainingConstants`."""
+    constant_names = {f.name for f in fields(TrainingConstants)}
+    constants = {"anchor_batch": 8, "distance_group": 16, "contact_batch": 64}
+    constants |= {k: v for k, v in kw.items() if k in constant_names}
+    settings = dict(epochs=3, points_per_epoch=256, batch_size=128, progress=False)
+    settings |= {k: v for k, v in kw.items() if k not in constant_names}
+    return TrainConfig(**settings, constants=TrainingConstants(**constants))
 
 
 def test_history_shapes_and_losses_decrease():
@@ -193,5 +200,15 @@ def test_input_jitter_changes_the_mapper_is_checked_and_old_manifests_read_as_of
     assert not torch.equal(on.mapper.net.w0, off.mapper.net.w0)
     with pytest.raises(AnyDexRTError, match="input_jitter"):
         _config(input_jitter=-0.1)
-    written_before = {k: v for k, v in TrainConfig().to_dict().items() if k != "input_jitter"}
-    assert TrainConfig.from_dict(written_before).input_jitter == 0.0
+    flat = {k: v for k, v in TrainConfig().to_dict().items() if k != "constants"}
+    written_before = flat | {k: v for k, v in TrainConfig().to_dict()["constants"].items() if k != "input_jitter"}
+    assert TrainConfig.from_dict(written_before).constants.input_jitter == 0.0
+
+
+def test_manifests_round_trip_and_flat_manifests_written_before_the_split_load():
+    config = _config(epochs=4, lr=3e-3, motion_step_m=(0.002, 0.02))
+    assert TrainConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+    flat = {k: v for k, v in config.to_dict().items() if k != "constants"} | config.to_dict()["constants"]
+    assert TrainConfig.from_dict(flat) == config
+    with pytest.raises(AnyDexRTError, match="Unknown training setting"):
+        TrainConfig.from_dict(config.to_dict() | {"constants": {"learning_rate": 1.0}})

@@ -222,8 +222,7 @@ class AnyDexRTManus(Teleoperator):
             self.faults.report(
                 "glove.palm",
                 f"the glove's palm measures {1000 * palm:.0f} mm, not {1000 * lo:.0f}-{1000 * hi:.0f}: the hand is "
-                "not size-matched; "
-                "set --teleop.operator_palm_m",
+                "not size-matched; set --teleop.operator_palm_m",
             )
 
     def send_feedback(self, feedback: dict[str, Any]) -> None:
