@@ -14,10 +14,9 @@ forward kinematics, so that its axes mean the same on both sides (raw URDF tip f
   flexion, and e3 = unit(n x e1) points where the digit curls. The sign is intrinsic to the digit, never
   read off the palm normal: a palm-normal side test flips e3 by 180 degrees wherever a digit curls past
   90 degrees and across half of the thumb's poses (the thumb bends toward the fingers, ~105 degrees
-  from the palm normal; measured: 12 % of nearest Wuji thumb samples had e3 flipped). Only when the
-  last joints are nearly straight (net bend below PLANE_BLEND_RAD) does e3 blend into the palm
-  normal's orthogonal part, so the frame rotates with the hand instead of falling back to a fixed
-  sensor axis;
+  from the palm normal). Only when the last joints are nearly straight (net bend below PLANE_BLEND_RAD)
+  does e3 blend into the palm normal's orthogonal part, so the frame rotates with the hand instead of
+  falling back to a fixed sensor axis;
 - e2 = e3 x e1.
 
 Both sides (human keypoints, robot FK) pass the same four points, so the rule is identical on both.
@@ -37,10 +36,8 @@ FINGERS: tuple[str, ...] = ("thumb", "index", "middle", "ring", "pinky")
 # robot frames are never mixed with new human frames.
 FRAME_RULE_VERSION = 3
 
-# Below this mean bend of the last two joints, e3 blends towards the palm normal. 30 rather than 10 degrees:
-# glove jitter (0.5 mm on a 17-28 mm distal segment) swings the bend direction of a nearly straight digit,
-# and the palm normal (from wrist and knuckles) is far steadier (glove-noise ceiling of the human frames,
-# thumb 84 -> 93, `docs/bench-training.md`).
+# Below this mean bend of the last two joints, e3 blends towards the palm normal: glove jitter swings the
+# bend direction of a nearly straight digit, and the palm normal (wrist and knuckles) is far steadier.
 PLANE_BLEND_RAD = np.deg2rad(30.0)
 _EPS = 1e-9
 

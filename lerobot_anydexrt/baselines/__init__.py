@@ -1,1 +1,1 @@
-"""Baseline retargeters re-implemented or wrapped for side-by-side benchmarks (`notes/evaluation.md`)."""
+"""Baseline retargeters re-implemented or wrapped for side-by-side benchmarks (`anydexrt bench`)."""

@@ -1,4 +1,4 @@
-"""GeoRT baseline, re-implemented from its paper's description (`notes/evaluation.md`, "Baseline 2").
+"""GeoRT baseline (geometric retargeting), re-implemented from its paper's description.
 
 GeoRT treats retargeting as aligning the human and robot fingertip spaces and amortises it into one
 feed-forward network per finger:

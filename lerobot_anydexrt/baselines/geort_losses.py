@@ -1,4 +1,4 @@
-"""GeoRT's training objective: direction, Chamfer, curvature and pinch terms (`notes/evaluation.md`).
+"""GeoRT's training objective: direction, Chamfer, curvature and pinch terms (from its paper).
 
 Kept apart from the networks so each term can be checked on known maps. Every term works on
 finger-major batches (F, B, 3) in metres, the shared wrist frame; the mapping is any callable

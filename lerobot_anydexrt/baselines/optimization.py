@@ -14,7 +14,7 @@ depth-first (Pinocchio) and the hand model in URDF order.
 robot's palm-to-middle-fingertip length at the neutral pose to the human's (wrist to middle fingertip,
 `HUMAN_HAND_LENGTH_M`), which is how those factors are described ("Allegro is 1.6 times larger").
 
-The offline protocol of `notes/evaluation.md`: `low_pass_alpha = 1` (no filter), `normal_delta = 0` (no
+The offline protocol of the benchmark: `low_pass_alpha = 1` (no filter), `normal_delta = 0` (no
 temporal term), every sample solved from one fixed initial guess (the middle of the joint limits) unless
 `q_init` gives a warm start, and DexPilot's projection state reset before every sample. Teleoperation
 settings (`offline=False`) keep dex-retargeting's defaults and its state between frames.
@@ -38,7 +38,7 @@ if TYPE_CHECKING:
 
 # dex-retargeting's shipped scaling factors (configs/teleop/*_right.yml of dex-retargeting 0.5.0).
 SHIPPED_SCALING: dict[str, float] = {"allegro": 1.6, "leap": 1.6, "shadow": 1.2, "inspire": 1.15, "ability": 1.0}
-# Adult hand length, wrist crease to middle fingertip (notes/human-hand.md: 174-194 mm).
+# Adult hand length, wrist crease to middle fingertip (adult range 174-194 mm).
 HUMAN_HAND_LENGTH_M = 0.185
 KINDS = ("vector", "dexpilot")
 _TIP_LINK = "anydexrt_{finger}_tip"

@@ -3,7 +3,7 @@
 The same routine scores every method, so the averaging, the perturbation directions (seed 0 for every
 method and training seed) and the frame look-up are identical across rows:
 
-- motion consistency per operator at both levels of `notes/evaluation.md`: end to end (FK of the solved
+- motion consistency per operator at both levels of the paper's evaluation: end to end (FK of the solved
   joints, what the robot does) and, for methods with a mapper, mapper level (mapped tips, each with the
   frame of its nearest human-like robot sample - the same table for every method);
 - C-space coverage and pinch success of the end-to-end fingertips; the mapped extent beside mapper LMC

@@ -1,7 +1,7 @@
 """Free exploration: collect human fingertip samples finger by finger, with progress and coverage feedback.
 
 The mapper learns each finger's shape correspondence from the spread of that finger's samples, and its
-gain follows the extremes the operator reached (`notes/method-findings.md`), so a finger that was barely
+gain follows the extremes the operator reached, so a finger that was barely
 moved gives a poor map. For each finger in turn the operator sweeps it through its whole range while the
 tool counts two things and shows them live:
 

@@ -6,7 +6,7 @@ Written next to the calibration (`report/<hand>/report.md` with PNG figures and 
   viewpoints (side: x-z, back of the hand: y-z): a collapsed or misplaced map is visible at a glance;
 - the paired anchors (P2 human, P3 robot) with the mapped human anchors and their residuals;
 - the contact classifier's ROC per thumb-finger pair on the held-out contact captures;
-- GMC / LMC on the held-out exploration samples, mapper level and end to end (`notes/evaluation.md`);
+- GMC / LMC on the held-out exploration samples, mapper level and end to end (`metrics.motion`);
 - warnings a user can act on: a finger with few samples, anchors far from the mapping, a collapsed map,
   and a glove frame that looks rotated against the wrist-frame convention.
 """

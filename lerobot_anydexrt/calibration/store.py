@@ -2,7 +2,7 @@
 
 A teleoperator id's calibration is the folder `{calibration_dir}/{id}.anydexrt/` beside LeRobot's own
 calibration files. It is deliberately *not* `{id}.json`: LeRobot's base constructor loads that name as a
-dict of `MotorCalibration`s and fails on any other schema (`notes/lerobot.md`). Inside the folder:
+dict of `MotorCalibration`s and fails on any other schema (LeRobot 0.6.1 `Teleoperator.__init__`). Inside the folder:
 
     calibration.json   what was captured, when, with which settings (`META_FILE`)
     human.npz          the free-exploration samples used for training (`human.data` format)

@@ -3,7 +3,7 @@
 1. A simulated operator (glove preset `manus`) records free motion and performs the anchor poses.
 2. AnyDexRT trains a retargeter for the hand (Wuji by default) from that recording.
 3. A *held-out* operator's glove trajectory is retargeted frame by frame; motion consistency (both
-   levels of `notes/evaluation.md`) and per-frame speed are printed.
+   levels of the paper's evaluation) and per-frame speed are printed.
 4. Unless `--no-record`, a real headless `lerobot-record` session records a few short episodes with the
    `anydexrt_manus` teleoperator and the mock `anydexrt_flexiv_wuji` robot, and the dataset is read back.
 """

@@ -1,10 +1,9 @@
 """Named joint samplers for robot fingertip tables.
 
-`uniform` covers the URDF limits. `human_like` is the one the retargeter needs (see
-`notes/method-findings.md`): uniform samples hyperextend PIP/DIP joints, which flips the palmar axis
-of many nearest-sample fingertip frames; keeping flexion joints on their flexing side, abduction within
-a human range and coupling DIP to PIP like a human finger makes those frames match the human ones. Both
-hold fixed joints still.
+`uniform` covers the URDF limits. `human_like` is the one the retargeter needs: uniform samples
+hyperextend PIP/DIP joints, which flips the palmar axis of many nearest-sample fingertip frames; keeping
+flexion joints on their flexing side, abduction within a human range and coupling DIP to PIP like a human
+finger makes those frames match the human ones. Both hold fixed joints still.
 """
 
 from __future__ import annotations

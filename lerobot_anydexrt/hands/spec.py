@@ -41,8 +41,7 @@ from lerobot_anydexrt.frames import FINGERS
 DEFAULT_DIP_PIP_RATIO = 2.0 / 3.0
 # A human finger abducts about 20-30 degrees either way at the MCP; the human-like sampler and the lateral
 # anchors keep a finger's (not the thumb's) abduction within this of neutral. LEAP's +-60 degree joints
-# otherwise fill the table with sideways poses no operator makes (LEAP's mapper LMC in docs/retargeter.md:
-# 87.0 at git 9aace2e, 90.9 with the limit).
+# otherwise fill the table with sideways poses no operator makes (docs/decisions.md).
 DEFAULT_ABDUCTION_LIMIT_DEG = 30.0
 REQUIRED_FINGERS = FINGERS[:4]
 

@@ -1,6 +1,6 @@
 """A simulated data glove: what a glove would measure of a simulated operator's true pose.
 
-Errors follow `notes/human-hand.md`. Per session the glove draws a bias and a gain error per joint, its
+Errors are those of a calibrated commercial glove. Per session the glove draws a bias and a gain error per joint, its
 own (slightly wrong) skeleton - the hand's size misjudged, segment lengths and joint bases off by a few
 percent - and optionally a misaligned sensor frame. Per frame it adds joint noise and keypoint
 jitter, and some frames are dropped (the previous measurement repeats, as a stale glove stream does).

@@ -1,7 +1,7 @@
 """Simulated operators and the ways they move: human data with a known true pose, without a glove.
 
 An operator is one person's hand: a scale in 0.85-1.15 of the average, a few percent of per-segment
-variation, their own ranges of motion and their own DIP/PIP coupling (`notes/human-hand.md`). Operators are
+variation, their own ranges of motion and their own DIP/PIP coupling (`human.skeleton`). Operators are
 identified by (population seed, index), so operator 3 is the same person in every recording; the poses of a
 recording come from a separate seeded Generator.
 

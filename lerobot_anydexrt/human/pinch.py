@@ -25,7 +25,7 @@ from lerobot_anydexrt.human.operator import (
     uniform_poses,
 )
 
-# A pair is labelled pinching below this true tip distance: the evaluation's pinch frame (notes/evaluation.md),
+# A pair is labelled pinching below this true tip distance: the evaluation's pinch frame (`metrics.pinch`),
 # so the classifier learns the frames it is scored on; hard negatives start there.
 CONTACT_DISTANCE_M = 0.015
 TOUCH_TOLERANCE_M = 0.002  # how close a solved pinch brings the tips

@@ -2,8 +2,8 @@
 
 The simulated operator, its anchors, pinch poses and the simulated glove all move this one model, so the
 human data the project generates has a known true pose. Lengths are Buchholz (1992) fractions of the hand
-length (wrist joint centre to the tip of the straight middle finger); ranges follow
-`notes/human-hand.md`. Axes are the shared wrist frame (`lerobot_anydexrt.frames`): x palmar, y toward the
+length (wrist joint centre to the tip of the straight middle finger); ranges are clinical active
+ranges of motion. Axes are the shared wrist frame (`lerobot_anydexrt.frames`): x palmar, y toward the
 thumb, z toward the middle finger; metres.
 
 Joint angles are arrays `q (..., 5, 4)` (digits in `FINGERS` order, `JOINTS` per digit) or flat
@@ -70,7 +70,7 @@ _FINGER_CONVERGENCE_DEG = np.array([6.0, 0.0, -10.0, -12.0])
 # tilt) and how far its pad is turned from the palm normal toward the fingers (pronation).
 _THUMB_FAN_DEG, _THUMB_TILT_DEG, _THUMB_PRONATION_DEG = 35.0, 10.0, 60.0
 
-# Ranges of motion (degrees), `JOINTS` columns; notes/human-hand.md. MCP hyperextension is kept small.
+# Active ranges of motion (degrees), `JOINTS` columns. MCP hyperextension is kept small.
 _FINGER_RANGE_DEG = np.array([[-20.0, 20.0], [-20.0, 90.0], [0.0, 100.0], [0.0, 80.0]])
 _THUMB_RANGE_DEG = np.array([[-15.0, 50.0], [0.0, 60.0], [-10.0, 55.0], [-10.0, 80.0]])
 DEFAULT_RANGES_RAD = np.deg2rad(np.stack([_THUMB_RANGE_DEG] + [_FINGER_RANGE_DEG] * 4))  # (5, 4, 2)

@@ -1,4 +1,4 @@
-"""Retargeting metrics (`notes/evaluation.md`) as plain functions over any method's fingertip response.
+"""Retargeting metrics (the AnyDexRT paper's evaluation) as plain functions over any method's fingertip response.
 
 Wrap a method once, at the level being reported, then score it:
 

@@ -1,4 +1,4 @@
-"""Motion consistency (GMC, LMC) exactly as `notes/evaluation.md` defines it, for any fingertip response.
+"""Motion consistency (GMC, LMC) exactly as the AnyDexRT paper defines it, for any fingertip response.
 
 Perturbation protocol: for each human sample x, finger i and unit direction d, only finger i's human tip
 moves, x + eps d e_i, and the robot fingertip i's response delta = g_i(x + eps d e_i) - g_i(x) is compared

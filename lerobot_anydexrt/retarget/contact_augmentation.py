@@ -1,13 +1,12 @@
 """Augmented batches for the contact classifier f_c, so it recognises pinches of operators it never saw.
 
 A classifier trained on one operator's glove recording learns where *that* operator's pinches sit and in
-which direction *that* glove misreads them (touching tips read ~1 cm apart): on held-out operators it
-fired on 0-24 % of true pinch frames. What stays the same across hands and gloves is that a pinch brings
+which direction *that* glove misreads them (touching tips read ~1 cm apart), and misses other operators'
+pinches (docs/decisions.md). What stays the same across hands and gloves is that a pinch brings
 the two tips close, wherever the hand is. Each training pair is therefore moved as a whole (a random
 shift), scaled about the wrist (hand size), and the thumb-to-finger vector turned to a random direction
 about the thumb tip (the glove's error has no fixed direction); its length, and so the label, is kept
-up to the scale. Measured on Wuji with held-out operators (`docs/retargeter.md`): recall 0.91-0.96
-over three seeds instead of 0-0.24.
+up to the scale.
 """
 
 from __future__ import annotations

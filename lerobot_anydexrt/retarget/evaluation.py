@@ -1,6 +1,6 @@
 """One evaluation of a trained `Retargeter` on human data: every figure `anydexrt eval` prints.
 
-Both levels of `notes/evaluation.md` side by side: end to end (FK of the solved joints, what the robot
+Both levels of the paper's evaluation side by side: end to end (FK of the solved joints, what the robot
 does) and mapper level (the mapped targets, each with the frame of its nearest robot sample), plus the
 mapped extent (a collapsed map scores well on mapper LMC alone), coverage, pinch and per-frame latency.
 """
@@ -16,7 +16,7 @@ if TYPE_CHECKING:
     from lerobot_anydexrt.human.data import HumanData
     from lerobot_anydexrt.retarget.retargeter import Retargeter
 
-# Uniform joint samples for the coverage workspace (notes/evaluation.md: >= 20k).
+# Uniform joint samples for the coverage workspace (the paper's protocol: >= 20k).
 COVERAGE_SAMPLES = 20_000
 
 

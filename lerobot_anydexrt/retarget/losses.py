@@ -100,9 +100,9 @@ def reverse_chamfer(mapped: torch.Tensor, robot_batch: torch.Tensor) -> torch.Te
 def distance_preservation(x: torch.Tensor, y: torch.Tensor, group: int = 64) -> torch.Tensor:
     """Pairwise distance preservation, mean over pairs j != p of (||y_j - y_p|| - ||x_j - x_p||)^2.
 
-    x, y: (F, B, 3) human and mapped points whose rows are independent random draws. All B^2 pairs cost
-    ~90 % of a training step; instead the batch is cut into consecutive groups of `group` rows and all
-    pairs inside each group are used (`group - 1` random partners per sample, same quality). Broadcast
+    x, y: (F, B, 3) human and mapped points whose rows are independent random draws. All B^2 pairs would
+    dominate a training step, so the batch is cut into consecutive groups of `group` rows and all pairs
+    inside each group are used (`group - 1` random partners per sample; docs/decisions.md). Broadcast
     differences rather than gathered partners keep the backward pass free of scatter-adds; the zero
     self-pairs are excluded from the mean and have zero (not NaN) gradient.
     """

@@ -7,11 +7,9 @@ finger's samples have zero range on some axis (an Inspire finger moves in a plan
 would divide by zero there.
 
 The box and the ranges are taken along the cloud's *principal axes*, not the sensor's x, y, z (the
-paper's and issue 3's wording, "largest per-axis range"). Sensor axes make the statistics depend on how
-the glove frame happens to be turned: rotate a cloud 45 deg about y and its largest x / y / z range
-grows, so the map shrinks (2-3 mm on Inspire) and end-to-end LMC moved by up to 2.3 points
-(docs/retargeter.md at 8c4ef7c). Principal axes turn with the cloud, so a rotated recording gets the
-same centre (rotated) and the same scale. The data itself is only shifted and scaled, never rotated.
+paper's "largest per-axis range"): principal axes turn with the cloud, so a recording through a rotated
+glove frame gets the same centre (rotated) and the same scale (docs/decisions.md). The data itself is
+only shifted and scaled, never rotated.
 
 Human and robot spaces get one `Normalizer` each; the mapper works between the two normalised spaces.
 """

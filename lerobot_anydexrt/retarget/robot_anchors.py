@@ -15,8 +15,7 @@ Which joints flex or abduct comes from `hand.roles` (derived from the joint axes
 hand spec). Joints shared by several fingers (a wrist or palm joint) stay at neutral, as in the solver.
 A finger with no lateral joint of its own (the 1-DoF fingers of Inspire, Ability, XHand's middle to
 pinky) gets no lateral pairs: every robot partner of its human sweep would be the same point, and the
-term would fold the operator's lateral motion onto it (Inspire's mapper LMC in docs/retargeter.md: 89.0
-with those pairs at git 9aace2e, 91.9 without them).
+term would fold the operator's lateral motion onto it (docs/decisions.md).
 """
 
 from __future__ import annotations

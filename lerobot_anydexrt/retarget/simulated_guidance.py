@@ -4,8 +4,7 @@ Both fallbacks let the simulated operator perform the missing poses through the 
 carry the fingertips into the user's data, finger by finger, through the two per-finger normalisers
 (the mapper and the classifier only ever see human-normalised positions, so this is the transfer they
 need). It fixes scale and offset, not a rotated glove frame, and the operator's habits are not the
-user's: real anchors matter most for the thumb (13-16 mm thumb anchor error when approximated,
-`notes/method-findings.md`), so the CLI warns when it uses them.
+user's: real anchors matter most for the thumb (docs/decisions.md), so the CLI warns when it uses them.
 
 - anchors: the paper's lateral and bending anchors (P1) of the simulated operator;
 - contact: labelled pinch / non-pinch poses as the glove measures them (touching fingertips read

@@ -2,16 +2,15 @@
 
 Length is counted in resampled human points, not passes over a recording: each epoch draws
 `points_per_epoch` human fingertips per finger (each finger independently, with replacement) in batches
-of `batch_size`. "20 epochs" over a few thousand glove frames would be ~40 Adam steps and leaves the
-map collapsed (`notes/method-findings.md`); a fixed number of points per epoch makes the schedule the
-same whatever the recording's length.
+of `batch_size`, so the schedule is the same whatever the recording's length (a few passes over a short
+recording are too few steps: docs/decisions.md).
 
 Each step evaluates the mapper once on [samples, perturbed samples, anchors] of all fingers (one batched
 call), finds the nearest robot sample of every mapped point with one kd-tree query per finger, and sums
 the enabled loss terms without weights. The contact classifier takes `contact_steps_per_step` BCE steps
 on its own data beside every mapper step (the two networks are independent, as the paper notes), on
 augmented batches (`contact_augmentation`) with the positive class weighted up to the negative one
-(pinches are 1-7 % of a recording's frames: unweighted, the classifier learnt to never fire).
+(pinches are rare in a recording: unweighted, the classifier never fires).
 
 Determinism: all randomness comes from one seeded `torch.Generator` (batches, partners, perturbations)
 and one for initialisation; nothing reads global RNG state.

@@ -27,9 +27,8 @@ if TYPE_CHECKING:
 
 logger = logging.getLogger("lerobot_anydexrt.teleop")
 # The default is built inside the first `lerobot-record` / `-teleoperate` run, so it trains on a short
-# schedule: 100 Adam steps of 1024 points per finger (half the steps and batch of `TrainConfig`'s
-# 200 x 2048): 33 s of training measured on 2 cores at load 6.5 (plus ~20 s for the solver's pinch
-# templates); `lerobot-calibrate` or `anydexrt train` give the full schedule.
+# schedule: 100 Adam steps of 1024 points per finger, half of `TrainConfig`'s (time: docs/decisions.md);
+# `lerobot-calibrate` or `anydexrt train` give the full schedule.
 DEFAULT_SCHEDULE = {"epochs": 10, "points_per_epoch": 10_240, "batch_size": 1024}
 # Glove frames of free motion and labelled pinch / non-pinch poses the default trains on.
 DEFAULT_FREE_POSES = 6000
