@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 from lerobot_anydexrt.errors import AnyDexRTError
 
 # Robot samples closer than this (normalised units) are merged before indexing. A 1-DoF finger puts
-# 100k samples on a curve, and kd-tree queries from off such a curve are 100-200x slower; volumes
+# 100k samples on a curve, and kd-tree queries from off such a curve are far slower; volumes
 # (multi-DoF fingers) are far sparser than this and keep nearly every sample.
 DEDUP_VOXEL = 2e-3
 # Directions of displacements shorter than this (normalised units) are treated as zero.
@@ -48,7 +48,7 @@ class RobotIndex:
                 f"{frames.shape}."
             )
         self.n_fingers = points.shape[1]
-        # pykdtree: exact nearest neighbours like scipy's cKDTree (same indices), 2.7x faster on a training batch.
+        # pykdtree: the same exact nearest neighbours as scipy's cKDTree, faster (docs/decisions.md, "Solver").
         self.trees: list[KDTree] = []
         self.points: list[torch.Tensor] = []
         self.frames: list[torch.Tensor] = []

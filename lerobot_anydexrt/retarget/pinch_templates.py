@@ -46,7 +46,7 @@ class PairTemplates:
     tips: np.ndarray
 
     def __post_init__(self) -> None:
-        # pykdtree: ~10 us per single-frame query against ~50 us for scipy's cKDTree (the runtime's snap).
+        # pykdtree: a fraction of scipy cKDTree's cost per single-frame query (docs/decisions.md, "Solver").
         object.__setattr__(self, "_tree", KDTree(np.ascontiguousarray(self.tips)) if len(self.tips) else None)
 
     def nearest(self, keys: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
