@@ -37,7 +37,10 @@ def _top_level_imports(path: Path, modules: set[str]) -> set[str]:
                 parts = package.split(".")[: len(package.split(".")) - node.level + 1]
                 base = ".".join([*parts, base] if base else parts)
             found |= {f"{base}.{alias.name}" if f"{base}.{alias.name}" in modules else base for alias in node.names}
-    return {m for m in found if m in modules and m != name}
+    # Importing a.b.c runs the __init__ of a and a.b first, unless they are this module's own packages.
+    own = {name.rsplit(".", k)[0] for k in range(name.count(".") + 1)}
+    found |= {m.rsplit(".", k)[0] for m in found for k in range(1, m.count(".") + 1)}
+    return {m for m in found if m in modules and m not in own}
 
 
 def import_graph() -> dict[str, set[str]]:

@@ -41,6 +41,7 @@ from tqdm import tqdm
 from lerobot_anydexrt.baselines.geort_losses import geort_losses, pinch_frames
 from lerobot_anydexrt.errors import AnyDexRTError, ArtifactError
 from lerobot_anydexrt.frames import FINGERS
+from lerobot_anydexrt.hands.tables import sample_table
 from lerobot_anydexrt.metrics._checks import checked
 from lerobot_anydexrt.retarget.mlp import BatchedMLP
 
@@ -409,8 +410,6 @@ def train_geort(
     init = torch.Generator().manual_seed(config.seed)
     model = GeoRT.for_hand(hand, config, init).to(config.device)
     if samples is None:
-        from lerobot_anydexrt.hands.tables import sample_table
-
         samples = sample_table(hand, sampler="uniform", n=config.fk_samples, seed=config.seed)
     q = checked("the joint samples' q", samples.q, (None, len(model.joint_names)))
     tips = checked("the joint samples' tips", samples.tips, (len(q), len(model.fingers), 3))

@@ -32,6 +32,8 @@ from scipy.spatial.transform import Rotation
 
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.frames import FINGERS, MEDIAPIPE_TIPS
+from lerobot_anydexrt.hands.urdf import read_urdf
+from lerobot_anydexrt.metrics._checks import checked
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
@@ -95,8 +97,6 @@ def peer_urdf(hand: HandModel) -> str:
 
 def palm_link(hand: HandModel) -> str:
     """The last link shared by every fingertip chain (the vectors' origin)."""
-    from lerobot_anydexrt.hands.urdf import read_urdf
-
     tree = read_urdf(Path(hand.spec.urdf))
     chains = [
         [hand.spec.root_link] + [j.child for j in tree.path_joints(hand.spec.root_link, fs.tip_link)]
@@ -200,8 +200,6 @@ class OptimizationRetargeter:
 
     def retarget(self, x: np.ndarray, q_init: np.ndarray | None = None) -> np.ndarray:
         """Offline protocol: each row (N, 5, 3) solved from the fixed initial guess or from its q_init row."""
-        from lerobot_anydexrt.metrics._checks import checked
-
         x = checked("human fingertips", x, ("N", len(FINGERS), 3))
         if q_init is not None:
             q_init = checked("q_init", q_init, (len(x), self.hand.dof))

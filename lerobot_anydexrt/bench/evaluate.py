@@ -23,6 +23,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from lerobot_anydexrt.hands.tables import sample_table
+from lerobot_anydexrt.metrics import (
+    end_to_end,
+    mapper_level,
+    motion_consistency,
+    pinch_metrics,
+    respond_tips,
+    workspace_coverage,
+)
+from lerobot_anydexrt.retarget.evaluation import COVERAGE_SAMPLES, latency_us
+
 if TYPE_CHECKING:
     from lerobot_anydexrt.bench.methods import Fitted
     from lerobot_anydexrt.bench.protocol import TestSet
@@ -72,16 +83,6 @@ def evaluate(
     fitted: Fitted, hand: HandModel, tests: list[TestSet], size: BenchSize, full: bool = True, clouds: bool = False
 ) -> dict[str, Any]:
     """Scores of `fitted` on `tests`; `full=False` keeps motion consistency only (calibration sweeps)."""
-    from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.metrics import (
-        end_to_end,
-        mapper_level,
-        motion_consistency,
-        pinch_metrics,
-        respond_tips,
-        workspace_coverage,
-    )
-
     table = sample_table(hand)
     e2e = end_to_end(_MemoRetarget(fitted.retarget), hand)
     mapper = None if fitted.map_fingertips is None else mapper_level(fitted.map_fingertips, table.tips, table.frames)
@@ -98,8 +99,6 @@ def evaluate(
         out["mapper"] = _mean_over([r["mapper"] for r in operators])
     if not full:
         return out
-
-    from lerobot_anydexrt.retarget.evaluation import COVERAGE_SAMPLES
 
     human = np.concatenate([t.motion.fingertips for t in tests])
     robot = respond_tips(e2e, human)
@@ -131,8 +130,6 @@ def evaluate(
 def _one_thread_latency(fitted: Fitted, frames: np.ndarray) -> dict[str, float]:
     """Per-frame latency of the stateful call over `frames` in order, with torch limited to one thread."""
     import torch
-
-    from lerobot_anydexrt.retarget.evaluation import latency_us
 
     threads = torch.get_num_threads()
     torch.set_num_threads(1)

@@ -25,7 +25,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lerobot_anydexrt.baselines.geort import LOSS_TERMS as GEORT_LOSS_TERMS
+from lerobot_anydexrt.baselines.geort import GeoRTConfig, train_geort
+from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.retarget.retargeter import Retargeter
+from lerobot_anydexrt.retarget.training import TrainConfig, train
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.bench.protocol import TrainingSet
@@ -74,8 +78,6 @@ class Method:
 def _anydexrt_runtime(trained: Any, hand: HandModel, context: FitContext) -> Retargeter:
     """`Retargeter.from_trained`, reusing the hand's pinch templates after the first fit (they depend on the
     hand's sample table only, and building them costs seconds per hand)."""
-    from lerobot_anydexrt.retarget.retargeter import Retargeter
-
     first = context.runtimes.get(hand.name)
     if first is None:
         first = context.runtimes[hand.name] = Retargeter.from_trained(trained, hand)
@@ -88,8 +90,6 @@ def fit_anydexrt(
 ) -> Fitted:
     """Train AnyDexRT with its default settings for `size.anydexrt_steps` steps; `train_options` go to
     `TrainConfig` (the ablation's `ablate` / `full_chamfer`)."""
-    from lerobot_anydexrt.retarget.training import TrainConfig, train
-
     base = TrainConfig()
     points = math.ceil(size.anydexrt_steps / base.epochs) * base.batch_size
     config = TrainConfig(seed=seed, points_per_epoch=points, progress=False, device=context.device, **train_options)
@@ -103,8 +103,6 @@ def fit_anydexrt(
 
 def fit_geort(hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, context: FitContext) -> Fitted:
     """Train the GeoRT re-implementation (its neural FK, then its IK) on the raw training fingertips."""
-    from lerobot_anydexrt.baselines.geort import GeoRTConfig, train_geort
-
     config = GeoRTConfig(
         steps=size.geort_steps,
         batch=size.geort_batch,
@@ -125,8 +123,6 @@ def fit_geort(hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, co
 def _fit_optimizer(kind: str) -> Callable[..., Fitted]:
     def fit(hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, context: FitContext) -> Fitted:
         """dex-retargeting configured from the hand: offline protocol for the metrics, teleop settings timed."""
-        from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter
-
         offline = OptimizationRetargeter(hand, kind, offline=True)
         teleop = OptimizationRetargeter(hand, kind, offline=False)
         info = {"scaling_factor": offline.config["scaling_factor"]}

@@ -35,9 +35,12 @@ from tqdm.auto import tqdm
 
 from lerobot_anydexrt.bench import protocol
 from lerobot_anydexrt.bench.cache import ResultCache, TaskKey
+from lerobot_anydexrt.bench.evaluate import evaluate
 from lerobot_anydexrt.bench.methods import FitContext, method
 from lerobot_anydexrt.bench.sizes import BenchSize
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.hands import load_hand
+from lerobot_anydexrt.settings import hand_asset_dir, set_hand_asset_dir
 
 DEFAULT = "default"
 REAL = "real"
@@ -133,8 +136,6 @@ class Runner:
         return protocol.real_data(self.real_path)
 
     def hand(self, name: str) -> Any:
-        from lerobot_anydexrt.hands import load_hand
-
         if name not in self._hands:
             self._hands[name] = load_hand(name)
         return self._hands[name]
@@ -149,8 +150,6 @@ class Runner:
         return self.training.rotated(rotation), [t.rotated(rotation) for t in self.tests]
 
     def run_task(self, task: Task) -> dict[str, Any]:
-        from lerobot_anydexrt.bench.evaluate import evaluate
-
         start = time.perf_counter()
         hand = self.hand(task.key.hand)
         train, tests = self.data(task)
@@ -195,7 +194,6 @@ class Runner:
                     return
                 yield task, self.run_task(task)
             return
-        from lerobot_anydexrt.settings import hand_asset_dir
 
         threads = max(1, (os.cpu_count() or 1) // jobs)
         setup = (self.size, self.real_path, self.context.device, threads, hand_asset_dir())
@@ -224,8 +222,6 @@ def _start_worker(
 ) -> None:
     """A worker process's own runner (its data and hands are built once per worker)."""
     import torch
-
-    from lerobot_anydexrt.settings import set_hand_asset_dir
 
     global _worker
     torch.set_num_threads(threads)

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lerobot_anydexrt.calibration.settings import CaptureSettings
 from lerobot_anydexrt.calibration.store import CalibrationError
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.base import GloveSource
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.frame import GloveFrame, frame_fault
@@ -35,38 +36,6 @@ class CaptureRejected(CalibrationError):
     def __init__(self, kind: str, message: str) -> None:
         super().__init__(message)
         self.kind = kind
-
-
-@dataclass(frozen=True)
-class CaptureSettings:
-    """How long a capture lasts and what it tolerates."""
-
-    window_s: float = 0.6
-    # A pose capture is "still" when no fingertip, averaged over `smooth_s`, leaves its mean by more than
-    # this (metres).
-    max_motion_m: float = 0.006
-    smooth_s: float = 0.1
-    # Fewer distinct frames than this in a window means the glove is not streaming properly.
-    min_frames: int = 8
-    # No new frame for this long inside a window: the glove stopped (frozen or unplugged).
-    max_gap_s: float = 0.25
-
-    def __post_init__(self) -> None:
-        if not (
-            self.window_s > 0
-            and self.max_motion_m > 0
-            and self.min_frames >= 2
-            and self.max_gap_s > 0
-            and 0 < self.smooth_s < self.window_s
-        ):
-            raise CalibrationError(
-                "Capture settings need a positive window, motion tolerance and gap, a smoothing time shorter than "
-                "the window, and at least 2 frames."
-            )
-
-    def smooth_frames(self, n_frames: int) -> int:
-        """How many of the `n_frames` frames of a window the motion check averages over."""
-        return max(1, round(n_frames * self.smooth_s / self.window_s))
 
 
 @dataclass(frozen=True)

@@ -15,45 +15,13 @@ refused with a sentence naming the finger (the interactive flow then offers to r
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from tqdm.auto import tqdm
 
-from lerobot_anydexrt.calibration.capture import CaptureRejected, CaptureSettings, Clock, Sleep, Window, read_frames
+from lerobot_anydexrt.calibration.capture import CaptureRejected, Clock, Sleep, Window, read_frames
+from lerobot_anydexrt.calibration.settings import CaptureSettings, ExploreSettings
 from lerobot_anydexrt.frames import FINGERS
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.base import GloveSource
-
-
-@dataclass(frozen=True)
-class ExploreSettings:
-    """Targets of the free-exploration phase, per finger."""
-
-    min_samples: int = 300
-    target_voxels: int = 60
-    max_seconds: float = 40.0
-    # A frame is a new sample when the fingertip, low-passed per frame with `smooth_alpha`, moved at least
-    # `min_step_m` since the last sample: through the `manus` glove preset a held-still fingertip gave
-    # 284 "samples" in 3 s on raw frames with a 1 mm step, 10 with these settings, a sweep 438 in 10 s.
-    min_step_m: float = 0.002
-    smooth_alpha: float = 0.2
-    voxel_m: float = 0.005
-    # Chunk of glove time read between two progress updates.
-    chunk_s: float = 0.25
-
-    def __post_init__(self) -> None:
-        if (
-            self.min_samples < 10
-            or self.target_voxels < 1
-            or self.max_seconds <= 0
-            or self.voxel_m <= 0
-            or not 0 < self.smooth_alpha <= 1
-        ):
-            raise CaptureRejected(
-                "invalid",
-                "Exploration needs at least 10 samples and 1 voxel per finger, a positive time limit and a smoothing "
-                "factor in (0, 1].",
-            )
 
 
 class FingerProgress:

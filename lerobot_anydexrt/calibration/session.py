@@ -16,8 +16,13 @@ from pathlib import Path
 from typing import Any
 
 from lerobot_anydexrt.calibration import store
+from lerobot_anydexrt.calibration.flow import run_calibration
+from lerobot_anydexrt.calibration.prompter import TerminalPrompter
 from lerobot_anydexrt.calibration.settings import CalibrationSettings
+from lerobot_anydexrt.calibration.sim import PosingGlove, SimPrompter, VirtualClock
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.teleoperators.anydexrt_manus.glove import make_glove
+from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import sim_glove_session
 
 
 def calibrate_from_lerobot(teleop: Any) -> Path:
@@ -36,8 +41,6 @@ def calibrate_from_lerobot(teleop: Any) -> Path:
 
 def calibrate_teleoperator(teleop: Any) -> Path:
     """Run the guided calibration for an `AnyDexRTManus` and store it under its calibration directory."""
-    from lerobot_anydexrt.calibration.flow import run_calibration
-
     config = teleop.config
     settings: CalibrationSettings = getattr(config, "calibration", None) or CalibrationSettings()
     folder = store.calibration_folder(teleop.calibration_dir, teleop.id)
@@ -47,9 +50,6 @@ def calibrate_teleoperator(teleop: Any) -> Path:
         "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
     if config.glove == "sim":
-        from lerobot_anydexrt.calibration.sim import PosingGlove, SimPrompter, VirtualClock
-        from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import sim_glove_session
-
         clock = VirtualClock()
         glove = PosingGlove(
             sim_glove_session(config.glove_preset, config.seed), config.glove_rate, clock, seed=config.seed
@@ -69,8 +69,6 @@ def calibrate_teleoperator(teleop: Any) -> Path:
             "A replayed recording cannot follow calibration prompts; calibrate with --teleop.glove=live (or sim), "
             "or train from a recording with `anydexrt train --human FILE`."
         )
-    from lerobot_anydexrt.calibration.prompter import TerminalPrompter
-    from lerobot_anydexrt.teleoperators.anydexrt_manus.glove import make_glove
 
     glove = teleop.glove
     own = glove is None

@@ -15,9 +15,68 @@ from typing import TYPE_CHECKING, Any
 from lerobot_anydexrt.calibration.store import CalibrationError
 
 if TYPE_CHECKING:
-    from lerobot_anydexrt.calibration.capture import CaptureSettings
-    from lerobot_anydexrt.calibration.explore import ExploreSettings
     from lerobot_anydexrt.retarget.training import TrainConfig
+
+
+@dataclass(frozen=True)
+class CaptureSettings:
+    """How long a capture lasts and what it tolerates."""
+
+    window_s: float = 0.6
+    # A pose capture is "still" when no fingertip, averaged over `smooth_s`, leaves its mean by more than
+    # this (metres).
+    max_motion_m: float = 0.006
+    smooth_s: float = 0.1
+    # Fewer distinct frames than this in a window means the glove is not streaming properly.
+    min_frames: int = 8
+    # No new frame for this long inside a window: the glove stopped (frozen or unplugged).
+    max_gap_s: float = 0.25
+
+    def __post_init__(self) -> None:
+        if not (
+            self.window_s > 0
+            and self.max_motion_m > 0
+            and self.min_frames >= 2
+            and self.max_gap_s > 0
+            and 0 < self.smooth_s < self.window_s
+        ):
+            raise CalibrationError(
+                "Capture settings need a positive window, motion tolerance and gap, a smoothing time shorter than "
+                "the window, and at least 2 frames."
+            )
+
+    def smooth_frames(self, n_frames: int) -> int:
+        """How many of the `n_frames` frames of a window the motion check averages over."""
+        return max(1, round(n_frames * self.smooth_s / self.window_s))
+
+
+@dataclass(frozen=True)
+class ExploreSettings:
+    """Targets of the free-exploration phase, per finger."""
+
+    min_samples: int = 300
+    target_voxels: int = 60
+    max_seconds: float = 40.0
+    # A frame is a new sample when the fingertip, low-passed per frame with `smooth_alpha`, moved at least
+    # `min_step_m` since the last sample, so glove noise on a held-still finger adds no samples.
+    min_step_m: float = 0.002
+    smooth_alpha: float = 0.2
+    voxel_m: float = 0.005
+    # Chunk of glove time read between two progress updates.
+    chunk_s: float = 0.25
+
+    def __post_init__(self) -> None:
+        if (
+            self.min_samples < 10
+            or self.target_voxels < 1
+            or self.max_seconds <= 0
+            or self.voxel_m <= 0
+            or not 0 < self.smooth_alpha <= 1
+        ):
+            raise CalibrationError(
+                "Exploration needs at least 10 samples and 1 voxel per finger, a positive time limit and a smoothing "
+                "factor in (0, 1]."
+            )
 
 
 @dataclass
@@ -76,13 +135,9 @@ class CalibrationSettings:
         return cls(**{k: v for k, v in meta.get("settings", {}).items() if k in known})
 
     def capture(self) -> CaptureSettings:
-        from lerobot_anydexrt.calibration.capture import CaptureSettings
-
         return CaptureSettings(window_s=self.capture_window_s, max_motion_m=self.still_tolerance_mm / 1000.0)
 
     def explore(self) -> ExploreSettings:
-        from lerobot_anydexrt.calibration.explore import ExploreSettings
-
         return ExploreSettings(
             min_samples=self.explore_min_samples,
             target_voxels=self.explore_target_voxels,
@@ -91,6 +146,7 @@ class CalibrationSettings:
 
     def train_config(self) -> TrainConfig:
         """The training settings (`retarget.training.TrainConfig`)."""
+        # Imported here for start-up time: the teleoperator's config imports this module, the trainer need not.
         from lerobot_anydexrt.retarget.training import TrainConfig
 
         return TrainConfig(

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from tqdm.auto import tqdm
 
+from lerobot_anydexrt.calibration.sim import VirtualClock
 from lerobot_anydexrt.datasets.copying import (
     ACTION,
     STATE,
@@ -37,7 +38,10 @@ from lerobot_anydexrt.datasets.copying import (
     write_copy,
 )
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.hands import load_hand
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
+from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
+from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.replay import ReplayGlove
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import SafetyConfig
@@ -104,10 +108,6 @@ def replay_hand_actions(
 ) -> np.ndarray:
     """Hand joint commands (N, D) of the teleoperator's pipeline fed `inputs` (N, 5, 3) at `fps`
     (`operator_palm_m`: the recording operator's palm, `--teleop.operator_palm_m`)."""
-    from lerobot_anydexrt.calibration.sim import VirtualClock
-    from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
-    from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.replay import ReplayGlove
-
     clock = VirtualClock()
     config = AnyDexRTManusConfig(
         id=teleop_id, hand=hand, artifact=artifact, glove="sim", tracker="sim", operator_palm_m=operator_palm_m
@@ -172,8 +172,6 @@ def reretarget_dataset(
     `operator_palm_m`: the recording operator's palm length, to match their hand to the retargeter's
     training hand (default: the one the recording's size match used, `glove.palm_m`).
     """
-    from lerobot_anydexrt.hands import load_hand
-
     require_new_output(out)  # before the replay, which takes a while
     rec = read_recording(root, need="glove")
     columns, episodes = rec.columns, rec.episodes

@@ -12,6 +12,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from lerobot_anydexrt.hands.tables import sample_table
+from lerobot_anydexrt.metrics import (
+    end_to_end,
+    mapper_level,
+    motion_consistency,
+    pinch_metrics,
+    respond_tips,
+    workspace_coverage,
+)
+
 if TYPE_CHECKING:
     from lerobot_anydexrt.human.data import HumanData
     from lerobot_anydexrt.retarget.retargeter import Retargeter
@@ -36,16 +46,6 @@ def latency_us(retargeter: Retargeter, tips: np.ndarray, repeat: int = 1) -> dic
 
 def evaluate(retargeter: Retargeter, human: HumanData, n: int = 500, seed: int = 0) -> dict[str, Any]:
     """Metrics on up to `n` frames of `human` (picked with `seed`); plain floats for JSON."""
-    from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.metrics import (
-        end_to_end,
-        mapper_level,
-        motion_consistency,
-        pinch_metrics,
-        respond_tips,
-        workspace_coverage,
-    )
-
     rng = np.random.default_rng(seed)
     pick = np.sort(rng.choice(len(human), size=min(n, len(human)), replace=False))
     tips, frames = human.fingertips[pick], human.frames[pick]

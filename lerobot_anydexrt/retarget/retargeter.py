@@ -22,8 +22,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+import lerobot_anydexrt
 from lerobot_anydexrt.errors import AnyDexRTError, ArtifactError
 from lerobot_anydexrt.frames import FINGERS
+from lerobot_anydexrt.hands import builtin_hands, load_hand
+from lerobot_anydexrt.hands.tables import sample_table, table_key
 from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm
 from lerobot_anydexrt.retarget import artifact, numpy_mlp
 from lerobot_anydexrt.retarget.normalization import Normalizer
@@ -47,8 +50,6 @@ class TableRef:
 
 def _hand_reference(hand: HandModel) -> str:
     """What `load_hand` needs to find this hand again: its built-in name, or its spec file."""
-    from lerobot_anydexrt.hands import builtin_hands
-
     source = hand.spec.source
     return hand.name if hand.name in builtin_hands() or source is None else str(source)
 
@@ -140,8 +141,6 @@ class Retargeter:
     # --- construction -----------------------------------------------------------------------------
     @staticmethod
     def _solver(hand: HandModel, table: TableRef, config: SolverConfig) -> FingerSolver:
-        from lerobot_anydexrt.hands.tables import sample_table
-
         samples = sample_table(hand, sampler=table.sampler, n=table.n, seed=table.seed)
         return FingerSolver(hand, samples.q, samples.tips, config)
 
@@ -156,8 +155,6 @@ class Retargeter:
     def _assemble(
         cls, hand, tensors, human_norm, robot_norm, solver_config, table, templates, info, palm_length_m
     ) -> Retargeter:
-        from lerobot_anydexrt.hands.tables import table_key
-
         solver = cls._solver(hand, table, solver_config)
         if templates is None:
             templates = PinchTemplates.build(solver)
@@ -203,8 +200,6 @@ class Retargeter:
     @classmethod
     def load(cls, directory: str | Path, hand: HandModel | None = None) -> Retargeter:
         """Load an artifact directory; `hand` overrides the hand the manifest names (e.g. a moved spec file)."""
-        from lerobot_anydexrt.hands import load_hand
-
         tensors, manifest = artifact.load_artifact(directory)
         hand = hand or load_hand(manifest["hand"]["spec"])
         artifact.check_hand(manifest, hand.name, hand.urdf_hash, directory)
@@ -235,8 +230,6 @@ class Retargeter:
     def save(self, directory: str | Path) -> Path:
         """Write the artifact directory (weights.safetensors + manifest.json)."""
         import torch
-
-        import lerobot_anydexrt
 
         manifest = {
             "hand": {

@@ -29,10 +29,14 @@ from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 from tqdm.auto import tqdm
 
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.hands.tables import sample_table
+from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.retarget import losses
 from lerobot_anydexrt.retarget.contact_augmentation import augment_pinch_batch
 from lerobot_anydexrt.retarget.mlp import ContactClassifier, FingertipMapper
 from lerobot_anydexrt.retarget.normalization import Normalizer
+from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
+from lerobot_anydexrt.retarget.simulated_guidance import simulated_contact_data
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
@@ -472,11 +476,6 @@ def train(
     poses), else the recording itself when its labels hold both classes for every thumb-finger pair,
     else the simulated operator's labelled glove poses carried into its space.
     """
-    from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.human.hand_size import operator_palm_length
-    from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
-    from lerobot_anydexrt.retarget.simulated_guidance import simulated_contact_data
-
     config = config or TrainConfig()
     n_f = len(hand.fingers)
     table = sample_table(hand, sampler=config.constants.robot_sampler, n=config.robot_table_size)

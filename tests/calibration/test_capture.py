@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from lerobot_anydexrt.calibration.capture import CaptureRejected, CaptureSettings, capture_still
-from lerobot_anydexrt.calibration.explore import ExploreSettings, explore_finger
+from lerobot_anydexrt.calibration.capture import CaptureRejected, capture_still
+from lerobot_anydexrt.calibration.explore import explore_finger
+from lerobot_anydexrt.calibration.settings import CaptureSettings, ExploreSettings
 from lerobot_anydexrt.calibration.sim import PosingGlove, VirtualClock
 from lerobot_anydexrt.human.pinch import far_poses, pinch_poses
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import sim_glove_session

@@ -24,6 +24,7 @@ from lerobot.utils.decorators import check_if_already_connected, check_if_not_co
 
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.faults import FaultLog
+from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm, palm_length
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
 
 from . import poses
@@ -71,7 +72,7 @@ class AnyDexRTManus(Teleoperator):
 
     @cached_property
     def hand(self) -> Any:
-        from lerobot_anydexrt.hands import load_hand
+        from lerobot_anydexrt.hands import load_hand  # start-up: pytorch-kinematics only once a hand is needed
 
         return load_hand(self.config.hand)
 
@@ -93,7 +94,7 @@ class AnyDexRTManus(Teleoperator):
 
     def calibrate(self) -> None:
         """`lerobot-calibrate`: the guided anchor calibration of this id (`lerobot_anydexrt.calibration`), loaded."""
-        from lerobot_anydexrt.calibration.session import calibrate_from_lerobot
+        from lerobot_anydexrt.calibration.session import calibrate_from_lerobot  # start-up: training, report
 
         calibrate_from_lerobot(self)
         self.load_retargeter()
@@ -212,8 +213,6 @@ class AnyDexRTManus(Teleoperator):
 
     def _palm_from(self, keypoints: np.ndarray) -> None:
         """The size match from one trusted frame's wrist to middle knuckle; an implausible one is a fault."""
-        from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm, palm_length
-
         palm = float(palm_length(keypoints))
         if is_plausible_palm(palm):
             self._match_operator(palm)

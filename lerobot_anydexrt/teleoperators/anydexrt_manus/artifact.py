@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 from lerobot_anydexrt.calibration import store
 from lerobot_anydexrt.errors import ArtifactError
+from lerobot_anydexrt.provenance import code_fingerprint
 from lerobot_anydexrt.settings import cache_dir
 
 if TYPE_CHECKING:
@@ -25,6 +26,8 @@ if TYPE_CHECKING:
 
     from .config_anydexrt_manus import AnyDexRTManusConfig
 
+# The retargeter, hand models and trainer are imported inside the functions that use them: LeRobot's plugin
+# discovery imports this module with the teleoperator (start-up time).
 logger = logging.getLogger("lerobot_anydexrt.teleop")
 # The default is built inside the first `lerobot-record` / `-teleoperate` run, so it trains on a short
 # schedule: 100 Adam steps of 1024 points per finger, half of `TrainConfig`'s (time: docs/decisions.md);
@@ -39,8 +42,6 @@ def default_artifact_dir(hand: str, glove_preset: str, seed: int) -> Path:
     """Cache directory of the simulated-operator default for this hand, glove preset and seed, and for
     this version of the method code (`provenance.code_fingerprint`): an upgrade trains a fresh default
     instead of loading one made by older code."""
-    from lerobot_anydexrt.provenance import code_fingerprint
-
     return cache_dir() / "teleop-default" / f"{Path(hand).stem}-{glove_preset}-seed{seed}-{code_fingerprint()}"
 
 

@@ -14,6 +14,8 @@ from lerobot.teleoperators.config import TeleoperatorConfig
 
 from lerobot_anydexrt.calibration.settings import CalibrationSettings
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.human.glove import PRESETS  # lazy: keeps plugin discovery light
+from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm
 
 GLOVES = ("sim", "replay", "live")
 TRACKERS = ("sim", "openvr", "none")
@@ -112,11 +114,9 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
         ):
             if value not in allowed:
                 raise TeleopConfigError(f"--teleop.{name}={value!r} is not one of {', '.join(allowed)}")
-        from lerobot_anydexrt.human.glove import PRESETS  # lazy: keeps plugin discovery light
 
         if self.glove_preset not in PRESETS:
             raise TeleopConfigError(f"--teleop.glove_preset={self.glove_preset!r} is not one of {', '.join(PRESETS)}")
-        from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm
 
         if self.operator_palm_m is not None and not is_plausible_palm(self.operator_palm_m):
             raise TeleopConfigError(

@@ -17,6 +17,7 @@ __all__ = ["Clock", "GloveFrame", "GloveSource", "frame_fault", "make_glove"]
 
 def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> GloveSource:
     """The glove backend `config.glove` names, not yet started."""
+    # Only the chosen backend is imported (start-up time: replay reads LeRobot datasets, sim the operator model).
     if config.glove == "sim":
         from .sim import SimGlove
 

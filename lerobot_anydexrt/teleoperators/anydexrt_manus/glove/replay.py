@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from lerobot_anydexrt.errors import HumanDataError
+from lerobot_anydexrt.human.data import load_human
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.features import glove_keys
 
 from .base import Clock
@@ -48,7 +49,6 @@ def open_replay(path: Path, episode: int, rate: float, loop: bool, clock: Clock 
     if (path / "meta" / "info.json").is_file():
         points, fps = dataset_glove_stream(path, episode)
         return ReplayGlove(points, fps, loop, clock)
-    from lerobot_anydexrt.human.data import load_human
 
     data = load_human(path)
     if data.timestamps is not None and len(data) > 1 and np.median(np.diff(data.timestamps)) > 0:
