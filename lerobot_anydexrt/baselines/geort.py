@@ -74,8 +74,7 @@ LOSS_TERMS: tuple[str, ...] = tuple(f.name for f in fields(LossWeights))
 class GeoRTConfig:
     """Training length and optimiser settings (steps are optimiser steps, not epochs)."""
 
-    # Its held-out scores stop improving by then on the benchmark's protocol (`benchmarks/bench_geort_length.py`,
-    # docs/bench-geort-length.md: Wuji LMC the same at 3000 steps, LEAP's lower), at a third of 3000 steps' time.
+    # Its held-out scores stop improving by then on the benchmark's protocol (docs/decisions.md, "GeoRT").
     steps: int = 1000
     lr: float = 1e-4
     batch: int = 2048
