@@ -7,7 +7,12 @@ import pytest
 
 pytest.importorskip("dex_retargeting")
 
-from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter, optimizer_config, palm_link, scaling_factor  # noqa: E402
+from lerobot_anydexrt.baselines.optimization import (  # noqa: E402
+    OptimizationRetargeter,
+    optimizer_config,
+    palm_link,
+    scaling_factor,
+)
 from lerobot_anydexrt.errors import AnyDexRTError  # noqa: E402
 
 
