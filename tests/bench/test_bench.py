@@ -147,10 +147,8 @@ def test_the_training_device_reaches_both_learning_methods_and_geort_comes_back_
     """`--device` trains on the GPU, but every method is evaluated and timed on the CPU (Table 2)."""
     import torch
 
-    from lerobot_anydexrt.baselines import geort
     from lerobot_anydexrt.bench import methods
     from lerobot_anydexrt.bench.protocol import TrainingSet
-    from lerobot_anydexrt.retarget import training
 
     seen = {}
 
@@ -170,8 +168,8 @@ def test_the_training_device_reaches_both_learning_methods_and_geort_comes_back_
         seen["anydexrt"] = config.device
         raise RuntimeError("stop after the config")
 
-    monkeypatch.setattr(geort, "train_geort", fake_geort)
-    monkeypatch.setattr(training, "train", fake_train)
+    monkeypatch.setattr(methods, "train_geort", fake_geort)
+    monkeypatch.setattr(methods, "train", fake_train)
     context = methods.FitContext(device="cuda")
     data = TrainingSet(human=SimpleNamespace(fingertips=np.zeros((4, 5, 3))), anchors=None, contact=None)
     methods.fit_geort(None, data, 0, QUICK, context)

@@ -106,11 +106,11 @@ def test_simulated_guidance_lands_in_the_users_space(session):
 
 
 def test_contact_data_falls_back_to_the_simulated_operator(session, monkeypatch):
-    import lerobot_anydexrt.retarget.simulated_guidance as guidance
+    from lerobot_anydexrt.retarget import training
 
     human, anchors, contact = session
     calls = []
-    monkeypatch.setattr(guidance, "simulated_contact_data", lambda h, seed: calls.append(seed) or contact)
+    monkeypatch.setattr(training, "simulated_contact_data", lambda h, seed: calls.append(seed) or contact)
     hand = load_hand("wuji")
     no_pinch = HumanData(fingertips=human.fingertips, frames=human.frames, labels=np.zeros((len(human), 4), bool))
     trained = train(hand, no_pinch, anchors, TrainConfig(**TINY, seed=3))
