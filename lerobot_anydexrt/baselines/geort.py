@@ -1,4 +1,4 @@
-"""GeoRT baseline, re-implemented from its paper's description (`notes/evaluation.md`, "Baseline 2").
+"""GeoRT baseline (geometric retargeting), re-implemented from its paper's description.
 
 GeoRT treats retargeting as aligning the human and robot fingertip spaces and amortises it into one
 feed-forward network per finger:
@@ -41,6 +41,7 @@ from tqdm import tqdm
 from lerobot_anydexrt.baselines.geort_losses import geort_losses, pinch_frames
 from lerobot_anydexrt.errors import AnyDexRTError, ArtifactError
 from lerobot_anydexrt.frames import FINGERS
+from lerobot_anydexrt.hands.tables import sample_table
 from lerobot_anydexrt.metrics._checks import checked
 from lerobot_anydexrt.retarget.mlp import BatchedMLP
 
@@ -73,8 +74,7 @@ LOSS_TERMS: tuple[str, ...] = tuple(f.name for f in fields(LossWeights))
 class GeoRTConfig:
     """Training length and optimiser settings (steps are optimiser steps, not epochs)."""
 
-    # Its held-out scores stop improving by then on the benchmark's protocol (`benchmarks/bench_geort_length.py`,
-    # docs/bench-geort-length.md: Wuji LMC the same at 3000 steps, LEAP's lower), at a third of 3000 steps' time.
+    # Its held-out scores stop improving by then on the benchmark's protocol (docs/decisions.md, "GeoRT").
     steps: int = 1000
     lr: float = 1e-4
     batch: int = 2048
@@ -409,8 +409,6 @@ def train_geort(
     init = torch.Generator().manual_seed(config.seed)
     model = GeoRT.for_hand(hand, config, init).to(config.device)
     if samples is None:
-        from lerobot_anydexrt.hands.tables import sample_table
-
         samples = sample_table(hand, sampler="uniform", n=config.fk_samples, seed=config.seed)
     q = checked("the joint samples' q", samples.q, (None, len(model.joint_names)))
     tips = checked("the joint samples' tips", samples.tips, (len(q), len(model.fingers), 3))

@@ -14,7 +14,7 @@ depth-first (Pinocchio) and the hand model in URDF order.
 robot's palm-to-middle-fingertip length at the neutral pose to the human's (wrist to middle fingertip,
 `HUMAN_HAND_LENGTH_M`), which is how those factors are described ("Allegro is 1.6 times larger").
 
-The offline protocol of `notes/evaluation.md`: `low_pass_alpha = 1` (no filter), `normal_delta = 0` (no
+The offline protocol of the benchmark: `low_pass_alpha = 1` (no filter), `normal_delta = 0` (no
 temporal term), every sample solved from one fixed initial guess (the middle of the joint limits) unless
 `q_init` gives a warm start, and DexPilot's projection state reset before every sample. Teleoperation
 settings (`offline=False`) keep dex-retargeting's defaults and its state between frames.
@@ -32,13 +32,15 @@ from scipy.spatial.transform import Rotation
 
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.frames import FINGERS, MEDIAPIPE_TIPS
+from lerobot_anydexrt.hands.urdf import read_urdf
+from lerobot_anydexrt.metrics._checks import checked
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
 
 # dex-retargeting's shipped scaling factors (configs/teleop/*_right.yml of dex-retargeting 0.5.0).
 SHIPPED_SCALING: dict[str, float] = {"allegro": 1.6, "leap": 1.6, "shadow": 1.2, "inspire": 1.15, "ability": 1.0}
-# Adult hand length, wrist crease to middle fingertip (notes/human-hand.md: 174-194 mm).
+# Adult hand length, wrist crease to middle fingertip (adult range 174-194 mm).
 HUMAN_HAND_LENGTH_M = 0.185
 KINDS = ("vector", "dexpilot")
 _TIP_LINK = "anydexrt_{finger}_tip"
@@ -72,7 +74,12 @@ def peer_urdf(hand: HandModel) -> str:
     root = ET.fromstring(Path(spec.urdf).read_text(encoding="utf-8"))
     keep = _descendants(root, spec.root_link)
     for element in list(root):
-        if element.tag == "link" and element.get("name") not in keep or element.tag == "joint" and element.find("parent").get("link") not in keep:
+        if (
+            element.tag == "link"
+            and element.get("name") not in keep
+            or element.tag == "joint"
+            and element.find("parent").get("link") not in keep
+        ):
             root.remove(element)
         elif element.tag not in ("link", "joint"):
             root.remove(element)  # materials, transmissions, gazebo tags: not kinematics
@@ -90,8 +97,6 @@ def peer_urdf(hand: HandModel) -> str:
 
 def palm_link(hand: HandModel) -> str:
     """The last link shared by every fingertip chain (the vectors' origin)."""
-    from lerobot_anydexrt.hands.urdf import read_urdf
-
     tree = read_urdf(Path(hand.spec.urdf))
     chains = [
         [hand.spec.root_link] + [j.child for j in tree.path_joints(hand.spec.root_link, fs.tip_link)]
@@ -195,8 +200,6 @@ class OptimizationRetargeter:
 
     def retarget(self, x: np.ndarray, q_init: np.ndarray | None = None) -> np.ndarray:
         """Offline protocol: each row (N, 5, 3) solved from the fixed initial guess or from its q_init row."""
-        from lerobot_anydexrt.metrics._checks import checked
-
         x = checked("human fingertips", x, ("N", len(FINGERS), 3))
         if q_init is not None:
             q_init = checked("q_init", q_init, (len(x), self.hand.dof))

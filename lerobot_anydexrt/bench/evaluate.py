@@ -3,7 +3,7 @@
 The same routine scores every method, so the averaging, the perturbation directions (seed 0 for every
 method and training seed) and the frame look-up are identical across rows:
 
-- motion consistency per operator at both levels of `notes/evaluation.md`: end to end (FK of the solved
+- motion consistency per operator at both levels of the paper's evaluation: end to end (FK of the solved
   joints, what the robot does) and, for methods with a mapper, mapper level (mapped tips, each with the
   frame of its nearest human-like robot sample - the same table for every method);
 - C-space coverage and pinch success of the end-to-end fingertips; the mapped extent beside mapper LMC
@@ -22,6 +22,17 @@ from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from lerobot_anydexrt.hands.tables import sample_table
+from lerobot_anydexrt.metrics import (
+    end_to_end,
+    mapper_level,
+    motion_consistency,
+    pinch_metrics,
+    respond_tips,
+    workspace_coverage,
+)
+from lerobot_anydexrt.retarget.evaluation import COVERAGE_SAMPLES, latency_us
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.bench.methods import Fitted
@@ -72,16 +83,6 @@ def evaluate(
     fitted: Fitted, hand: HandModel, tests: list[TestSet], size: BenchSize, full: bool = True, clouds: bool = False
 ) -> dict[str, Any]:
     """Scores of `fitted` on `tests`; `full=False` keeps motion consistency only (calibration sweeps)."""
-    from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.metrics import (
-        end_to_end,
-        mapper_level,
-        motion_consistency,
-        pinch_metrics,
-        respond_tips,
-        workspace_coverage,
-    )
-
     table = sample_table(hand)
     e2e = end_to_end(_MemoRetarget(fitted.retarget), hand)
     mapper = None if fitted.map_fingertips is None else mapper_level(fitted.map_fingertips, table.tips, table.frames)
@@ -98,8 +99,6 @@ def evaluate(
         out["mapper"] = _mean_over([r["mapper"] for r in operators])
     if not full:
         return out
-
-    from lerobot_anydexrt.retarget.evaluation import COVERAGE_SAMPLES
 
     human = np.concatenate([t.motion.fingertips for t in tests])
     robot = respond_tips(e2e, human)
@@ -131,8 +130,6 @@ def evaluate(
 def _one_thread_latency(fitted: Fitted, frames: np.ndarray) -> dict[str, float]:
     """Per-frame latency of the stateful call over `frames` in order, with torch limited to one thread."""
     import torch
-
-    from lerobot_anydexrt.retarget.evaluation import latency_us
 
     threads = torch.get_num_threads()
     torch.set_num_threads(1)

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lerobot_anydexrt.calibration.settings import CaptureSettings
 from lerobot_anydexrt.calibration.store import CalibrationError
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.base import GloveSource
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.frame import GloveFrame, frame_fault
@@ -35,37 +36,6 @@ class CaptureRejected(CalibrationError):
     def __init__(self, kind: str, message: str) -> None:
         super().__init__(message)
         self.kind = kind
-
-
-@dataclass(frozen=True)
-class CaptureSettings:
-    """How long a capture lasts and what it tolerates."""
-
-    window_s: float = 0.6
-    # A pose capture is "still" when no fingertip, averaged over `smooth_s`, leaves its mean by more than
-    # this (metres).
-    max_motion_m: float = 0.006
-    smooth_s: float = 0.1
-    # Fewer distinct frames than this in a window means the glove is not streaming properly.
-    min_frames: int = 8
-    # No new frame for this long inside a window: the glove stopped (frozen or unplugged).
-    max_gap_s: float = 0.25
-
-    def __post_init__(self) -> None:
-        if not (
-            self.window_s > 0
-            and self.max_motion_m > 0
-            and self.min_frames >= 2
-            and self.max_gap_s > 0
-            and 0 < self.smooth_s < self.window_s
-        ):
-            raise CalibrationError(
-                "Capture settings need a positive window, motion tolerance and gap, a smoothing time shorter than the window, and at least 2 frames."
-            )
-
-    def smooth_frames(self, n_frames: int) -> int:
-        """How many of the `n_frames` frames of a window the motion check averages over."""
-        return max(1, round(n_frames * self.smooth_s / self.window_s))
 
 
 @dataclass(frozen=True)
@@ -109,7 +79,8 @@ def read_frames(
         elif now - last_new > settings.max_gap_s:
             raise CaptureRejected(
                 "frozen",
-                f"The glove delivered no new frame for {now - last_new:.2f} s (frozen or disconnected); check it and capture again.",
+                f"The glove delivered no new frame for {now - last_new:.2f} s (frozen or disconnected); check it and "
+                "capture again.",
             )
         sleep(POLL_S)
     return frames
@@ -123,7 +94,8 @@ def read_window(
     if len(frames) < settings.min_frames:
         raise CaptureRejected(
             "frozen",
-            f"The glove delivered only {len(frames)} frames in {duration_s:.1f} s (at least {settings.min_frames} needed); check it.",
+            f"The glove delivered only {len(frames)} frames in {duration_s:.1f} s (at least {settings.min_frames} "
+            "needed); check it.",
         )
     tips = np.stack([f.fingertips for f in frames]).astype(np.float64)
     if np.all(tips == tips[0]):
@@ -142,7 +114,7 @@ def capture_still(source: GloveSource, clock: Clock, sleep: Sleep, settings: Cap
     if motion > settings.max_motion_m:
         raise CaptureRejected(
             "moving",
-            f"A fingertip moved {motion * 1000:.0f} mm during the capture (at most {settings.max_motion_m * 1000:.0f} mm); "
-            "hold the pose still and capture again.",
+            f"A fingertip moved {motion * 1000:.0f} mm during the capture (at most "
+            f"{settings.max_motion_m * 1000:.0f} mm); hold the pose still and capture again.",
         )
     return window

@@ -6,7 +6,7 @@ Written next to the calibration (`report/<hand>/report.md` with PNG figures and 
   viewpoints (side: x-z, back of the hand: y-z): a collapsed or misplaced map is visible at a glance;
 - the paired anchors (P2 human, P3 robot) with the mapped human anchors and their residuals;
 - the contact classifier's ROC per thumb-finger pair on the held-out contact captures;
-- GMC / LMC on the held-out exploration samples, mapper level and end to end (`notes/evaluation.md`);
+- GMC / LMC on the held-out exploration samples, mapper level and end to end (`metrics.motion`);
 - warnings a user can act on: a finger with few samples, anchors far from the mapping, a collapsed map,
   and a glove frame that looks rotated against the wrist-frame convention.
 """
@@ -16,17 +16,19 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from lerobot_anydexrt.calibration import store
+from lerobot_anydexrt.calibration.captures import Captures, load_captures
 from lerobot_anydexrt.frames import FINGERS, palm_normal_from_keypoints
+from lerobot_anydexrt.hands.tables import sample_table
+from lerobot_anydexrt.metrics import end_to_end, mapper_level, motion_consistency
+from lerobot_anydexrt.retarget import Retargeter
+from lerobot_anydexrt.retarget.artifact import MANIFEST_FILE
 from lerobot_anydexrt.retarget.normalization import bounding_box
-
-if TYPE_CHECKING:
-    from lerobot_anydexrt.calibration.flow import Captures
-    from lerobot_anydexrt.retarget import Retargeter
+from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
 
 # Warn below this many training samples of a finger (the flow's default minimum).
 RECOMMENDED_SAMPLES = 300
@@ -101,8 +103,6 @@ def _scored(human, n: int) -> tuple[np.ndarray, np.ndarray]:
 def _motion(
     retargeter: Retargeter, captures: Captures, robot_tips: np.ndarray, robot_frames: np.ndarray
 ) -> dict[str, Any]:
-    from lerobot_anydexrt.metrics import end_to_end, mapper_level, motion_consistency
-
     tips, frames = _scored(captures.human_holdout, MAX_SCORED)
     mapper = motion_consistency(mapper_level(retargeter.map_fingertips, robot_tips, robot_frames), tips, frames)
     e2e = motion_consistency(end_to_end(retargeter.retarget_batch, retargeter.hand), tips, frames)
@@ -173,25 +173,27 @@ def _warnings(data: ReportData, recommended: int) -> list[str]:
     for finger, n in data.samples_per_finger.items():
         if n < recommended:
             out.append(
-                f"The {finger} has only {n} exploration samples (recommended {recommended}); recalibrate and move it more widely."
+                f"The {finger} has only {n} exploration samples (recommended {recommended}); recalibrate and move it "
+                "more widely."
             )
     for finger, mm in data.anchor_residual_mm.items():
         if mm > ANCHOR_WARN_M * 1000:
             out.append(
-                f"The {finger}'s anchors end {mm:.0f} mm from their robot partners after mapping; redo its anchor poses "
-                "more carefully, or train longer."
+                f"The {finger}'s anchors end {mm:.0f} mm from their robot partners after mapping; redo its anchor "
+                "poses more carefully, or train longer."
             )
     for finger, ratio in data.extent_ratio.items():
         if ratio < COLLAPSE_RATIO:
             out.append(
-                f"The {finger}'s mapped motion spans only {ratio:.0%} of the robot finger's workspace (a collapsed map); train longer."
+                f"The {finger}'s mapped motion spans only {ratio:.0%} of the robot finger's workspace (a collapsed "
+                "map); train longer."
             )
     for name, angle in data.frame_check_deg.items():
         if angle > ROTATION_WARN_DEG:
             axis = "palm normal (+x)" if name.startswith("palm") else "finger direction (+z)"
             out.append(
-                f"The glove's {axis} is {angle:.0f} degrees off the wrist-frame convention; the glove frame looks rotated: "
-                "check the SDK client's axes (the retargeter tolerates it, but other tools may not)."
+                f"The glove's {axis} is {angle:.0f} degrees off the wrist-frame convention; the glove frame looks "
+                "rotated: check the SDK client's axes (the retargeter tolerates it, but other tools may not)."
             )
     return out
 
@@ -214,13 +216,15 @@ def _markdown(data: ReportData, files: dict[str, str]) -> str:
         "| finger | samples | anchor residual (mm) | mapped / robot extent |",
         "|---|---|---|---|",
         *[
-            f"| {f} | {data.samples_per_finger.get(f, 0)} | {data.anchor_residual_mm.get(f, float('nan')):.1f} | {data.extent_ratio.get(f, float('nan')):.2f} |"
+            f"| {f} | {data.samples_per_finger.get(f, 0)} | {data.anchor_residual_mm.get(f, float('nan')):.1f} | "
+            f"{data.extent_ratio.get(f, float('nan')):.2f} |"
             for f in data.extent_ratio
         ],
         "",
         "## Anchors",
         "",
-        "Human anchors (P2) in blue, robot anchors (P3) in grey, mapped human anchors in red, joined to their partners.",
+        "Human anchors (P2) in blue, robot anchors (P3) in grey, mapped human anchors in red, joined to their "
+        "partners.",
         "",
         f"![anchors]({files['anchors']})",
         "",
@@ -253,11 +257,6 @@ def write_report(
     folder: str | Path, hand_ref: str, retargeter: Retargeter | None = None, captures: Captures | None = None
 ) -> Path:
     """Write `report/<hand>/report.md` (+ figures, `report.json`) for the hand's retargeter; returns its path."""
-    from lerobot_anydexrt.calibration.flow import load_captures
-    from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.retarget import Retargeter
-    from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
-
     folder = Path(folder)
     captures = captures or load_captures(folder)
     retargeter = retargeter or Retargeter.load(store.artifact_dir(folder, hand_ref))
@@ -319,7 +318,6 @@ def _one_finger(tips: np.ndarray, finger: int) -> np.ndarray:
 
 def write_reports(name_or_path: str | Path, hand: str | None = None) -> list[Path]:
     """Regenerate the report of every retargeter in a calibration (or of `hand` only); returns the pages."""
-    from lerobot_anydexrt.retarget.artifact import MANIFEST_FILE
 
     folder = store.resolve_folder(name_or_path)
     store.read_meta(folder)

@@ -6,21 +6,20 @@ its most distal actuated joint moves the tip; that joint flexes toward the large
 the finger when it moves the tip mostly along p (+x for a finger along +z) and *abducts* it when it
 moves the tip mostly across the plane (along y); the flexing sign is the sign of that motion along p.
 This works for thumbs, whose curl plane need not face the palm normal. A joint that only twists the
-straight finger is judged again with the finger half bent (Allegro's abduction joints lie along it). The human-like sampler and the
-robot anchors need these roles and no URDF states them; a spec can override them per finger.
+straight finger is judged again with the finger half bent (Allegro's abduction joints lie along it).
+The human-like sampler and the robot anchors need these roles and no URDF states them; a spec can
+override them per finger.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from lerobot_anydexrt.errors import HandSpecError
-
-if TYPE_CHECKING:
-    from lerobot_anydexrt.hands.model import HandModel
+from lerobot_anydexrt.hands.spec import HandSpec
 
 # A joint moving the tip less than this (per radian) sideways or palmar twists the finger about its own axis:
 # it neither flexes nor abducts (LEAP's thumb joint 13 at neutral).
@@ -31,6 +30,26 @@ FD_STEP_RAD = 1e-3
 RANGE_ASYMMETRY = 0.1
 # PIP and DIP are the last two flexion joints; coupling needs MCP, PIP and DIP all independent.
 MIN_FLEXION_JOINTS_FOR_COUPLING = 3
+
+
+class KinematicHand(Protocol):
+    """What the roles are read from: a hand's joints, spec and forward kinematics (`HandModel` satisfies it)."""
+
+    spec: HandSpec
+    fingers: tuple[str, ...]
+    joint_names: list[str]
+    finger_joints: dict[str, np.ndarray]
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def dof(self) -> int: ...
+
+    def neutral_q(self) -> np.ndarray: ...
+
+    def fingertips(self, q: np.ndarray) -> np.ndarray: ...
+
+    def fingertip_frames(self, q: np.ndarray) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -44,7 +63,7 @@ class FingerRoles:
     abduction_limit: float | None = None  # radians either side of neutral in human-like poses (None: URDF range)
 
 
-def finger_roles(hand: HandModel) -> dict[str, FingerRoles]:
+def finger_roles(hand: KinematicHand) -> dict[str, FingerRoles]:
     """Roles of every finger: derived from the Jacobian, replaced where the spec overrides them."""
     neutral = hand.neutral_q()
     palmar, lateral = _tip_motion(hand, neutral)
@@ -85,7 +104,7 @@ def finger_roles(hand: HandModel) -> dict[str, FingerRoles]:
     return roles
 
 
-def _tip_motion(hand: HandModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _tip_motion(hand: KinematicHand, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Tip speed per joint (F, D) along each finger's palmar and lateral directions at pose q."""
     jacobian = _tip_jacobian(hand, q)
     distal = hand.fingertip_frames(q)[..., 0]  # (F, 3)
@@ -96,15 +115,15 @@ def _tip_motion(hand: HandModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return palmar, lateral
 
 
-def _tip_jacobian(hand: HandModel, q: np.ndarray) -> np.ndarray:
+def _tip_jacobian(hand: KinematicHand, q: np.ndarray) -> np.ndarray:
     """(F, 3, D) central differences of the fingertips at q, all 2D poses in one batched FK call."""
     steps = FD_STEP_RAD * np.eye(hand.dof)
     tips = hand.fingertips(np.concatenate([q + steps, q - steps]).astype(np.float32)).astype(np.float64)
     return np.moveaxis((tips[: hand.dof] - tips[hand.dof :]) / (2 * FD_STEP_RAD), 0, -1)
 
 
-def _palmar_direction(hand: HandModel, jacobian: np.ndarray, distal: np.ndarray, joints: list[int]) -> np.ndarray:
-    """Unit palmar direction of one finger, orthogonal to its distal direction, from its tip Jacobian (3, D) at a pose."""
+def _palmar_direction(hand: KinematicHand, jacobian: np.ndarray, distal: np.ndarray, joints: list[int]) -> np.ndarray:
+    """Unit palmar direction of a finger, orthogonal to its distal direction, from its tip Jacobian (3, D)."""
     palm = np.array([1.0, 0.0, 0.0])  # fallback: the palm normal of the shared convention
     direction, sign = palm, 1.0
     if joints:
@@ -119,7 +138,7 @@ def _palmar_direction(hand: HandModel, jacobian: np.ndarray, distal: np.ndarray,
 
 
 def _override(
-    hand: HandModel, finger: str, key: str, names: tuple[str, ...] | None, joints: list[int]
+    hand: KinematicHand, finger: str, key: str, names: tuple[str, ...] | None, joints: list[int]
 ) -> list[int] | None:
     """Indices of the spec's joint names for `key`, in the finger's proximal -> distal order."""
     if names is None:

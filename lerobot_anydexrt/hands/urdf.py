@@ -2,7 +2,8 @@
 
 pytorch-kinematics does the forward kinematics, but it ignores `<mimic>` and fails on bad files with
 tracebacks; reading the XML here first lets every problem name the file and the element, and lets the
-model keep only the links between the root and the fingertips.
+model keep only the links between the root and the fingertips. yourdfpy is no substitute: it accepts
+files the model cannot use and follows no mimic chains (docs/decisions.md, "URDF reading").
 """
 
 from __future__ import annotations
@@ -85,7 +86,8 @@ class UrdfTree:
         for joint in self.joints.values():
             if joint.mimic is not None and joint.mimic.joint not in self.joints:
                 raise HandSpecError(
-                    f"URDF {path}: joint '{joint.name}' mimics unknown joint '{joint.mimic.joint}'; fix its <mimic joint=...>."
+                    f"URDF {path}: joint '{joint.name}' mimics unknown joint '{joint.mimic.joint}'; fix its <mimic "
+                    "joint=...>."
                 )
 
     def _attr(self, element: ET.Element, key: str, where: str) -> str:
@@ -207,7 +209,7 @@ class UrdfTree:
         return MimicMap(joint.name, multiplier, offset)
 
     def pruned_xml(self, root_link: str, keep_joints: set[str]) -> str:
-        """This URDF reduced to `keep_joints` and their links, rooted at `root_link`: only what pytorch-kinematics needs."""
+        """This URDF reduced to `keep_joints` and their links, rooted at `root_link` (what pytorch-kinematics needs)."""
         keep_links = {root_link} | {self.joints[j].child for j in keep_joints}
         robot = ET.Element("robot", {"name": self._root.get("name", "hand")})
         for element in self._root:

@@ -1,6 +1,6 @@
 """One evaluation of a trained `Retargeter` on human data: every figure `anydexrt eval` prints.
 
-Both levels of `notes/evaluation.md` side by side: end to end (FK of the solved joints, what the robot
+Both levels of the paper's evaluation side by side: end to end (FK of the solved joints, what the robot
 does) and mapper level (the mapped targets, each with the frame of its nearest robot sample), plus the
 mapped extent (a collapsed map scores well on mapper LMC alone), coverage, pinch and per-frame latency.
 """
@@ -12,11 +12,21 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from lerobot_anydexrt.hands.tables import sample_table
+from lerobot_anydexrt.metrics import (
+    end_to_end,
+    mapper_level,
+    motion_consistency,
+    pinch_metrics,
+    respond_tips,
+    workspace_coverage,
+)
+
 if TYPE_CHECKING:
     from lerobot_anydexrt.human.data import HumanData
     from lerobot_anydexrt.retarget.retargeter import Retargeter
 
-# Uniform joint samples for the coverage workspace (notes/evaluation.md: >= 20k).
+# Uniform joint samples for the coverage workspace (the paper's protocol: >= 20k).
 COVERAGE_SAMPLES = 20_000
 
 
@@ -36,16 +46,6 @@ def latency_us(retargeter: Retargeter, tips: np.ndarray, repeat: int = 1) -> dic
 
 def evaluate(retargeter: Retargeter, human: HumanData, n: int = 500, seed: int = 0) -> dict[str, Any]:
     """Metrics on up to `n` frames of `human` (picked with `seed`); plain floats for JSON."""
-    from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.metrics import (
-        end_to_end,
-        mapper_level,
-        motion_consistency,
-        pinch_metrics,
-        respond_tips,
-        workspace_coverage,
-    )
-
     rng = np.random.default_rng(seed)
     pick = np.sort(rng.choice(len(human), size=min(n, len(human)), replace=False))
     tips, frames = human.fingertips[pick], human.frames[pick]

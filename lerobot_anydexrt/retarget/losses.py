@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 from lerobot_anydexrt.errors import AnyDexRTError
 
 # Robot samples closer than this (normalised units) are merged before indexing. A 1-DoF finger puts
-# 100k samples on a curve, and kd-tree queries from off such a curve are 100-200x slower; volumes
+# 100k samples on a curve, and kd-tree queries from off such a curve are far slower; volumes
 # (multi-DoF fingers) are far sparser than this and keep nearly every sample.
 DEDUP_VOXEL = 2e-3
 # Directions of displacements shorter than this (normalised units) are treated as zero.
@@ -44,10 +44,11 @@ class RobotIndex:
         frames = np.asarray(frames, dtype=np.float32)
         if points.ndim != 3 or points.shape[-1] != 3 or frames.shape != (*points.shape, 3):
             raise AnyDexRTError(
-                f"Robot samples must be points (N, F, 3) with frames (N, F, 3, 3), got {points.shape} and {frames.shape}."
+                f"Robot samples must be points (N, F, 3) with frames (N, F, 3, 3), got {points.shape} and "
+                f"{frames.shape}."
             )
         self.n_fingers = points.shape[1]
-        # pykdtree: exact nearest neighbours like scipy's cKDTree (same indices), 2.7x faster on a training batch.
+        # pykdtree: the same exact nearest neighbours as scipy's cKDTree, faster (docs/decisions.md, "Solver").
         self.trees: list[KDTree] = []
         self.points: list[torch.Tensor] = []
         self.frames: list[torch.Tensor] = []
@@ -99,9 +100,9 @@ def reverse_chamfer(mapped: torch.Tensor, robot_batch: torch.Tensor) -> torch.Te
 def distance_preservation(x: torch.Tensor, y: torch.Tensor, group: int = 64) -> torch.Tensor:
     """Pairwise distance preservation, mean over pairs j != p of (||y_j - y_p|| - ||x_j - x_p||)^2.
 
-    x, y: (F, B, 3) human and mapped points whose rows are independent random draws. All B^2 pairs cost
-    ~90 % of a training step; instead the batch is cut into consecutive groups of `group` rows and all
-    pairs inside each group are used (`group - 1` random partners per sample, same quality). Broadcast
+    x, y: (F, B, 3) human and mapped points whose rows are independent random draws. All B^2 pairs would
+    dominate a training step, so the batch is cut into consecutive groups of `group` rows and all pairs
+    inside each group are used (`group - 1` random partners per sample; docs/decisions.md). Broadcast
     differences rather than gathered partners keep the backward pass free of scatter-adds; the zero
     self-pairs are excluded from the mean and have zero (not NaN) gradient.
     """

@@ -2,16 +2,15 @@
 
 Length is counted in resampled human points, not passes over a recording: each epoch draws
 `points_per_epoch` human fingertips per finger (each finger independently, with replacement) in batches
-of `batch_size`. "20 epochs" over a few thousand glove frames would be ~40 Adam steps and leaves the
-map collapsed (`notes/method-findings.md`); a fixed number of points per epoch makes the schedule the
-same whatever the recording's length.
+of `batch_size`, so the schedule is the same whatever the recording's length (a few passes over a short
+recording are too few steps: docs/decisions.md).
 
 Each step evaluates the mapper once on [samples, perturbed samples, anchors] of all fingers (one batched
 call), finds the nearest robot sample of every mapped point with one kd-tree query per finger, and sums
 the enabled loss terms without weights. The contact classifier takes `contact_steps_per_step` BCE steps
 on its own data beside every mapper step (the two networks are independent, as the paper notes), on
 augmented batches (`contact_augmentation`) with the positive class weighted up to the negative one
-(pinches are 1-7 % of a recording's frames: unweighted, the classifier learnt to never fire).
+(pinches are rare in a recording: unweighted, the classifier never fires).
 
 Determinism: all randomness comes from one seeded `torch.Generator` (batches, partners, perturbations)
 and one for initialisation; nothing reads global RNG state.
@@ -30,10 +29,14 @@ from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 from tqdm.auto import tqdm
 
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.hands.tables import sample_table
+from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.retarget import losses
 from lerobot_anydexrt.retarget.contact_augmentation import augment_pinch_batch
 from lerobot_anydexrt.retarget.mlp import ContactClassifier, FingertipMapper
 from lerobot_anydexrt.retarget.normalization import Normalizer
+from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
+from lerobot_anydexrt.retarget.simulated_guidance import simulated_contact_data
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
@@ -44,95 +47,48 @@ if TYPE_CHECKING:
 LOSS_TERMS: tuple[str, ...] = ("chamfer", "distance", "motion", "anchor")
 
 
-@dataclass(frozen=True)
-class TrainConfig:
-    """Everything that decides a training run; stored in the artifact manifest."""
+def _check_positive(owner: object, names: tuple[str, ...]) -> None:
+    for name in names:
+        if int(getattr(owner, name)) < 1:
+            raise AnyDexRTError(f"Training setting {name} must be a positive integer, got {getattr(owner, name)}.")
 
-    epochs: int = 20
-    # Resampled human points per finger per epoch; steps per epoch = ceil(points / batch).
-    points_per_epoch: int = 20_480
-    batch_size: int = 2048
-    # Not the paper's 1e-4: in the 30 s budget (200 steps) a constant 1e-4 left Wuji's anchors 24 mm off
-    # and the map shrunk (mapper LMC 74 on a held-out operator), while 1e-3 decayed to 5e-5 converges to
-    # ~2 mm anchor error (LMC 80-92); 1e-4 needs ~600 steps, 3x the time (`notes/method-findings.md`).
-    # 2e-3 rather than 1e-3: converged further in the same steps, each seed's map lands closer to the
-    # others' (docs/retargeter.md at e5be0a8 -> 6458d36, held-out operators, 5 seeds: mapped-tip spread
-    # down on all seven hands, LEAP 2.09 -> 1.85 mm; Allegro e2e LMC std 0.72 -> 0.36; anchor error
-    # ~1 mm lower; mapper LMC 0.4-0.8 lower), as 300 steps at 1e-3 did in a probe at 1.5x the time. The
-    # classifier's rate too: kept at 1e-3 in a probe, the real recording's e2e LMC moved by -1.4 / +2.9
-    # (`anydexrt bench`'s real-data task at full / quick size), no consistent direction.
+
+@dataclass(frozen=True)
+class TrainingConstants:
+    """The method's tuned internals: chosen on validation operators (docs/decisions.md), not per-run settings."""
+
+    # Adam's rate for the mapper and the classifier, decayed (cosine) to lr * lr_final_ratio over the run.
     lr: float = 2e-3
-    # Cosine decay of the mapper's learning rate to lr * lr_final_ratio over the run (1.0: constant).
     lr_final_ratio: float = 0.05
-    seed: int = 0
-    device: str = "cpu"
-    ablate: tuple[str, ...] = ()
-    full_chamfer: bool = False
     anchor_batch: int = 32
     # Rows per all-pairs group of the distance loss (group - 1 random partners per sample).
     distance_group: int = 64
     # Length range (metres) of the random perturbation of each sample for the motion loss.
     motion_step_m: tuple[float, float] = (0.001, 0.01)
-    # Std of Gaussian noise added to each human sample at every step, in normalised units (a fraction of
-    # the finger's half range, so the same for every hand). Another operator's fingertips lie outside the
-    # recording's cloud (LEAP middle: median 14 mm from it), where an unregularised map extrapolates
-    # differently for every seed; trained on the cloud's neighbourhood it does so less (docs/retargeter.md
-    # at 62ee08e -> 20a5dfd, 5 seeds: LEAP mapped-tip spread 2.26 -> 2.09 mm, Allegro mapper LMC std
-    # 0.58 -> 0.34, Shadow e2e std 0.52 -> 0.21; Allegro e2e std 0.50 -> 0.72). 0.2 did no better on LEAP.
+    # Std of the Gaussian noise added to each human sample at every step, as a fraction of the finger's half
+    # range: trained on the cloud's neighbourhood, the map extrapolates to another operator's tips alike per seed.
     input_jitter: float = 0.12
-    # Copies of the recording at other hand sizes (scaled about the wrist). Off by default: the runtime
-    # scales each operator's hand to the training hand's palm length instead (`human.hand_size`), which
-    # held-out operators score better with than with copies at 0.8-1.2 (`docs/retargeter.md`, the size
-    # match section). For a fingertip-only recording, which has no palm to measure, (0.8, 0.9, 1.0, 1.1,
-    # 1.2) makes other hands map into the robot's workspace at all.
-    hand_scales: tuple[float, ...] = (1.0,)
     robot_sampler: str = "human_like"
-    robot_table_size: int = 100_000
-    # 1024, not 256: with small batches the classifier's boundary moved with the seed, and with it the
-    # frames the pinch snap fires on (e2e LMC std over 5 seeds: Allegro 1.24 -> 0.33, Wuji 0.84 -> 0.45).
+    # Large batches, so the classifier's boundary (and the frames the pinch snap fires on) does not move with the seed.
     contact_batch: int = 1024
     contact_steps_per_step: int = 4
-    # The classifier kept is an exponential moving average of its weights whose time constant is this
-    # fraction of its steps (0: the last step's weights; 800 steps: decay 0.99). The last iterate's
-    # boundary carried the noise of its last batches, and with it the frames the pinch snap fires on moved
-    # with the seed; a fixed decay would average in the untrained start of a short run.
+    # The classifier kept is a moving average of its weights with a time constant of this fraction of its
+    # steps (0: the last step's): the last iterate carries the noise of its last batches.
     contact_average: float = 0.125
     # Augmentation of the classifier's batches (`contact_augmentation`): shift (metres per axis) and
     # scale (fraction) of each pair; the thumb-finger vector is always turned to a random direction.
     contact_shift_m: float = 0.03
     contact_scale: float = 0.15
-    progress: bool = True
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "ablate", tuple(self.ablate))
         object.__setattr__(self, "motion_step_m", tuple(float(v) for v in self.motion_step_m))
-        object.__setattr__(self, "hand_scales", tuple(float(v) for v in self.hand_scales))
-        if not self.hand_scales or not all(v > 0 for v in self.hand_scales):
-            raise AnyDexRTError(
-                f"hand_scales must be positive factors (1.0 is the recording itself), got {self.hand_scales}."
-            )
-        unknown = sorted(set(self.ablate) - set(LOSS_TERMS))
-        if unknown:
-            raise AnyDexRTError(
-                f"Unknown loss term(s) to ablate: {', '.join(unknown)}; choose from {', '.join(LOSS_TERMS)}."
-            )
-        for name in (
-            "epochs",
-            "points_per_epoch",
-            "batch_size",
-            "anchor_batch",
-            "distance_group",
-            "robot_table_size",
-            "contact_batch",
-            "contact_steps_per_step",
-        ):
-            if int(getattr(self, name)) < 1:
-                raise AnyDexRTError(f"Training setting {name} must be a positive integer, got {getattr(self, name)}.")
+        _check_positive(self, ("anchor_batch", "distance_group", "contact_batch", "contact_steps_per_step"))
         if self.distance_group < 2:
             raise AnyDexRTError(f"distance_group must be at least 2 rows, got {self.distance_group}.")
         if not self.lr > 0 or not 0 < self.lr_final_ratio <= 1:
             raise AnyDexRTError(
-                f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and {self.lr_final_ratio}."
+                f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and "
+                f"{self.lr_final_ratio}."
             )
         if not 0 <= self.input_jitter < 1:
             raise AnyDexRTError(
@@ -144,13 +100,48 @@ class TrainConfig:
             )
         if not (self.contact_shift_m >= 0 and 0 <= self.contact_scale < 1):
             raise AnyDexRTError(
-                f"contact_shift_m must be >= 0 and contact_scale in [0, 1), got {self.contact_shift_m} and {self.contact_scale}."
+                f"contact_shift_m must be >= 0 and contact_scale in [0, 1), got {self.contact_shift_m} and "
+                f"{self.contact_scale}."
             )
         lo, hi = self.motion_step_m
         if not 0 < lo <= hi:
             raise AnyDexRTError(
                 f"motion_step_m must be (min, max) with 0 < min <= max metres, got {self.motion_step_m}."
             )
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """The settings of a training run; with `constants`, everything that decides it (stored in the manifest)."""
+
+    epochs: int = 20
+    # Resampled human points per finger per epoch; steps per epoch = ceil(points / batch).
+    points_per_epoch: int = 20_480
+    batch_size: int = 2048
+    seed: int = 0
+    device: str = "cpu"
+    ablate: tuple[str, ...] = ()
+    full_chamfer: bool = False
+    # Copies of the recording at other hand sizes (scaled about the wrist). The runtime size-matches each
+    # operator instead; a fingertip-only recording, with no palm to measure, needs e.g. (0.8, ..., 1.2).
+    hand_scales: tuple[float, ...] = (1.0,)
+    robot_table_size: int = 100_000
+    progress: bool = True
+    constants: TrainingConstants = TrainingConstants()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ablate", tuple(self.ablate))
+        object.__setattr__(self, "hand_scales", tuple(float(v) for v in self.hand_scales))
+        if not self.hand_scales or not all(v > 0 for v in self.hand_scales):
+            raise AnyDexRTError(
+                f"hand_scales must be positive factors (1.0 is the recording itself), got {self.hand_scales}."
+            )
+        unknown = sorted(set(self.ablate) - set(LOSS_TERMS))
+        if unknown:
+            raise AnyDexRTError(
+                f"Unknown loss term(s) to ablate: {', '.join(unknown)}; choose from {', '.join(LOSS_TERMS)}."
+            )
+        _check_positive(self, ("epochs", "points_per_epoch", "batch_size", "robot_table_size"))
         if set(self.ablate) == set(LOSS_TERMS):
             raise AnyDexRTError("Every loss term is ablated, so there is nothing to train; keep at least one.")
         if self.full_chamfer and "chamfer" in self.ablate:
@@ -169,7 +160,7 @@ class TrainConfig:
     @property
     def contact_decay(self) -> float:
         """Per-step decay of the classifier's weight average (0: keep the last step's weights)."""
-        window = self.contact_average * self.total_steps * self.contact_steps_per_step
+        window = self.constants.contact_average * self.total_steps * self.constants.contact_steps_per_step
         return 1.0 - 1.0 / window if window > 1 else 0.0
 
     def uses(self, term: str) -> bool:
@@ -178,18 +169,23 @@ class TrainConfig:
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)
         data["ablate"] = list(self.ablate)
-        data["motion_step_m"] = list(self.motion_step_m)
         data["hand_scales"] = list(self.hand_scales)
+        data["constants"]["motion_step_m"] = list(self.constants.motion_step_m)
         return data
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
-        data = {"input_jitter": 0.0, **data}  # manifests written before the setting trained without it
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
+        """A manifest's settings; one written before the split keeps its constants beside the settings."""
+        data = dict(data)
+        names = {f.name for f in fields(TrainingConstants)}
+        if "constants" in data:
+            constants = dict(data.pop("constants"))
+        else:  # a flat manifest; those written before input jitter existed trained without it
+            constants = {"input_jitter": 0.0, **{k: data.pop(k) for k in names & set(data)}}
+        unknown = sorted((set(data) - {f.name for f in fields(cls)}) | (set(constants) - names))
         if unknown:
             raise AnyDexRTError(f"Unknown training setting(s): {', '.join(unknown)}.")
-        return cls(**data)
+        return cls(**data, constants=TrainingConstants(**constants))
 
 
 @dataclass(frozen=True)
@@ -229,14 +225,16 @@ class TrainingData:
             or self.robot_frames.shape != (*self.robot_tips.shape, 3)
         ):
             raise AnyDexRTError(
-                f"Robot samples must be (M, {n_f}, 3) with frames, got {self.robot_tips.shape} and {self.robot_frames.shape}."
+                f"Robot samples must be (M, {n_f}, 3) with frames, got {self.robot_tips.shape} and "
+                f"{self.robot_frames.shape}."
             )
         if len(self.human_anchors) != n_f or len(self.robot_anchors) != n_f:
             raise AnyDexRTError(f"Anchors are needed for each of the {n_f} robot fingers.")
         for finger, h, r in zip(self.fingers, self.human_anchors, self.robot_anchors):
             if np.shape(h) != np.shape(r) or (len(h) and np.shape(h)[1:] != (3,)):
                 raise AnyDexRTError(
-                    f"Human and robot anchors of the {finger} must pair up as (K, 3) arrays, got {np.shape(h)} and {np.shape(r)}."
+                    f"Human and robot anchors of the {finger} must pair up as (K, 3) arrays, got {np.shape(h)} and "
+                    f"{np.shape(r)}."
                 )
         if (self.contact_tips is None) != (self.contact_labels is None):
             raise AnyDexRTError("Contact training data needs both fingertips and labels.")
@@ -357,16 +355,16 @@ class _Trainer:
         fingers = torch.arange(n_f, device=self.device)[:, None]
         rows = self._randint(self.x.shape[1], (n_f, b))
         x, frames_h = self.x[fingers, rows], self.frames[fingers, rows]
-        if cfg.input_jitter:
-            x = x + cfg.input_jitter * self._randn(n_f, b, 3)
+        if cfg.constants.input_jitter:
+            x = x + cfg.constants.input_jitter * self._randn(n_f, b, 3)
         parts = [x]
         if cfg.uses("motion"):
-            lo, hi = cfg.motion_step_m
+            lo, hi = cfg.constants.motion_step_m
             length = (lo + (hi - lo) * self._rand(n_f, b, 1)) * self.step_scale
             dx = torch.nn.functional.normalize(self._randn(n_f, b, 3), dim=-1) * length
             parts.append(x + dx)
         if self.use_anchor:
-            picks = [self._randint(len(a), (cfg.anchor_batch,)) for a in self.h_anchor]
+            picks = [self._randint(len(a), (cfg.constants.anchor_batch,)) for a in self.h_anchor]
             parts.append(torch.stack([a[i] for a, i in zip(self.h_anchor, picks)]))
         out = mapper.forward_fingers(torch.cat(parts, dim=1))
         y = out[:, :b]
@@ -379,16 +377,16 @@ class _Trainer:
                 robot = torch.stack([p[self._randint(len(p), (b,))] for p in self.index.points])
                 terms["chamfer"] = terms["chamfer"] + losses.reverse_chamfer(y, robot)
         if cfg.uses("distance"):
-            terms["distance"] = losses.distance_preservation(x, y, cfg.distance_group)
+            terms["distance"] = losses.distance_preservation(x, y, cfg.constants.distance_group)
         if cfg.uses("motion"):
             terms["motion"] = losses.local_motion(dx, out[:, b : 2 * b] - y, frames_h, frames_r)
         if self.use_anchor:
             robot_anchor = torch.stack([a[i] for a, i in zip(self.r_anchor, picks)])
-            terms["anchor"] = losses.anchor_alignment(out[:, -cfg.anchor_batch :], robot_anchor)
+            terms["anchor"] = losses.anchor_alignment(out[:, -cfg.constants.anchor_batch :], robot_anchor)
         return terms
 
     def contact_loss(self, classifier: ContactClassifier) -> torch.Tensor:
-        cfg = self.config
+        cfg = self.config.constants
         rows = self._randint(len(self.c_tips), (cfg.contact_batch,))
         tips = augment_pinch_batch(self.c_tips[rows], cfg.contact_shift_m, cfg.contact_scale, self.gen)
         return losses.contact_bce(classifier.logits(self.human_norm.normalize(tips)), self.c_y[rows], self.c_pos_weight)
@@ -396,7 +394,7 @@ class _Trainer:
 
 def _schedule(config: TrainConfig) -> Any:
     """Cosine decay from lr to lr * lr_final_ratio over the run, as a LambdaLR factor."""
-    total, floor = max(config.total_steps - 1, 1), config.lr_final_ratio
+    total, floor = max(config.total_steps - 1, 1), config.constants.lr_final_ratio
     return lambda step: floor + (1.0 - floor) * 0.5 * (1.0 + math.cos(math.pi * min(step, total) / total))
 
 
@@ -408,7 +406,7 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
     mapper = FingertipMapper(trainer.n_f, init).to(trainer.device)
     classifier = ContactClassifier(trainer.n_f - 1, init).to(trainer.device) if trainer.has_contact else None
     models = [mapper] + ([classifier] if classifier is not None else [])
-    optimizers = [torch.optim.Adam(m.parameters(), lr=config.lr) for m in models]
+    optimizers = [torch.optim.Adam(m.parameters(), lr=config.constants.lr) for m in models]
     # The cosine decay is the mapper's; the classifier keeps the constant rate (decayed, it overfitted the
     # training operator: held-out pinch success 0.92 vs 0.94, false alarms twice as often).
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizers[0], _schedule(config))
@@ -430,13 +428,13 @@ def fit(data: TrainingData, config: TrainConfig, hand_name: str = "hand") -> Tra
             logged = {k: float(v.detach()) for k, v in terms.items()} | {"total": float(total.detach())}
             if classifier is not None:
                 bce = 0.0
-                for _ in range(config.contact_steps_per_step):
+                for _ in range(config.constants.contact_steps_per_step):
                     loss = trainer.contact_loss(classifier)
                     optimizers[1].zero_grad(set_to_none=True)
                     loss.backward()
                     optimizers[1].step()
                     averaged.update_parameters(classifier)
-                    bce += float(loss.detach()) / config.contact_steps_per_step
+                    bce += float(loss.detach()) / config.constants.contact_steps_per_step
                 logged["contact"] = bce
             scheduler.step()
             for k, v in logged.items():
@@ -472,24 +470,20 @@ def train(
 ) -> TrainedRetargeter:
     """Train a retargeter for `hand` on a human recording, with the operator's anchors.
 
-    The robot samples are the hand's cached `config.robot_sampler` table; the robot anchors come from the
+    The robot samples are the hand's cached `config.constants.robot_sampler` table; the robot anchors come from the
     hand model (`robot_anchors`), paired with the interpolated human anchors by t. `anchors` may be None
     only when the anchor term is ablated. Contact data: `contact_data` (labelled pinch / non-pinch
     poses), else the recording itself when its labels hold both classes for every thumb-finger pair,
     else the simulated operator's labelled glove poses carried into its space.
     """
-    from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.human.hand_size import operator_palm_length
-    from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
-    from lerobot_anydexrt.retarget.simulated_guidance import simulated_contact_data
-
     config = config or TrainConfig()
     n_f = len(hand.fingers)
-    table = sample_table(hand, sampler=config.robot_sampler, n=config.robot_table_size)
+    table = sample_table(hand, sampler=config.constants.robot_sampler, n=config.robot_table_size)
     if anchors is None:
         if config.uses("anchor"):
             raise AnyDexRTError(
-                "Training with the anchor loss needs anchors; record them, use the simulated operator's, or ablate 'anchor'."
+                "Training with the anchor loss needs anchors; record them, use the simulated operator's, or ablate "
+                "'anchor'."
             )
         human_anchors = robot_anchors = [np.zeros((0, 3))] * n_f
     else:

@@ -92,11 +92,10 @@ def test_ordering_states_where_a_claim_fails_and_checks_the_real_recording_too()
         return {"lmc": {"mean": lmc}, "mapper_lmc": {"mean": mapper}, "stability_mm": spread}
 
     methods = ["anydexrt", "geort", "optimization-vector"]
-    row = lambda ours, geort, opt: {
-        "anydexrt": cell(ours, 90.0, 1.0),
-        "geort": cell(geort, geort, 5.0),
-        "optimization-vector": cell(opt),
-    }  # noqa: E731
+
+    def row(ours, geort, opt):
+        return {"anydexrt": cell(ours, 90.0, 1.0), "geort": cell(geort, geort, 5.0), "optimization-vector": cell(opt)}
+
     summary = {
         "table1": {"wuji": row(80.0, 60.0, 70.0), "leap": row(70.0, 40.0, 20.0)},
         "real": {"wuji": row(64.0, 48.0, 66.0)},
@@ -148,10 +147,8 @@ def test_the_training_device_reaches_both_learning_methods_and_geort_comes_back_
     """`--device` trains on the GPU, but every method is evaluated and timed on the CPU (Table 2)."""
     import torch
 
-    from lerobot_anydexrt.baselines import geort
     from lerobot_anydexrt.bench import methods
     from lerobot_anydexrt.bench.protocol import TrainingSet
-    from lerobot_anydexrt.retarget import training
 
     seen = {}
 
@@ -171,8 +168,8 @@ def test_the_training_device_reaches_both_learning_methods_and_geort_comes_back_
         seen["anydexrt"] = config.device
         raise RuntimeError("stop after the config")
 
-    monkeypatch.setattr(geort, "train_geort", fake_geort)
-    monkeypatch.setattr(training, "train", fake_train)
+    monkeypatch.setattr(methods, "train_geort", fake_geort)
+    monkeypatch.setattr(methods, "train", fake_train)
     context = methods.FitContext(device="cuda")
     data = TrainingSet(human=SimpleNamespace(fingertips=np.zeros((4, 5, 3))), anchors=None, contact=None)
     methods.fit_geort(None, data, 0, QUICK, context)

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 from lerobot_anydexrt.calibration import store
 from lerobot_anydexrt.errors import ArtifactError
+from lerobot_anydexrt.provenance import code_fingerprint
 from lerobot_anydexrt.settings import cache_dir
 
 if TYPE_CHECKING:
@@ -25,11 +26,12 @@ if TYPE_CHECKING:
 
     from .config_anydexrt_manus import AnyDexRTManusConfig
 
+# The retargeter, hand models and trainer are imported inside the functions that use them: LeRobot's plugin
+# discovery imports this module with the teleoperator (start-up time).
 logger = logging.getLogger("lerobot_anydexrt.teleop")
 # The default is built inside the first `lerobot-record` / `-teleoperate` run, so it trains on a short
-# schedule: 100 Adam steps of 1024 points per finger (half the steps and batch of `TrainConfig`'s
-# 200 x 2048): 33 s of training measured on 2 cores at load 6.5 (plus ~20 s for the solver's pinch
-# templates); `lerobot-calibrate` or `anydexrt train` give the full schedule.
+# schedule: 100 Adam steps of 1024 points per finger, half of `TrainConfig`'s (time: docs/decisions.md);
+# `lerobot-calibrate` or `anydexrt train` give the full schedule.
 DEFAULT_SCHEDULE = {"epochs": 10, "points_per_epoch": 10_240, "batch_size": 1024}
 # Glove frames of free motion and labelled pinch / non-pinch poses the default trains on.
 DEFAULT_FREE_POSES = 6000
@@ -40,8 +42,6 @@ def default_artifact_dir(hand: str, glove_preset: str, seed: int) -> Path:
     """Cache directory of the simulated-operator default for this hand, glove preset and seed, and for
     this version of the method code (`provenance.code_fingerprint`): an upgrade trains a fresh default
     instead of loading one made by older code."""
-    from lerobot_anydexrt.provenance import code_fingerprint
-
     return cache_dir() / "teleop-default" / f"{Path(hand).stem}-{glove_preset}-seed{seed}-{code_fingerprint()}"
 
 
@@ -58,7 +58,8 @@ def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_
         path = Path(config.artifact).expanduser()
         if not (path / MANIFEST_FILE).is_file():
             raise ArtifactError(
-                f"No retargeter artifact at {path} (no {MANIFEST_FILE}); train one with `anydexrt train` or drop --teleop.artifact."
+                f"No retargeter artifact at {path} (no {MANIFEST_FILE}); train one with `anydexrt train` or drop "
+                "--teleop.artifact."
             )
         return path
     calibrated = calibrated_artifact_dir(config, calibration_dir, teleop_id)
@@ -67,8 +68,8 @@ def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_
     default = default_artifact_dir(config.hand, config.glove_preset, config.seed)
     if not (default / MANIFEST_FILE).is_file():
         logger.warning(
-            "No calibration for teleop id %r: training a retargeter for %s from the simulated operator (once, cached in %s). "
-            "Run lerobot-calibrate for your own hand.",
+            "No calibration for teleop id %r: training a retargeter for %s from the simulated operator (once, cached "
+            "in %s). Run lerobot-calibrate for your own hand.",
             teleop_id,
             config.hand,
             default,

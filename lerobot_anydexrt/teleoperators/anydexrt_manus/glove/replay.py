@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from lerobot_anydexrt.errors import HumanDataError
+from lerobot_anydexrt.human.data import load_human
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.features import glove_keys
 
 from .base import Clock
@@ -48,7 +49,6 @@ def open_replay(path: Path, episode: int, rate: float, loop: bool, clock: Clock 
     if (path / "meta" / "info.json").is_file():
         points, fps = dataset_glove_stream(path, episode)
         return ReplayGlove(points, fps, loop, clock)
-    from lerobot_anydexrt.human.data import load_human
 
     data = load_human(path)
     if data.timestamps is not None and len(data) > 1 and np.median(np.diff(data.timestamps)) > 0:
@@ -64,7 +64,8 @@ def dataset_glove_stream(root: str | Path, episode: int) -> tuple[np.ndarray, fl
     missing = [k for k in glove_keys() if k not in names]
     if missing:
         raise HumanDataError(
-            f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); record it with --teleop.type=anydexrt_manus."
+            f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); record it with "
+            "--teleop.type=anydexrt_manus."
         )
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
