@@ -76,9 +76,76 @@ def test_newest_frame_wins_and_stale_ones_are_dropped(glove, tx):
     assert glove.faults.count("glove.duplicate") == 1 and glove.faults.count("glove.out_of_order") == 1
 
 
-def test_restarted_sender_session_is_accepted(glove, tx):
-    _send(tx, glove, _dg(100, session=1), _dg(0, session=2))
-    assert glove.latest().seq == 0
+def test_another_source_is_a_counted_fault_and_never_obeyed(glove, tx):
+    _send(tx, glove, _dg(1, session=1))
+    other = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # another process: another address
+    try:
+        for k in range(50):
+            other.sendto(_dg(1000 + k, session=7 + k), ("127.0.0.1", glove.port))
+            tx.sendto(_dg(1000 + k, session=2), ("127.0.0.1", glove.port))  # the owner's address, a new session
+        time.sleep(0.2)
+    finally:
+        other.close()
+    assert glove.latest().seq == 1 and glove.latest().stream == 1
+    assert glove.faults.count("glove.foreign") == 100
+
+
+def test_a_restarted_sender_takes_over_only_after_the_owner_fell_silent(tx):
+    glove = LiveGlove(0, takeover_after_s=0.3, faults=FaultLog(logging.getLogger("test"), "test"))
+    glove.start()
+    try:
+        _send(tx, glove, _dg(100, session=1), _dg(0, session=2))  # no silent reset of the ordering
+        assert glove.latest().seq == 100 and glove.faults.count("glove.foreign") == 1
+        time.sleep(0.35)
+        _send(tx, glove, _dg(0, session=2), _dg(101, session=1))
+        assert (glove.latest().seq, glove.latest().stream) == (0, 2)  # a new stream: the teleop re-engages
+        assert glove.faults.count("glove.takeover") == 1 and glove.faults.count("glove.foreign") == 2
+    finally:
+        glove.stop()
+
+
+KEY = b"a-shared-glove-key-of-32-bytes!!"
+
+
+def test_with_a_key_only_signed_datagrams_drive_the_glove(tx):
+    glove = LiveGlove(0, key=KEY, faults=FaultLog(logging.getLogger("test"), "test"))
+    glove.start()
+    try:
+        signed = encode(KP, session=1, seq=5, source_time=0.0, key=KEY)
+        _send(tx, glove, _dg(1), encode(KP, session=1, seq=2, source_time=0.0, key=b"not-the-key-0123456"))
+        assert glove.latest() is None and glove.faults.count("glove.datagram.auth") == 2
+        _send(tx, glove, signed)
+        assert glove.latest().seq == 5
+    finally:
+        glove.stop()
+
+
+def test_signed_sender_end_to_end(tmp_path):
+    (tmp_path / "key").write_bytes(KEY)
+    glove = LiveGlove(0, key=KEY)
+    glove.start()
+    try:
+        cmd = [sys.executable, "-m", "lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sender"]
+        cmd += ["--port", str(glove.port), "--seconds", "0.5", "--key-file", str(tmp_path / "key")]
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, out.stderr
+        assert glove.latest() is not None and glove.faults.counts() == {}
+    finally:
+        glove.stop()
+
+
+def test_listening_beyond_loopback_warns(caplog):
+    glove = LiveGlove(0, host="0.0.0.0")
+    with caplog.at_level(logging.WARNING, logger="lerobot_anydexrt.teleop"):
+        glove.start()
+    glove.stop()
+    assert "any host on that network" in caplog.text and "live_key_file" in caplog.text
+    caplog.clear()
+    quiet = LiveGlove(0)
+    with caplog.at_level(logging.WARNING, logger="lerobot_anydexrt.teleop"):
+        quiet.start()
+    quiet.stop()
+    assert caplog.text == ""
 
 
 def test_sequence_wraps_without_a_reorder():

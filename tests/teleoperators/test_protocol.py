@@ -21,7 +21,7 @@ def test_v1_round_trip_keypoints_with_wrist_pose():
     assert (out.session, out.seq, out.source_time, out.left_hand) == (7, 42, 12.5, True)
     np.testing.assert_allclose(out.points, kp, atol=1e-7)
     np.testing.assert_allclose(out.wrist_pose, wrist, atol=1e-7)
-    assert len(data) == p.MAX_DATAGRAM
+    assert len(data) == p.MAX_DATAGRAM - p.TAG_SIZE
 
 
 def test_v1_round_trip_fingertips_without_pose():
@@ -97,3 +97,39 @@ def test_header_layout_is_the_documented_one():
     data = p.encode(np.zeros((5, 3)), session=0x01020304, seq=5, source_time=2.0)
     magic, version, kind, flags, _, session, seq, t = struct.unpack_from("<4sBBBBIId", data)
     assert (magic, version, kind, flags, session, seq, t) == (b"ADXG", 1, 2, 0, 0x01020304, 5, 2.0)
+
+
+KEY = b"0123456789abcdef-shared-glove-key"
+
+
+def test_v2_signed_round_trip_and_every_forgery_is_refused():
+    data = p.encode(_keypoints(), session=3, seq=9, source_time=1.0, key=KEY)
+    assert data[4] == p.VERSION_SIGNED and len(data) == 280 + p.TAG_SIZE
+    np.testing.assert_allclose(p.decode(data, key=KEY).points, _keypoints(), atol=1e-7)
+    assert p.decode(data).seq == 9  # a receiver without the key reads v2 without checking the tag
+    forged = []
+    unsigned = p.encode(_keypoints(), session=3, seq=9, source_time=1.0)
+    forged.append(unsigned)  # v1 while a key is set
+    forged.append(p.encode(_keypoints(), session=3, seq=9, source_time=1.0, key=b"another-key-of-16+bytes"))
+    body = bytearray(data[: -p.TAG_SIZE - 4])
+    body[30] ^= 0xFF  # a changed point with a recomputed CRC keeps the old tag
+    body = bytes(body)
+    forged.append(body + struct.pack("<I", __import__("zlib").crc32(body)) + data[-p.TAG_SIZE :])
+    for bad in forged:
+        with pytest.raises(p.DatagramError) as err:
+            p.decode(bad, key=KEY)
+        assert err.value.kind == "auth"
+
+
+def test_the_key_comes_from_a_file_or_the_environment(tmp_path, monkeypatch):
+    monkeypatch.delenv(p.KEY_ENV, raising=False)
+    assert p.load_key(None) is None
+    (tmp_path / "k").write_bytes(KEY + b"\n")
+    assert p.load_key(tmp_path / "k") == KEY
+    monkeypatch.setenv(p.KEY_ENV, KEY.decode())
+    assert p.load_key(None) == KEY
+    (tmp_path / "short").write_bytes(b"abc")
+    with pytest.raises(AnyDexRTError, match="at least 16"):
+        p.load_key(tmp_path / "short")
+    with pytest.raises(AnyDexRTError, match="live_key_file"):
+        p.load_key(tmp_path / "missing")

@@ -138,7 +138,7 @@ def test_non_finite_target_never_becomes_a_command():
     pipe = make(engage_delay_s=0.0)
     cmd, t = run(pipe, 5, np.full(D, 0.1))
     bad = pipe.step(t, np.full(D, np.nan), WRIST, 0, 0)
-    assert np.array_equal(bad.hand_q, cmd.hand_q) and pipe.faults.count("safety.nonfinite") == 1
+    assert np.array_equal(bad.hand_q, cmd.hand_q) and pipe.faults.count("safety.input.hand") == 1
 
 
 def test_clutch_moves_relative_to_the_pose_at_engage():
@@ -154,3 +154,50 @@ def test_clutch_moves_relative_to_the_pose_at_engage():
     np.testing.assert_allclose(target[:3], HOME_TCP[:3] + [0.1, 0, 0], atol=1e-12)
     rel = poses.split(target)[1] * poses.split(HOME_TCP)[1].inv()
     np.testing.assert_allclose(rel.as_euler("xyz", degrees=True), [0, 0, 90], atol=1e-9)
+
+
+BAD_WRISTS = [
+    np.array([np.nan, 0, 1, 1, 0, 0, 0]),
+    np.array([0.0, 0, 1, 0, 0, 0, 0]),  # zero quaternion
+    np.array([0.0, 0, 1, np.inf, 0, 0, 0]),
+    np.zeros(3),
+]
+BAD_TARGETS = [np.full(D, np.nan), np.array([0.1, np.inf, 0, 0]), np.zeros(D + 1)]
+
+
+@pytest.mark.parametrize("bad", [("wrist", w) for w in BAD_WRISTS] + [("hand", q) for q in BAD_TARGETS])
+def test_a_transient_bad_input_holds_then_follows_again(bad):
+    """One NaN pose, a zero quaternion or a NaN target: hold, count, then follow again (no freeze)."""
+    what, value = bad
+    pipe = make(engage_delay_s=0.0)
+    cmd, t = run(pipe, 10, np.full(D, 0.1))
+    for _ in range(3):
+        q, wrist = (np.full(D, 0.1), value) if what == "wrist" else (value, WRIST)
+        held = pipe.step(t, q, wrist, 0, 0)
+        t += DT
+        assert np.array_equal(held.hand_q, cmd.hand_q) and np.all(np.isfinite(held.tcp))
+    assert pipe.state is State.HOLDING and pipe.faults.count(f"safety.input.{what}") == 3
+    cmd, t = run(pipe, 20, np.full(D, 0.5), t0=t)
+    assert pipe.state is State.ENGAGED and np.all(cmd.hand_q > 0.3) and np.all(np.isfinite(cmd.tcp))
+
+
+def test_garbage_for_longer_than_the_stop_time_stops_and_re_engages_under_the_gate():
+    pipe = make(engage_delay_s=0.05, stop_after_s=0.2, engage_max_joint_error_rad=0.3)
+    cmd, t = run(pipe, 30, np.full(D, 0.1))
+    cmd, t = run(pipe, 30, np.full(D, np.nan), t0=t)  # fresh but unusable for 0.3 s
+    assert pipe.state is State.STOPPED
+    _, t = run(pipe, 20, np.full(D, 0.9), t0=t)  # sane again but far from where the hand was left
+    assert pipe.state is State.STOPPED and pipe.faults.count("safety.engage_refused") > 0
+    cmd2, t = run(pipe, 20, np.full(D, 0.15), t0=t)
+    assert pipe.state is State.ENGAGED
+
+
+def test_restart_requires_re_engaging():
+    pipe = make(engage_delay_s=0.1)
+    _, t = run(pipe, 20, np.full(D, 0.1))
+    pipe.restart("another sender")
+    assert pipe.state is State.STOPPED
+    pipe.step(t, np.full(D, 0.1), WRIST, 0, 0)
+    assert pipe.state is State.STOPPED  # the engage delay runs again
+    run(pipe, 15, np.full(D, 0.1), t0=t + DT)
+    assert pipe.state is State.ENGAGED

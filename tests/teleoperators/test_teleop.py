@@ -216,12 +216,13 @@ def test_the_operator_palm_scales_the_hand_to_the_retargeters_training_hand(monk
 
 
 def _keypoints(palm_m):
-    """21 MediaPipe keypoints: wrist at the origin, middle knuckle `palm_m` along z, fingertips as TIPS."""
-    kp = np.tile(np.linspace(0.0, 0.15, 4)[:, None] * [0.0, 0.0, 1.0], (6, 1))[:21] + 0.001
-    kp[0] = 0.0
-    kp[9] = [0.0, 0.0, palm_m]
-    kp[[4, 8, 12, 16, 20]] = TIPS
-    return kp
+    """21 MediaPipe keypoints of the simulated operator's open hand, scaled to a palm of `palm_m`."""
+    from lerobot_anydexrt.human.hand_size import palm_length
+    from lerobot_anydexrt.human.operator import SimulatedOperator
+
+    op = SimulatedOperator.create(0)
+    kp = op.skeleton.forward(op.skeleton.neutral_q())
+    return kp * (palm_m / palm_length(kp))
 
 
 @pytest.fixture
@@ -262,5 +263,51 @@ def test_no_size_match_and_an_implausible_palm_leave_the_hand_as_measured(measur
     t, stub = measuring()
     t.glove.frame = GloveFrame(t.clock(), 0.0, 1, _keypoints(0.02))  # 20 mm: not a palm
     assert t.get_action()[features.PALM_KEY] == 0.0 and stub.operator_palms == [None]
-    assert t.faults.count("glove.palm") == 1
+    assert t.faults.count("glove.implausible") == 1
     t.disconnect()
+
+
+class Explodes(Exception):
+    pass
+
+
+@pytest.mark.parametrize("error", [IndexError("index 100000 is out of bounds"), ZeroDivisionError(), Explodes()])
+def test_no_retargeter_exception_escapes_get_action_and_teleop_follows_again(teleop, error):
+    good = _hand(_steps(teleop, 20, tips=TIPS))
+
+    def broken(tips):
+        raise error
+
+    working, teleop.retargeter.retarget = teleop.retargeter.retarget, broken
+    action = _steps(teleop, 5, tips=TIPS * 0.9, seq=50)
+    np.testing.assert_array_equal(_hand(action), good)
+    assert teleop.faults.count(f"retarget.exception.{type(error).__name__}") == 5
+    teleop.retargeter.retarget = working
+    action = _steps(teleop, 20, tips=TIPS * 1.2, seq=100)
+    assert teleop.state is State.ENGAGED and not np.array_equal(_hand(action), good)
+
+
+def test_an_exception_anywhere_in_the_step_holds_the_last_command(teleop, monkeypatch):
+    good = _hand(_steps(teleop, 20, tips=TIPS))
+    monkeypatch.setattr(teleop.safety, "step", lambda *a: 1 / 0)
+    action = _steps(teleop, 3, tips=TIPS, seq=50)
+    np.testing.assert_array_equal(_hand(action), good)
+    assert teleop.faults.count("teleop.error.ZeroDivisionError") == 3
+
+
+def test_a_new_glove_stream_stops_and_re_engages_under_the_gate(teleop):
+    _steps(teleop, 20, tips=TIPS)
+    assert teleop.state is State.ENGAGED
+    teleop.safety.cfg.engage_delay_s = 0.5  # so the re-engage is visible
+    teleop.glove.frame = GloveFrame(teleop.clock(), 0.0, 500, TIPS, stream=2)
+    teleop.get_action()
+    assert teleop.state is State.STOPPED and teleop.faults.count("safety.stop") == 1
+
+
+def test_plausible_garbage_never_drives_the_hand(teleop):
+    good = _hand(_steps(teleop, 20, tips=TIPS))
+    rng = np.random.default_rng(0)
+    for k, garbage in enumerate([np.zeros((5, 3)), *rng.uniform(-0.44, 0.44, (30, 5, 3))]):
+        teleop.glove.put(garbage, 100 + k)
+        np.testing.assert_array_equal(_hand(teleop.get_action()), good)
+    assert teleop.faults.count("glove.implausible") == 31

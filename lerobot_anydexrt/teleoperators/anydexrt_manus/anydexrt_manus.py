@@ -30,6 +30,7 @@ from . import poses
 from .artifact import load_retargeter
 from .config_anydexrt_manus import AnyDexRTManusConfig
 from .glove import GloveSource, frame_fault, make_glove
+from .glove.plausibility import implausible
 from .safety import SafetyPipeline, State
 from .tracker import Mounting, TrackerSource, make_tracker
 
@@ -61,6 +62,7 @@ class AnyDexRTManus(Teleoperator):
         self._raw_tracker = poses.IDENTITY_POSE.copy()
         self._palm_m: float | None = None  # the palm the size match used
         self._measure_palm = False
+        self._stream: int | None = None  # the glove stream's owner (`GloveFrame.stream`)
 
     # The calibration is the artifact directory (resolved in `connect`), never `{id}.json`.
     def _load_calibration(self, fpath: Path | None = None) -> None:
@@ -141,6 +143,7 @@ class AnyDexRTManus(Teleoperator):
             tracker.stop()
             raise
         self.glove, self.tracker = glove, tracker
+        self._stream = None
         if self.retargeter is not None:
             self.retargeter.reset()
             self._measure_palm = self._palm_from_glove  # perhaps another operator
@@ -165,13 +168,11 @@ class AnyDexRTManus(Teleoperator):
         assert self.glove is not None and self.tracker is not None and self.safety is not None
         if self.retargeter is None:  # connected with calibrate=False
             self.load_retargeter()
-        hand_target = self._glove_target()
-        sample = self.tracker.latest()
-        wrist = None
-        if sample is not None:
-            self._raw_tracker = sample.pose
-            wrist = self.mounting.wrist_in_base(sample.pose)
-        cmd = self.safety.step(self.clock(), hand_target, wrist, self.glove.age(), self.tracker.age())
+        try:
+            cmd = self._step()
+        except Exception as exc:  # a transient fault never escapes the control loop: hold the last command
+            self.faults.report(f"teleop.error.{type(exc).__name__}", f"{exc}; holding the last command")
+            cmd = self.safety.command
         values = chain(
             cmd.tcp.tolist(),
             cmd.hand_q.tolist(),
@@ -180,6 +181,17 @@ class AnyDexRTManus(Teleoperator):
             [self._palm_m or 0.0],
         )
         return dict(zip(self.action_features, values, strict=True))
+
+    def _step(self):
+        """Newest glove target and wrist pose through the safety pipeline: this tick's command."""
+        assert self.glove is not None and self.tracker is not None and self.safety is not None
+        hand_target = self._glove_target()
+        sample = self.tracker.latest()
+        wrist = None
+        if sample is not None:
+            self._raw_tracker = sample.pose
+            wrist = self.mounting.wrist_in_base(sample.pose)
+        return self.safety.step(self.clock(), hand_target, wrist, self.glove.age(), self.tracker.age())
 
     def _glove_target(self) -> np.ndarray | None:
         """Retarget the newest glove frame once; None when there is no trusted frame."""
@@ -191,10 +203,15 @@ class AnyDexRTManus(Teleoperator):
             return self._hand_target
         self._last_seq = frame.seq
         fault = frame_fault(frame.points, frame.wrist_pose)
+        if fault is None:
+            reason = implausible(frame.points, self._palm_m if frame.keypoints is not None else self._reference_palm)
+            fault = None if reason is None else "implausible"
         if fault is not None:
             self.faults.report(f"glove.{fault}", f"frame {frame.seq} rejected")
             self._hand_target = None
             return None
+        if frame.stream != self._stream:
+            self._new_stream(frame.stream)
         if self._measure_palm and frame.keypoints is not None:
             self._measure_palm = False  # once per session: a scale that changed mid-stream would jump the hand
             self._palm_from(frame.keypoints)
@@ -203,6 +220,10 @@ class AnyDexRTManus(Teleoperator):
         except AnyDexRTError as exc:
             self.faults.report("retarget.error", str(exc))
             q = None
+        except Exception as exc:  # a damaged artifact or a bug: no command from this frame, the loop goes on
+            self.faults.report(f"retarget.exception.{type(exc).__name__}", str(exc))
+            self.retargeter.reset()
+            q = None
         if q is not None and (q.shape != (len(self.hand.joint_names),) or not np.all(np.isfinite(q))):
             self.faults.report("retarget.nonfinite", "retargeter output rejected")
             q = None
@@ -210,20 +231,27 @@ class AnyDexRTManus(Teleoperator):
         self._hand_target = q
         return q
 
-    def _palm_from(self, keypoints: np.ndarray) -> None:
-        """The size match from one trusted frame's wrist to middle knuckle; an implausible one is a fault."""
-        from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm, palm_length
+    @property
+    def _reference_palm(self) -> float | None:
+        """The palm fingertip-only frames are checked against: the operator's, else the training hand's."""
+        return self._palm_m or getattr(self.retargeter, "palm_length_m", None)
 
-        palm = float(palm_length(keypoints))
-        if is_plausible_palm(palm):
-            self._match_operator(palm)
-        else:
-            lo, hi = PLAUSIBLE_PALM_M
-            self.faults.report(
-                "glove.palm",
-                f"the glove's palm measures {1000 * palm:.0f} mm, not {1000 * lo:.0f}-{1000 * hi:.0f}: the hand is not size-matched; "
-                "set --teleop.operator_palm_m",
-            )
+    def _new_stream(self, stream: int) -> None:
+        """Another sender owns the glove stream: stop, re-engage under the gate, measure the new operator."""
+        assert self.safety is not None
+        if self._stream is not None:
+            self.safety.restart("the glove stream changed sender")
+            self.retargeter.reset()
+            if self._palm_from_glove:  # perhaps another operator: unscaled until their palm is measured
+                self._match_operator(None)
+                self._measure_palm = True
+        self._stream = stream
+
+    def _palm_from(self, keypoints: np.ndarray) -> None:
+        """The size match from one trusted frame's wrist to middle knuckle (plausible: `glove.plausibility`)."""
+        from lerobot_anydexrt.human.hand_size import palm_length
+
+        self._match_operator(float(palm_length(keypoints)))
 
     def send_feedback(self, feedback: dict[str, Any]) -> None:
         """The glove has no actuators; feedback is ignored."""

@@ -82,6 +82,9 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
     live_port: int = 9870
     live_format: str = "anydexrt"
     live_transport: str = "udp"
+    # live: a file holding the shared key the sender signs datagrams with (also $ANYDEXRT_GLOVE_KEY); with a
+    # key, unsigned or wrongly signed datagrams are dropped (docs/glove-protocol.md, version 2).
+    live_key_file: Path | None = None
     # openvr: serial number of the Vive tracker on the wrist (empty: the first generic tracker).
     tracker_serial: str = ""
     mounting: MountingConfig = field(default_factory=MountingConfig)

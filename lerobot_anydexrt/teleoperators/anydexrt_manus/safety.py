@@ -1,9 +1,12 @@
 """The safety pipeline between retargeting and the robot command.
 
-Order per step: freshness watchdog -> engage gate (with the arm clutch) -> smoothing -> joint-limit
-and workspace clamps -> per-step velocity limit. The output is always a complete, finite command:
-when anything is wrong the pipeline repeats the last command it sent, so a fault can delay motion
-but never produce a jump. State changes and refusals are counted in the `FaultLog`.
+Order per step: input check -> freshness watchdog -> engage gate (with the arm clutch) -> smoothing ->
+joint-limit and workspace clamps -> per-step velocity limit. The output is always a complete, finite
+command: when anything is wrong the pipeline repeats the last command it sent, so a fault can delay
+motion but never produce a jump. Every fault is transient: an unusable input (NaN, wrong shape, a zero
+quaternion) counts as no input, so the pipeline holds, stops after `stop_after_s` without a sane input,
+and follows again under the engage rules once inputs are sane. State changes and refusals are counted
+in the `FaultLog`.
 """
 
 from __future__ import annotations
@@ -93,6 +96,7 @@ class SafetyPipeline:
         self._engage_requested = cfg.auto_engage
         # The pose gate applies once the hand has followed the operator (see `_try_engage`).
         self._followed = False
+        self._sane_at: float | None = None  # when both inputs were last usable
 
     @property
     def command(self) -> Command:
@@ -108,6 +112,32 @@ class SafetyPipeline:
         self._engage_requested = self.cfg.auto_engage
         self._fresh_since = None
 
+    def restart(self, reason: str) -> None:
+        """The input stream changed hands (another sender, another operator): stop and re-engage under the gate."""
+        if self.state in (State.ENGAGED, State.HOLDING):
+            self.faults.report("safety.stop", f"{reason}: stopped, re-engage required")
+            self.state = State.STOPPED
+        self._engage_requested = self.cfg.auto_engage
+        self._fresh_since = None
+
+    def _usable_hand(self, hand_target: np.ndarray | None) -> np.ndarray | None:
+        if hand_target is None:
+            return None
+        q = np.asarray(hand_target, dtype=float)
+        if q.shape != self.lower.shape or not np.all(np.isfinite(q)):
+            self.faults.report("safety.input.hand", "hand target of the wrong shape or not finite: no input")
+            return None
+        return q
+
+    def _usable_wrist(self, wrist: np.ndarray | None) -> np.ndarray | None:
+        if wrist is None:
+            return None
+        pose = np.asarray(wrist, dtype=float)
+        unit = normalized(pose) if pose.shape == (7,) and np.all(np.isfinite(pose)) else None
+        if unit is None:
+            self.faults.report("safety.input.wrist", "wrist pose not finite or with a zero quaternion: no input")
+        return unit
+
     def step(
         self,
         now: float,
@@ -117,7 +147,12 @@ class SafetyPipeline:
         tracker_age: float,
     ) -> Command:
         """One control step. `None` targets mean "no trusted input this step"; ages are in seconds."""
-        age = max(glove_age, tracker_age)
+        hand_target, wrist = self._usable_hand(hand_target), self._usable_wrist(wrist)
+        if hand_target is not None and wrist is not None:
+            self._sane_at = now
+        # Unusable inputs age like missing ones, so a stream of garbage stops the robot like silence does.
+        insane_for = 0.0 if self._sane_at is None else now - self._sane_at
+        age = max(glove_age, tracker_age, insane_for)
         fresh = hand_target is not None and wrist is not None and age <= self.cfg.hold_after_s
         self._watchdog(age, fresh)
         if self.state in (State.WAITING, State.STOPPED):
@@ -178,7 +213,7 @@ class SafetyPipeline:
         p = p_s + a * (target[:3] - p_s)
         rx, ry, rz = quat_to_rotvec(quat_mul(quat_inv(r_s), quat(target)))
         r = quat_mul(r_s, quat_from_rotvec((a * rx, a * ry, a * rz)))
-        self._smooth = Command(q, join(p, r))
+        smooth = Command(q, join(p, r))
         # clamps
         q = np.clip(q, self.lower, self.upper)
         p = np.clip(p, self._ws_min, self._ws_max)
@@ -196,7 +231,9 @@ class SafetyPipeline:
         if angle > max_angle and angle > 0:
             k = max_angle / angle
             r = quat_mul(r_prev, quat_from_rotvec((rx * k, ry * k, rz * k)))
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(p)) and math.isfinite(angle)):
+        cmd = Command(q, join(p, r))
+        if not (np.all(np.isfinite(cmd.hand_q)) and np.all(np.isfinite(cmd.tcp)) and np.all(np.isfinite(smooth.tcp))):
             self.faults.report("safety.nonfinite", "non-finite command suppressed")
-            return self._cmd
-        return Command(q, join(p, r))
+            return self._cmd  # the smoothing state stays finite, so the next sane input is followed
+        self._smooth = smooth
+        return cmd

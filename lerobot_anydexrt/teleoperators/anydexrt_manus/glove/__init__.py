@@ -26,7 +26,8 @@ def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> G
 
         assert config.replay_path is not None  # checked by the config
         return open_replay(config.replay_path, config.replay_episode, config.glove_rate, config.replay_loop, clock)
-    from .live import LiveGlove
+    from .live import TAKEOVER_AFTER_S, LiveGlove
+    from .protocol import load_key
 
     return LiveGlove(
         config.live_port,
@@ -35,4 +36,6 @@ def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> G
         transport=config.live_transport,
         faults=faults,
         clock=clock,
+        key=load_key(config.live_key_file) if config.live_format == "anydexrt" else None,
+        takeover_after_s=max(TAKEOVER_AFTER_S, 2 * config.safety.stop_after_s),
     )

@@ -27,6 +27,7 @@ class GloveFrame:
     seq: int
     points: np.ndarray
     wrist_pose: np.ndarray | None = None  # (7,) x, y, z, qw, qx, qy, qz in the glove's world frame
+    stream: int = 0  # which sender owned the stream (live: +1 per takeover); a change needs re-engaging
 
     @property
     def fingertips(self) -> np.ndarray:
