@@ -68,3 +68,10 @@ def test_relative_caps_and_cap_relative():
 
 def test_clamp_joints():
     assert limits.clamp_joints(np.array([-1.0, 0.5, 9.0]), np.zeros(3), np.ones(3)).tolist() == [0.0, 0.5, 1.0]
+
+
+def test_limit_joint_step():
+    from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.limits import limit_joint_step
+
+    out = limit_joint_step(np.array([2.0, -2.0, 0.01]), np.zeros(3), 0.1)
+    np.testing.assert_allclose(out, [0.1, -0.1, 0.01])

@@ -58,13 +58,14 @@ def test_features_without_cameras(tmp_path):
 
 
 def test_sim_camera_renders_the_measured_state_as_an_image_feature(tmp_path, clock):
-    robot = make(tmp_path, sim_camera=True, sim_camera_height=24, sim_camera_width=54)
+    robot = make(tmp_path, sim_camera=True, sim_camera_height=24, sim_camera_width=54, max_hand_joint_vel=1e3)
     use_clock(robot, clock)
     assert robot.observation_features["sim"] == (24, 54, 3)
     robot.connect()
     try:
         first = robot.get_observation()["sim"]
         assert first.shape == (24, 54, 3) and first.dtype == np.uint8
+        clock.advance(0.1)
         robot.send_action(action(robot, q=robot.hand_model.upper))
         clock.advance(1.0)  # the mock hand settles on its targets
         moved = robot.get_observation()["sim"]
@@ -92,7 +93,10 @@ def test_send_action_clamps_joints_and_limits_tcp_speed(robot, clock):
     far[0] += 0.5  # 0.5 m away: 20 steps at 0.25 m/s and 0.1 s per step
     clock.advance(0.1)
     sent = robot.send_action(action(robot, tcp=far, q=upper + 1.0))
-    assert [sent[k] for k in features.hand_action_keys(robot.hand_model)] == pytest.approx(upper)
+    step = robot.config.max_hand_joint_vel * 0.1
+    neutral = robot.hand_model.neutral_q()
+    expected = np.minimum(upper, neutral + step)  # inside the limits, at most one step from the last command
+    assert [sent[k] for k in features.hand_action_keys(robot.hand_model)] == pytest.approx(expected)
     assert sent["arm.tcp.x"] == pytest.approx(HOME[0] + 0.025)
     clock.advance(5.0)  # a stalled loop is limited as if only max_step_dt_s had passed
     assert robot.send_action(action(robot, tcp=far))["arm.tcp.x"] == pytest.approx(HOME[0] + 0.05)
@@ -138,6 +142,7 @@ def test_max_relative_target_caps_hand_steps_around_the_measured_pose(tmp_path, 
     robot = make(tmp_path, max_relative_target=0.05)
     use_clock(robot, clock)
     robot.connect()
+    clock.advance(0.1)
     measured = np.array([robot.get_observation()[k] for k in features.hand_action_keys(robot.hand_model)])
     sent = robot.send_action(action(robot, q=np.asarray(robot.hand_model.upper)))
     q = np.array([sent[k] for k in features.hand_action_keys(robot.hand_model)])
@@ -227,3 +232,25 @@ def test_disconnect_stops_the_arm_before_disabling_the_hand(tmp_path, monkeypatc
 def test_bad_settings_are_explained(overrides, message):
     with pytest.raises(AnyDexRTError, match=message):
         AnyDexRTFlexivWujiConfig(**overrides)
+
+
+def test_a_lower_to_upper_limit_action_moves_a_hand_joint_at_most_one_steps_limit(tmp_path, clock):
+    """Replay or a policy bypasses the teleoperator: the robot rate-limits the hand itself, by default."""
+    robot = make(tmp_path)
+    use_clock(robot, clock)
+    robot.connect()
+    keys = features.hand_action_keys(robot.hand_model)
+    lower, upper = np.asarray(robot.hand_model.lower), np.asarray(robot.hand_model.upper)
+    previous = np.array(list(robot.send_action(action(robot, q=lower)).values())[7:])
+    for target in (lower, upper, lower, upper):  # 2 rad steps asked for, every tick
+        clock.advance(1 / 30)
+        sent = robot.send_action(action(robot, q=target))
+        q = np.array([sent[k] for k in keys])
+        step = np.abs(q - previous)
+        assert np.max(step) <= robot.config.max_hand_joint_vel / 30 + 1e-9 and np.max(step) > 0
+        previous = q
+    clock.advance(10.0)  # a stalled loop does not allow a jump either
+    sent = robot.send_action(action(robot, q=lower))
+    step = np.abs(np.array([sent[k] for k in keys]) - previous)
+    assert np.max(step) <= robot.config.max_hand_joint_vel * robot.config.max_step_dt_s + 1e-9
+    robot.disconnect()

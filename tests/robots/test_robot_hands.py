@@ -40,13 +40,13 @@ def test_robot_drives_each_hand(tmp_path, channel, hand_kind, backend):
         target = lower + 0.3 * (upper - lower)
         act = {k: obs[k] for k in features.arm_action_keys()} | dict(zip(keys, target, strict=True))
         sent = robot.send_action(act)
-        assert [sent[k] for k in keys] == pytest.approx(target)
-        for _ in range(200):
+        for _ in range(400):  # the robot's joint velocity limit spreads the move over several steps
             q = np.array([robot.get_observation()[k] for k in keys])
             if np.allclose(q, target, rtol=0.0, atol=1e-3):  # the tolerance the assert below checks
                 break
-            robot.send_action(act)
+            sent = robot.send_action(act)
             time.sleep(0.005)
+        assert [sent[k] for k in keys] == pytest.approx(target)
         assert q == pytest.approx(target, abs=1e-3)
     finally:
         robot.disconnect()

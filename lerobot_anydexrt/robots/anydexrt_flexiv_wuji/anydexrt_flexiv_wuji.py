@@ -5,7 +5,8 @@ through `send_action`, which
 
 1. refuses an action that lacks keys (a configuration error: nothing is sent),
 2. replaces NaN / inf values by the previous command (a transient fault: counted, logged once per kind),
-3. clamps hand targets to the hand model's joint limits and, if set, to `max_relative_target` around
+3. clamps hand targets to the hand model's joint limits, to the joint velocity limit relative to the
+   previous command (`max_hand_joint_vel`, on by default) and, if set, to `max_relative_target` around
    the measured positions,
 4. clamps the TCP target to the workspace box and to the TCP velocity limits relative to the previous
    command,
@@ -47,6 +48,7 @@ from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.limits import (
     cap_relative,
     clamp_joints,
     hold_nonfinite,
+    limit_joint_step,
     limit_tcp,
     relative_caps,
 )
@@ -250,6 +252,7 @@ class AnyDexRTFlexivWuji(Robot):
             if self._caps is not None:
                 q_wanted = cap_relative(q_wanted, self.hand.read(), self._caps)
             q = clamp_joints(q_wanted, self._lower, self._upper)
+            q = limit_joint_step(q, self._last_q, self.config.max_hand_joint_vel * dt)
             self.arm.send(tcp)
             self.hand.send(q)
         self._last_tcp, self._last_q, self._last_time = tcp, q, now

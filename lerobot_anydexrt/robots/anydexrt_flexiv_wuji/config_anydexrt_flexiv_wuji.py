@@ -64,6 +64,9 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
     workspace_min: list[float] = field(default_factory=lambda: [0.25, -0.50, 0.05])
     workspace_max: list[float] = field(default_factory=lambda: [0.80, 0.50, 0.80])
     max_step_dt_s: float = 0.1
+    # Hand joint velocity limit (rad/s) relative to the previous command, whoever sends the action
+    # (teleop, replay, a policy); above the teleoperator's own 5 rad/s, so it only catches what bypasses it.
+    max_hand_joint_vel: float = 8.0
     # LeRobot's per-step cap on hand joint targets around the measured positions (rad): one number for
     # all joints or a dict keyed by hand action key; None: only the joint limits apply.
     max_relative_target: float | dict[str, float] | None = None
@@ -124,6 +127,7 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             )
         _check_positive(
             max_tcp_linear_vel=self.max_tcp_linear_vel,
+            max_hand_joint_vel=self.max_hand_joint_vel,
             max_tcp_angular_vel=self.max_tcp_angular_vel,
             max_tcp_linear_acc=self.max_tcp_linear_acc,
             max_tcp_angular_acc=self.max_tcp_angular_acc,

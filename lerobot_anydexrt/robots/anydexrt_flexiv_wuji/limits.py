@@ -1,9 +1,10 @@
 """Pure safety rules applied to every command before it reaches a backend.
 
 Kept apart from the robot class so each rule can be tested with plain arrays: non-finite values are
-replaced by the last command, joints are clamped to the hand model's limits and (optionally) to
-`max_relative_target` around the measured position, and the TCP target is clamped to the workspace box
-and to the TCP velocity limits relative to the previous command.
+replaced by the last command, joints are clamped to the hand model's limits, to the joint velocity limit
+relative to the previous command and (optionally) to `max_relative_target` around the measured position,
+and the TCP target is clamped to the workspace box and to the TCP velocity limits relative to the
+previous command.
 """
 
 from __future__ import annotations
@@ -48,6 +49,11 @@ def relative_caps(max_relative_target: float | dict[str, float] | None, keys: Se
             "max_relative_target must be positive; set it to a step size in radians, or leave it unset."
         )
     return caps
+
+
+def limit_joint_step(q: np.ndarray, previous: np.ndarray, max_step: float) -> np.ndarray:
+    """Joint targets at most `max_step` (the velocity limit times the time step) from the previous command."""
+    return previous + np.clip(q - previous, -max_step, max_step)
 
 
 def cap_relative(q: np.ndarray, present: np.ndarray, caps: np.ndarray) -> np.ndarray:
