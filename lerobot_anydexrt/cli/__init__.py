@@ -29,6 +29,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "report",
     "reretarget",
     "training_copy",
+    "recover",
     "bench",
 )
 

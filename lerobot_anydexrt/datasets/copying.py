@@ -9,7 +9,6 @@ unnormalised.)
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from tqdm.auto import tqdm
 
+from lerobot_anydexrt.datasets.local import check_complete, open_local
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
 
@@ -65,13 +65,8 @@ def require_new_output(out: str | Path) -> Path:
 def read_recording(root: str | Path, need: str) -> Recording:
     """The dataset at `root`, after checking it holds the recorded echo keys `need` asks for: "glove" (the
     raw fingertips) or "echo" (every operator slot)."""
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
     root = Path(root).expanduser()
-    path = root / "meta" / "info.json"
-    if not path.is_file():
-        raise AnyDexRTError(f"{root} is not a LeRobotDataset (no meta/info.json); pass the dataset's root folder.")
-    info = json.loads(path.read_text())
+    info = check_complete(root)
     state = _names(info, STATE, root)
     what, wanted = {"glove": ("raw glove stream", keys.glove_keys()), "echo": ("operator echo", keys.echo_keys())}[need]
     missing = [k for k in wanted if k not in state]
@@ -85,7 +80,7 @@ def read_recording(root: str | Path, need: str) -> Recording:
         raise AnyDexRTError(
             f"The actions of {root} are not arm TCP + hand joints of the anydexrt_flexiv_wuji robot; this tool handles only those."
         )
-    dataset = LeRobotDataset(info.get("repo_id") or "local/source", root=root)
+    dataset = open_local(root)
     table = dataset.hf_dataset.with_format("numpy")
     columns = {k: np.asarray(table[k]) for k in _COLUMNS}
     episodes = sorted(int(e) for e in np.unique(columns["episode_index"]))

@@ -58,17 +58,17 @@ def open_replay(path: Path, episode: int, rate: float, loop: bool, clock: Clock 
 
 def dataset_glove_stream(root: str | Path, episode: int) -> tuple[np.ndarray, float]:
     """The recorded fingertips (N, 5, 3) of one episode of a dataset root, and its fps."""
+    from lerobot_anydexrt.datasets.local import check_complete, open_local
+
     root = Path(root)
-    info = json.loads((root / "meta" / "info.json").read_text())
+    info = check_complete(root)
     names = info.get("features", {}).get(STATE, {}).get("names") or []
     missing = [k for k in glove_keys() if k not in names]
     if missing:
         raise HumanDataError(
             f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); record it with --teleop.type=anydexrt_manus."
         )
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-    ds = LeRobotDataset(info.get("repo_id", "local/replay"), root=root, episodes=[episode])
+    ds = open_local(root, episodes=[episode])
     table = ds.hf_dataset.select_columns([STATE, "episode_index"]).with_format("numpy")[:]  # images not decoded
     rows = np.asarray(table[STATE])[np.asarray(table["episode_index"]) == episode]
     if len(rows) < 2:
