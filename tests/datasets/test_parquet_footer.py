@@ -37,7 +37,7 @@ PER_ROW = [4, 1, 1, 1, 1]  # action x4, image bytes, image path, timestamp, epis
 def test_every_complete_row_group_is_readable_again(tmp_path):
     tables = [_table(0, 90), _table(1, 61)]
     path, data = _unclosed(tmp_path, tables)
-    with pytest.raises(Exception):
+    with pytest.raises(pa.ArrowInvalid):
         pq.read_metadata(pa.BufferReader(data))
     path.write_bytes(data)
     assert repair(path, tables[0].schema, PER_ROW) == 151

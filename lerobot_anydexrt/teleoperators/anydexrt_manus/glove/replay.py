@@ -8,7 +8,6 @@ first frame holds no input at all, so playback starts at the second frame.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
