@@ -37,6 +37,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--repo-id", help="repo id of the new dataset (default: the source's, suffixed with the hand)")
     p.add_argument("--out", required=True, metavar="ROOT2", help="root folder of the new dataset (must not exist)")
+    p.add_argument(
+        "--repair-glove",
+        action="store_true",
+        help="hold non-finite or out-of-range glove samples at the episode's last good one (default: refuse the dataset)",
+    )
     p.set_defaults(func=run)
 
 
@@ -51,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
         args.teleop_id,
         args.repo_id,
         operator_palm_m=args.operator_palm_m,
+        repair_glove=args.repair_glove,
     )
     print(f"re-retargeted {result.episodes} episodes ({result.frames} frames) to {result.hand}: {result.root}")
     return 0

@@ -21,13 +21,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--repo-id", help="repo id of the copy (default: the source's, suffixed with _train)")
     p.add_argument("--out", required=True, metavar="ROOT2", help="root folder of the copy (must not exist)")
+    p.add_argument(
+        "--repair-glove",
+        action="store_true",
+        help="hold non-finite or out-of-range glove samples at the episode's last good one (default: refuse the dataset)",
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from lerobot_anydexrt.datasets.training_copy import training_copy
 
-    r = training_copy(args.dataset, args.out, args.repo_id)
+    r = training_copy(args.dataset, args.out, args.repo_id, repair_glove=args.repair_glove)
     print(
         f"wrote {r.root}: {r.episodes} episodes, {r.frames} frames; observation.state {r.robot_slots} robot slots, "
         f"observation.operator {r.operator_slots} operator slots"

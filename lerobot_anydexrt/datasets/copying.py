@@ -9,6 +9,8 @@ unnormalised.)
 
 from __future__ import annotations
 
+import contextlib
+import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +20,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from lerobot_anydexrt.datasets.local import check_complete, open_local
+from lerobot_anydexrt.datasets.validation import check_values
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
 
@@ -37,6 +40,7 @@ class Recording:
     dataset: LeRobotDataset
     columns: dict[str, np.ndarray]
     episodes: list[int]
+    repaired: int = 0  # glove rows held at the last good sample (`validation.check_values`)
 
     def names(self, feature: str) -> list[str]:
         return list(self.dataset.meta.features[feature]["names"])
@@ -62,9 +66,9 @@ def require_new_output(out: str | Path) -> Path:
     return path
 
 
-def read_recording(root: str | Path, need: str) -> Recording:
+def read_recording(root: str | Path, need: str, repair_glove: bool = False) -> Recording:
     """The dataset at `root`, after checking it holds the recorded echo keys `need` asks for: "glove" (the
-    raw fingertips) or "echo" (every operator slot)."""
+    raw fingertips) or "echo" (every operator slot), and its values (`validation.check_values`)."""
     root = Path(root).expanduser()
     info = check_complete(root)
     state = _names(info, STATE, root)
@@ -83,8 +87,9 @@ def read_recording(root: str | Path, need: str) -> Recording:
     dataset = open_local(root)
     table = dataset.hf_dataset.with_format("numpy")
     columns = {k: np.asarray(table[k]) for k in _COLUMNS}
+    columns, repaired = check_values(root, columns, state, repair_glove)
     episodes = sorted(int(e) for e in np.unique(columns["episode_index"]))
-    return Recording(root, dataset, columns, episodes)
+    return Recording(root, dataset, columns, episodes, repaired)
 
 
 def write_copy(
@@ -107,26 +112,58 @@ def write_copy(
     table = src.hf_dataset.with_format("numpy")
     numeric = {k: np.asarray(table[k]) for k in copied if k not in cameras}
     tasks = {int(i): str(t) for t, i in zip(src.meta.tasks.index, src.meta.tasks["task_index"])}
-    dst = LeRobotDataset.create(
-        repo_id, src.fps, features, root=out, robot_type=src.meta.robot_type, use_videos=bool(src.meta.video_keys)
-    )
     frames = 0
     bar = tqdm(
         total=len(recording.columns["episode_index"]), desc=f"write {out.name}", unit="frame", disable=not progress
     )
-    for episode in recording.episodes:
-        for i in recording.episode_rows(episode):
-            item = src[int(i)] if cameras else {}
-            frame = {k: _image(item[k]) if k in cameras else numeric[k][i] for k in copied}
-            frame |= rewrite(int(i))
-            frame["task"] = tasks[int(recording.columns["task_index"][i])]
-            dst.add_frame(frame)
-            frames += 1
-            bar.update()
-        dst.save_episode()
+
+    def create(root: Path) -> LeRobotDataset:
+        meta = src.meta
+        return LeRobotDataset.create(
+            repo_id, src.fps, features, root=root, robot_type=meta.robot_type, use_videos=bool(meta.video_keys)
+        )
+
+    def fill(dst: LeRobotDataset) -> None:
+        nonlocal frames
+        for episode in recording.episodes:
+            for i in recording.episode_rows(episode):
+                item = src[int(i)] if cameras else {}
+                frame = {k: _image(item[k]) if k in cameras else numeric[k][i] for k in copied}
+                frame |= rewrite(int(i))
+                frame["task"] = tasks[int(recording.columns["task_index"][i])]
+                dst.add_frame(frame)
+                frames += 1
+                bar.update()
+            dst.save_episode()
+
+    write_atomically(out, create, fill)
     bar.close()
-    dst.finalize()
     return frames
+
+
+def write_atomically(
+    out: Path, create: Callable[[Path], LeRobotDataset], fill: Callable[[LeRobotDataset], None]
+) -> None:
+    """Build a dataset in a hidden folder beside `out` and move it into place only when complete: an
+    interrupted build leaves nothing at `out`, and what a killed one leaves never blocks the retry."""
+    tmp = partial_path(out)
+    shutil.rmtree(tmp, ignore_errors=True)
+    dst = None
+    try:
+        dst = create(tmp)
+        fill(dst)
+        dst.finalize()
+        tmp.rename(out)
+    finally:
+        if dst is not None:  # close its writers first, or they write into the folder after it is removed
+            with contextlib.suppress(Exception):
+                dst.finalize()
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def partial_path(out: Path) -> Path:
+    """Where a copy is written before it is moved to `out`: a hidden folder beside it (same file system)."""
+    return out.with_name(f".{out.name}.partial")
 
 
 def _image(chw: Any) -> np.ndarray:

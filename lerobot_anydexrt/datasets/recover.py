@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from lerobot_anydexrt.datasets.copying import write_atomically
 from lerobot_anydexrt.datasets.local import DatasetError, check_complete, read_info
 from lerobot_anydexrt.datasets.parquet_footer import FooterError, repair
 
@@ -101,7 +102,7 @@ def _image(cell: dict[str, Any]) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(cell["bytes"])).convert("RGB"))
 
 
-def recover_dataset(root: str | Path, out: str | Path | None = None, progress: bool = False) -> RecoverResult:
+def recover_dataset(root: str | Path, out: str | Path | None = None) -> RecoverResult:
     """Restore the finished episodes of the killed recording at `root` (see the module docstring)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
     from lerobot.utils.constants import DEFAULT_FEATURES
@@ -132,19 +133,16 @@ def recover_dataset(root: str | Path, out: str | Path | None = None, progress: b
     columns = {k: table.column(k).to_pylist() for k in table.column_names}
     kept = {k: v for k, v in features.items() if k not in DEFAULT_FEATURES}
     images = [k for k, v in kept.items() if v["dtype"] == "image"]
-    tmp = target.with_name(f".{target.name}.recovering")
-    shutil.rmtree(tmp, ignore_errors=True)  # a recovery killed earlier
-    try:
-        dst = LeRobotDataset.create(
-            info.get("repo_id") or "local/recovered",
-            info["fps"],
-            kept,
-            root=tmp,
-            robot_type=info.get("robot_type"),
-            use_videos=False,
+    episodes = np.asarray(columns["episode_index"])
+    order = sorted(set(episodes.tolist()))
+
+    def create(tmp: Path) -> LeRobotDataset:
+        repo_id = info.get("repo_id") or "local/recovered"
+        return LeRobotDataset.create(
+            repo_id, info["fps"], kept, root=tmp, robot_type=info.get("robot_type"), use_videos=False
         )
-        episodes = np.asarray(columns["episode_index"])
-        order = sorted(set(episodes.tolist()))
+
+    def fill(dst: LeRobotDataset) -> None:
         for episode in order:
             for i in np.flatnonzero(episodes == episode):
                 frame = {
@@ -156,10 +154,9 @@ def recover_dataset(root: str | Path, out: str | Path | None = None, progress: b
                 frame["task"] = tasks[int(columns["task_index"][i])]
                 dst.add_frame(frame)
             dst.save_episode()
-        dst.finalize()
-        if out is None:
+        if out is None:  # the damaged original moves aside just before the recovered dataset takes its place
+            dst.finalize()
             root.rename(damaged)
-        tmp.rename(target)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+
+    write_atomically(target, create, fill)
     return RecoverResult(target, len(order), len(episodes), damaged if out is None else None)

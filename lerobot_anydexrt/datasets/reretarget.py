@@ -164,17 +164,19 @@ def reretarget_dataset(
     safety: SafetyConfig | None = None,
     progress: bool = True,
     operator_palm_m: float | None = None,
+    repair_glove: bool = False,
 ) -> ReretargetResult:
     """Write the dataset `root` with hand actions re-retargeted for `hand` as a new dataset at `out`.
 
     `safety`: the teleoperator safety settings of the recording session (default: the teleoperator's);
     `operator_palm_m`: the recording operator's palm length, to match their hand to the retargeter's
-    training hand (default: the one the recording's size match used, `glove.palm_m`).
+    training hand (default: the one the recording's size match used, `glove.palm_m`); `repair_glove`: hold
+    bad glove samples at the last good one instead of refusing the dataset (`validation.check_values`).
     """
     from lerobot_anydexrt.hands import load_hand
 
     require_new_output(out)  # before the replay, which takes a while
-    rec = read_recording(root, need="glove")
+    rec = read_recording(root, need="glove", repair_glove=repair_glove)
     columns, episodes = rec.columns, rec.episodes
     action_names, state_names = rec.names(ACTION), rec.names(STATE)
     inputs = glove_inputs(columns[STATE], state_names, columns["episode_index"], episodes)

@@ -32,11 +32,11 @@ class TrainingCopyResult:
 
 
 def training_copy(
-    root: str | Path, out: str | Path, repo_id: str | None = None, progress: bool = True
+    root: str | Path, out: str | Path, repo_id: str | None = None, progress: bool = True, repair_glove: bool = False
 ) -> TrainingCopyResult:
     """Write the recording at `root` to `out` with the operator echo moved from `observation.state` to
-    `observation.operator`."""
-    rec = read_recording(root, need="echo")
+    `observation.operator` (`repair_glove`: hold bad glove samples instead of refusing, `validation`)."""
+    rec = read_recording(root, need="echo", repair_glove=repair_glove)
     features = dataset_features(rec)
     names = rec.names(STATE)
     echo = [names.index(k) for k in keys.echo_keys()]

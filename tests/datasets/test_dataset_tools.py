@@ -1,0 +1,141 @@
+"""Dataset tools on bad input: bad glove values refused or repaired, damaged files one sentence, copies atomic."""
+
+import json
+
+import numpy as np
+import pytest
+
+from lerobot_anydexrt.cli import main
+from lerobot_anydexrt.datasets import copying
+from lerobot_anydexrt.datasets.local import DatasetError
+from lerobot_anydexrt.datasets.reretarget import reretarget_dataset
+from lerobot_anydexrt.datasets.training_copy import training_copy
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
+
+N_EPISODES, N_FRAMES = 2, 40
+
+
+def _names():
+    from lerobot_anydexrt.hands import load_hand
+
+    hand = load_hand("wuji")
+    return keys.action_keys(hand), list(keys.observation_features(hand))
+
+
+def make_recording(root, glove_fault=None, state_fault=None):
+    """A small recording in the plugin's layout; `glove_fault` / `state_fault`: a value written into 30
+    frames of the glove slots / one robot slot of episode 1."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    action_names, state_names = _names()
+    feats = {
+        "action": {"dtype": "float32", "shape": (len(action_names),), "names": action_names},
+        "observation.state": {"dtype": "float32", "shape": (len(state_names),), "names": state_names},
+    }
+    ds = LeRobotDataset.create("local/tools", 30, feats, root=root, robot_type="anydexrt_flexiv_wuji", use_videos=False)
+    rng = np.random.default_rng(0)
+    glove = [state_names.index(k) for k in keys.glove_keys()]
+    for episode in range(N_EPISODES):
+        for k in range(N_FRAMES):
+            state = rng.uniform(-0.1, 0.1, len(state_names)).astype(np.float32)
+            if episode == 1 and 5 <= k < 35:
+                if glove_fault is not None:
+                    state[glove] = glove_fault
+                if state_fault is not None:
+                    state[0] = state_fault
+            action = rng.uniform(-0.1, 0.1, len(action_names)).astype(np.float32)
+            ds.add_frame({"action": action, "observation.state": state, "task": "t"})
+        ds.save_episode()
+    ds.finalize()
+    return root
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf, 1e6])
+def test_bad_glove_values_are_refused_with_one_sentence_and_nothing_is_written(tmp_path, capsys, value):
+    src = make_recording(tmp_path / "src", glove_fault=value)
+    for argv in (
+        ["training-copy", "--dataset", str(src), "--out", str(tmp_path / "copy")],
+        ["reretarget", "--dataset", str(src), "--hand", "wuji", "--out", str(tmp_path / "copy")],
+    ):
+        assert main(argv) == 2
+        err = _error(capsys)
+        assert "30 frames of glove fingertips" in err and "--repair-glove" in err
+        assert not (tmp_path / "copy").exists()
+
+
+def test_repair_holds_the_last_good_glove_sample_and_the_copy_is_finite(tmp_path):
+    src = make_recording(tmp_path / "src", glove_fault=np.nan)
+    result = training_copy(src, tmp_path / "copy", progress=False, repair_glove=True)
+    from lerobot_anydexrt.datasets.local import open_local
+
+    ds = open_local(result.root)
+    operator = np.asarray(ds.hf_dataset.with_format("numpy")["observation.operator"])
+    assert np.all(np.isfinite(operator)) and result.frames == N_EPISODES * N_FRAMES
+    glove = operator[N_FRAMES : 2 * N_FRAMES, :15]
+    assert np.all(glove[5:35] == glove[4])  # held at frame 4 of episode 1
+    stats = json.loads((result.root / "meta" / "stats.json").read_text())
+    assert all(np.all(np.isfinite(v)) for f in stats.values() for v in f.values() if isinstance(v, list))
+
+
+def test_non_finite_robot_data_is_never_repaired(tmp_path):
+    src = make_recording(tmp_path / "src", state_fault=np.nan)
+    with pytest.raises(DatasetError, match="non-finite observation.state values .* robot data is never guessed"):
+        training_copy(src, tmp_path / "copy", progress=False, repair_glove=True)
+
+
+@pytest.mark.parametrize(
+    "damage, words",
+    [
+        (lambda root: (root / "meta" / "info.json").write_text("{not json"), "not valid JSON"),
+        (lambda root: (root / "meta" / "info.json").write_text("[1, 2]"), "lacks the features"),
+        (lambda root: _truncate(root / "data" / "chunk-000" / "file-000.parquet"), "has no footer"),
+        (lambda root: _truncate(next((root / "meta" / "episodes").rglob("*.parquet"))), "has no footer"),
+    ],
+)
+def test_damaged_files_give_one_sentence(tmp_path, capsys, damage, words):
+    src = make_recording(tmp_path / "src")
+    damage(src)
+    assert main(["training-copy", "--dataset", str(src), "--out", str(tmp_path / "copy")]) == 2
+    assert words in _error(capsys)
+
+
+def _error(capsys):
+    """The one error sentence on stderr (beside LeRobot's progress bars), and no traceback."""
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.startswith("error: ")]
+    assert len(lines) == 1 and "Traceback" not in err
+    return lines[0]
+
+
+def _truncate(path):
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+
+
+def test_an_interrupted_copy_leaves_nothing_behind_and_its_retry_succeeds(tmp_path, monkeypatch):
+    src = make_recording(tmp_path / "src")
+    out = tmp_path / "copy"
+    saves = []
+
+    def dies_in_episode_2(self, *a, **k):
+        saves.append(1)
+        if len(saves) == 2:
+            raise KeyboardInterrupt
+        return real(self, *a, **k)
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    real = LeRobotDataset.save_episode
+    monkeypatch.setattr(LeRobotDataset, "save_episode", dies_in_episode_2)
+    with pytest.raises(KeyboardInterrupt):
+        training_copy(src, out, progress=False)
+    monkeypatch.undo()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["src"]
+    copying.partial_path(out).mkdir()  # what a SIGKILLed copy leaves: the retry is not blocked by it
+    assert training_copy(src, out, progress=False).frames == N_EPISODES * N_FRAMES
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["copy", "src"]
+
+
+def test_reretarget_refuses_bad_glove_before_replaying(tmp_path):
+    src = make_recording(tmp_path / "src", glove_fault=1e6)
+    with pytest.raises(DatasetError, match="beyond 0.45 m"):
+        reretarget_dataset(src, "wuji", tmp_path / "out", progress=False)
