@@ -102,3 +102,24 @@ def require(tensors: dict[str, np.ndarray], keys: list[str], directory: str | Pa
         raise ArtifactError(
             f"{Path(directory) / WEIGHTS_FILE} lacks {missing[0]}; the artifact is damaged, re-run `anydexrt train`."
         )
+
+
+# Pinch templates may sit this far outside the joint limits (float rounding of a table sample), radians.
+_LIMIT_TOLERANCE = 1e-4
+
+
+def check_values(tensors: dict[str, np.ndarray], lower: np.ndarray, upper: np.ndarray, directory: str | Path) -> None:
+    """Refuse weights that are not finite and pinch templates outside the hand's joint limits: a tampered or
+    damaged artifact whose hash was recomputed would otherwise turn every frame into garbage commands."""
+    weights = Path(directory) / WEIGHTS_FILE
+    for key, value in tensors.items():
+        if np.issubdtype(value.dtype, np.floating) and not np.isfinite(value).all():
+            raise ArtifactError(f"{weights} holds non-finite values in {key}; the artifact is damaged, re-train it.")
+    for key in (k for k in tensors if k.startswith("pinch.") and k.endswith(".q")):
+        q, joints = tensors[key], np.asarray(tensors[key[: -len(".q")] + ".joints"], dtype=int)
+        lo, hi = np.asarray(lower)[joints] - _LIMIT_TOLERANCE, np.asarray(upper)[joints] + _LIMIT_TOLERANCE
+        if q.size and (np.any(q < lo) or np.any(q > hi)):
+            raise ArtifactError(
+                f"{weights} holds pinch templates ({key}) outside the hand's joint limits; "
+                "the artifact is damaged or tampered with, re-train it."
+            )

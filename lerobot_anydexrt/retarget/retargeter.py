@@ -34,6 +34,9 @@ if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
 
 CONTACT_THRESHOLD = 0.5
+# Fingertips farther than this from the wrist are not metres of a human hand (the mapper would overflow).
+MAX_INPUT_M = 10.0
+_FAR_INPUT = f"Human fingertips lie more than {MAX_INPUT_M:.0f} m from the wrist; give them in metres, wrist frame."
 
 
 @dataclass(frozen=True)
@@ -59,8 +62,11 @@ def _check_frame(x: Any) -> np.ndarray:
     array = np.asarray(x, dtype=np.float64)
     if array.shape != (len(FINGERS), 3):
         raise AnyDexRTError(f"Human fingertips must have shape (5, 3) (thumb..pinky, metres), got {array.shape}.")
-    if not math.isfinite(sum(array.ravel().tolist())):
+    values = array.ravel().tolist()
+    if not math.isfinite(sum(values)):
         raise AnyDexRTError("Human fingertips contain NaN or infinite values; no command is produced from them.")
+    if max(values) > MAX_INPUT_M or min(values) < -MAX_INPUT_M:
+        raise AnyDexRTError(_FAR_INPUT)
     return array
 
 
@@ -71,6 +77,8 @@ def _check_fingertips(x: Any, lead: str) -> np.ndarray:
         raise AnyDexRTError(f"Human fingertips must have shape {want} (thumb..pinky, metres), got {array.shape}.")
     if not np.isfinite(array).all():
         raise AnyDexRTError("Human fingertips contain NaN or infinite values; no command is produced from them.")
+    if array.size and np.abs(array).max() > MAX_INPUT_M:
+        raise AnyDexRTError(_FAR_INPUT)
     return array
 
 
@@ -220,6 +228,7 @@ class Retargeter:
             raise ArtifactError(f"The manifest of {directory} is malformed ({exc}); re-run `anydexrt train`.") from None
         pinch_keys = [f"pinch.{f}.{part}" for f in range(1, len(hand.fingers)) for part in ("joints", "q", "tips")]
         artifact.require(tensors, ["mapper.net.w0", *pinch_keys], directory)
+        artifact.check_values(tensors, hand.lower, hand.upper, directory)
         templates = PinchTemplates.from_tensors(tensors, len(hand.fingers))
         weights = {k: v for k, v in tensors.items() if not k.startswith("pinch.")}
         info = {k: manifest[k] for k in ("training", "versions") if k in manifest}
@@ -312,6 +321,7 @@ class Retargeter:
             if max(logits) > 0.0:
                 scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
                 q = self.templates.snap_one(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
+        q = np.clip(q, self.hand.lower, self.hand.upper)  # whatever the artifact holds, never beyond the limits
         self._last = q
         return q.copy()
 
@@ -322,6 +332,6 @@ class Retargeter:
         q = self.solver.solve(mapped, q_init)
         if self.use_contact:
             q = self.templates.snap(q, mapped, self._contact(array), self.solver, CONTACT_THRESHOLD)
-        return q
+        return np.clip(q, self.hand.lower, self.hand.upper)
 
     __call__ = retarget_batch

@@ -128,3 +128,30 @@ def test_the_training_hand_size_survives_the_round_trip_and_a_bad_one_is_refused
     _edit_manifest(path, lambda m: m["human"].update(palm_length_m=85.0))
     with pytest.raises(ArtifactError, match="malformed"):
         Retargeter.load(path)
+
+
+def _tamper(copy, change):
+    """Rewrite the weights with `change(tensors)` applied and the manifest's hash recomputed (a tampered file)."""
+    import hashlib
+
+    from safetensors.numpy import load_file, save_file
+
+    weights = copy / WEIGHTS_FILE
+    tensors = load_file(str(weights))
+    change(tensors)
+    save_file(tensors, str(weights))
+    manifest = json.loads((copy / MANIFEST_FILE).read_text())
+    manifest["weights_sha256"] = hashlib.sha256(weights.read_bytes()).hexdigest()
+    (copy / MANIFEST_FILE).write_text(json.dumps(manifest))
+
+
+def test_non_finite_weights_are_refused_at_load(copy):
+    _tamper(copy, lambda t: t["mapper.net.w0"].__setitem__((0, 0, 0), np.nan))
+    with pytest.raises(ArtifactError, match="non-finite values in mapper.net.w0"):
+        Retargeter.load(copy)
+
+
+def test_pinch_templates_outside_the_joint_limits_are_refused_at_load(copy):
+    _tamper(copy, lambda t: t["pinch.1.q"].__iadd__(50.0))
+    with pytest.raises(ArtifactError, match="outside the hand's joint limits"):
+        Retargeter.load(copy)

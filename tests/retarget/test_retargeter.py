@@ -160,3 +160,26 @@ def test_an_implausible_operator_palm_is_refused(pair, palm):
 def test_without_a_known_training_hand_no_operator_is_scaled(pair):
     r, _ = pair
     assert r.palm_length_m is None and r.set_operator(0.07) == 1.0
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e6, -1e30])
+def test_far_input_is_one_sentence_not_an_index_error(pair, scale):
+    r, _ = pair
+    x = human_frames(2) * scale
+    for call in (lambda: r.retarget(x[0]), lambda: r.retarget_batch(x), lambda: r.map_fingertips(x)):
+        with pytest.raises(AnyDexRTError, match="metres"):
+            call()
+
+
+def test_output_is_clamped_to_the_joint_limits_whatever_the_artifact_holds(monkeypatch):
+    """A tampered artifact (templates or table +50 rad) never yields joints beyond the limits."""
+    r, _ = untrained_retargeter()
+    solve_one, solve = r.solver.solve_one, r.solver.solve
+    monkeypatch.setattr(r.solver, "solve_one", lambda *a, **k: solve_one(*a, **k) + 50.0)
+    monkeypatch.setattr(r.solver, "solve", lambda *a, **k: solve(*a, **k) - 50.0)
+    x = human_frames(20, seed=3)
+    lower, upper = np.asarray(r.hand.lower), np.asarray(r.hand.upper)
+    r.use_contact = False  # the solver's answer only (snapped pinches come from the templates checked at load)
+    np.testing.assert_array_equal(r.retarget_batch(x), np.broadcast_to(lower, (20, len(lower))))
+    for frame in x:
+        np.testing.assert_array_equal(r.retarget(frame), upper)
