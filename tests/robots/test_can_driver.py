@@ -67,7 +67,9 @@ def test_close_disables_every_joint_and_is_idempotent(driver, sim):
 def test_silent_device_times_out_on_connect(driver, sim):
     sim.set_silent(True)
     started = time.monotonic()
-    with pytest.raises(HardwareError, match=r"node 11 \(j1\) did not answer the statusword request within 200 ms"):
+    with pytest.raises(
+        HardwareError, match=r"node 11 \(j1\) did not answer the statusword request 3 times within 200 ms"
+    ):
         driver.connect()
     assert time.monotonic() - started < 1.0
     with pytest.raises(HardwareError, match="Could not disable 3 CAN joint"):
@@ -77,7 +79,7 @@ def test_silent_device_times_out_on_connect(driver, sim):
 def test_device_falling_silent_times_out_the_read(driver, sim):
     driver.connect()
     sim.set_silent(True)
-    with pytest.raises(HardwareError, match=r"nodes \[11, 12, 13\] did not answer SYNC"):
+    with pytest.raises(HardwareError, match=r"nodes \[11, 12, 13\] did not answer 3 SYNCs"):
         driver.read()
     sim.set_silent(False)
     driver.close()
@@ -128,3 +130,44 @@ def test_unopenable_bus_is_a_hardware_error():
 def test_node_count_must_match_joints():
     with pytest.raises(HardwareError, match="one node id per joint"):
         CanHand(lambda: None, NAMES, NODES[:2], timeout_s=0.1)
+
+
+@pytest.fixture
+def lossy_driver(channel, sim):
+    hand = CanHand(lambda: can.Bus(interface="virtual", channel=channel), NAMES, NODES, timeout_s=0.05, retries=2)
+    yield hand
+    hand.close()
+
+
+def test_one_lost_reply_is_not_a_fault(lossy_driver, sim):
+    sim.drop_replies(1)
+    lossy_driver.connect()  # its first statusword answer is lost
+    assert sim.enabled() == [True, True, True] and lossy_driver.lost_replies == 1
+    sim.drop_replies(2)  # two TPDOs of one SYNC round
+    assert np.allclose(lossy_driver.read(), START, atol=1e-6) and lossy_driver.lost_replies == 3
+
+
+def test_random_reply_loss_does_not_end_the_session(lossy_driver, sim):
+    lossy_driver.connect()
+    sim.set_reply_loss(0.05, seed=1)
+    target = np.array([0.4, 0.5, 0.6])
+    for _ in range(100):
+        lossy_driver.send(target)
+        q = lossy_driver.read()
+    assert np.allclose(q, target, atol=1e-2) and sim.replies_dropped > 0
+    assert lossy_driver.lost_replies == sim.replies_dropped
+
+
+def test_replies_lost_retries_plus_one_times_in_a_row_are_a_fault(lossy_driver, sim):
+    lossy_driver.connect()
+    sim.drop_replies(3 * len(NODES))  # every node's TPDO of 3 SYNCs in a row
+    with pytest.raises(HardwareError, match="did not answer 3 SYNCs"):
+        lossy_driver.read()
+    sim.drop_replies(0)
+
+
+def test_a_lost_disable_reply_is_asked_again_and_every_joint_ends_disabled(lossy_driver, sim):
+    lossy_driver.connect()
+    sim.drop_replies(1)
+    lossy_driver.close()
+    assert sim.enabled() == [False, False, False] and lossy_driver.lost_replies == 1

@@ -53,6 +53,8 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
     can_bitrate: int = 1_000_000
     can_node_ids: list[int] = field(default_factory=list)
     can_timeout_s: float = 0.05
+    # A lost CAN reply is asked for again this many times before it is a fault (0: the first loss is one).
+    can_retries: int = 2
 
     # TCP command limits, applied by the robot before anything is sent (and passed to the Flexiv motion
     # generator): velocity relative to the previous command, and an axis-aligned workspace box (metres,
@@ -117,6 +119,8 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             raise AnyDexRTError(
                 f"can_node_ids must be distinct CANopen node ids in 1..{CAN_MAX_NODE_ID}; fix --robot.can_node_ids."
             )
+        if not 0 <= self.can_retries <= 10:
+            raise AnyDexRTError(f"can_retries must be 0..10 (got {self.can_retries}); fix --robot.can_retries.")
         if not (8 <= self.sim_camera_height <= 1024 and 8 <= self.sim_camera_width <= 1024):
             raise AnyDexRTError(
                 "sim_camera_height and sim_camera_width must be 8..1024 pixels; fix --robot.sim_camera_*."

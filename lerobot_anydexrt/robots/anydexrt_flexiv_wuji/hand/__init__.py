@@ -31,7 +31,7 @@ def make_hand(config: AnyDexRTFlexivWujiConfig, hand: Any) -> HandBackend:
             can.Bus, interface=config.can_interface, channel=config.can_channel, bitrate=config.can_bitrate
         )
         nodes = can_node_ids(config, len(hand.joint_names))
-        return CanHand(open_bus, hand.joint_names, nodes, config.can_timeout_s)
+        return CanHand(open_bus, hand.joint_names, nodes, config.can_timeout_s, retries=config.can_retries)
     return MockHand(
         np.asarray(hand.lower), np.asarray(hand.upper), np.asarray(hand.neutral_q()), config.mock_hand_time_constant_s
     )

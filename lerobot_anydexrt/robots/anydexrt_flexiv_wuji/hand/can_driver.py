@@ -1,8 +1,9 @@
 """Host side of the CAN hand protocol: enable, stream targets, read positions, disable (python-can).
 
-One node per joint (docs/can-protocol.md). Every request has a deadline; a silent node, an SDO abort,
-a CAN error frame, an emergency frame or a joint reporting a fault becomes a `HardwareError` naming
-the node, and the frame that caused it is never turned into a command. Targets are encoded for all
+One node per joint (docs/can-protocol.md). Every request has a deadline; a lost reply is asked for again
+up to `retries` times (a busy bus drops a frame now and then, which is not a fault), and `retries + 1`
+lost replies in a row, an SDO abort, a CAN error frame, an emergency frame or a joint reporting a fault
+become a `HardwareError` naming the node, and the frame that caused it is never turned into a command. Targets are encoded for all
 joints before the first frame is sent, so a bad value cannot leave the hand half-commanded.
 
 The bus is passed in as a factory (`open_bus`) so that constructing the driver does no I/O; the driver
@@ -32,6 +33,7 @@ class CanHand:
         node_ids: Sequence[int],
         timeout_s: float,
         clock: Callable[[], float] = time.monotonic,
+        retries: int = 2,
     ) -> None:
         if len(node_ids) != len(joint_names):
             raise HardwareError(
@@ -43,6 +45,8 @@ class CanHand:
         self._nodes = list(node_ids)
         self._timeout_s = timeout_s
         self._clock = clock
+        self._retries = retries
+        self.lost_replies = 0  # replies asked for again (each one a lost frame, none a fault)
         self._bus: can.BusABC | None = None
 
     def connect(self) -> None:
@@ -73,13 +77,18 @@ class CanHand:
         self._drain()
         self._send(codec.sync())
         positions: dict[int, float] = {}
-        deadline = self._clock() + self._timeout_s
+        deadline, attempts = self._clock() + self._timeout_s, 1
         while len(positions) < len(self._nodes):
             msg = self._recv(deadline)
             if msg is None:
                 silent = [node for node in self._nodes if node not in positions]
+                if attempts <= self._retries:  # every node answers a SYNC again: the missing ones fill in
+                    self.lost_replies += len(silent)
+                    self._send(codec.sync())
+                    deadline, attempts = self._clock() + self._timeout_s, attempts + 1
+                    continue
                 raise HardwareError(
-                    f"CAN nodes {silent} did not answer SYNC within {self._timeout_s * 1e3:.0f} ms; "
+                    f"CAN nodes {silent} did not answer {attempts} SYNCs within {self._timeout_s * 1e3:.0f} ms each; "
                     "check the hand's power, wiring, bitrate and --robot.can_node_ids."
                 )
             decoded = codec.decode_tpdo_actual(msg)
@@ -125,14 +134,21 @@ class CanHand:
         self._request(node, register, codec.sdo_write(node, register, value))
 
     def _request(self, node: int, register: codec.Register, request: can.Message) -> int:
+        self._drain()  # a late answer to an earlier attempt must not answer this request
         self._send(request)
-        deadline = self._clock() + self._timeout_s
+        deadline, attempts = self._clock() + self._timeout_s, 1
         while True:
             msg = self._recv(deadline)
             if msg is None:
+                if attempts <= self._retries:  # reads and writes are idempotent: ask again
+                    self.lost_replies += 1
+                    self._send(request)
+                    deadline, attempts = self._clock() + self._timeout_s, attempts + 1
+                    continue
                 raise HardwareError(
-                    f"CAN node {node} ({self._joint_of[node]}) did not answer the {register.name} request within "
-                    f"{self._timeout_s * 1e3:.0f} ms; check the hand's power, wiring, bitrate and --robot.can_node_ids."
+                    f"CAN node {node} ({self._joint_of[node]}) did not answer the {register.name} request "
+                    f"{attempts} times within {self._timeout_s * 1e3:.0f} ms each; check the hand's power, wiring, "
+                    "bitrate and --robot.can_node_ids."
                 )
             try:
                 value = codec.decode_sdo_response(msg, node, register)

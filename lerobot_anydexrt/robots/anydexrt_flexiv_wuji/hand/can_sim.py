@@ -63,6 +63,9 @@ class SimulatedCanHand(threading.Thread):
         self._silent = threading.Event()
         self._outbox: list[can.Message] = []
         self._time = time.monotonic()
+        self._loss_rate, self._drop_next = 0.0, 0
+        self._loss_rng = np.random.default_rng(0)
+        self.replies_dropped = 0
 
     # --- test controls ------------------------------------------------------------------------------
 
@@ -77,6 +80,24 @@ class SimulatedCanHand(threading.Thread):
     def set_silent(self, silent: bool) -> None:
         """A silent device receives everything and answers nothing (unplugged, powered off, wrong bitrate)."""
         (self._silent.set if silent else self._silent.clear)()
+
+    def set_reply_loss(self, rate: float, seed: int = 0) -> None:
+        """Lose each reply (SDO answer, TPDO) with probability `rate`, as a noisy bus does."""
+        with self._lock:
+            self._loss_rate, self._loss_rng = rate, np.random.default_rng(seed)
+
+    def drop_replies(self, n: int) -> None:
+        """Lose the next `n` replies."""
+        with self._lock:
+            self._drop_next = n
+
+    def _lose(self, reply: can.Message) -> bool:
+        if self._drop_next > 0:
+            self._drop_next -= 1
+        elif not (self._loss_rate and self._loss_rng.random() < self._loss_rate):
+            return False
+        self.replies_dropped += 1
+        return True
 
     def inject_fault(self, node: int, error_code: int) -> None:
         """Put one joint into fault: it disables, reports the fault bit and sends an emergency frame."""
@@ -105,7 +126,7 @@ class SimulatedCanHand(threading.Thread):
                 replies = self._outbox
                 self._outbox = []
                 if msg is not None and not self._silent.is_set():
-                    replies.extend(self._answer(msg))
+                    replies.extend(r for r in self._answer(msg) if not self._lose(r))
             for reply in replies:
                 self._bus.send(reply)
 
