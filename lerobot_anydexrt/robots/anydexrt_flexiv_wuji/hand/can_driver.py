@@ -3,8 +3,9 @@
 One node per joint (docs/can-protocol.md). Every request has a deadline; a lost reply is asked for again
 up to `retries` times (a busy bus drops a frame now and then, which is not a fault), and `retries + 1`
 lost replies in a row, an SDO abort, a CAN error frame, an emergency frame or a joint reporting a fault
-become a `HardwareError` naming the node, and the frame that caused it is never turned into a command. Targets are encoded for all
-joints before the first frame is sent, so a bad value cannot leave the hand half-commanded.
+become a `HardwareError` naming the node, and the frame that caused it is never turned into a command.
+Targets are encoded for all joints before the first frame is sent, so a bad value cannot leave the hand
+half-commanded.
 
 The bus is passed in as a factory (`open_bus`) so that constructing the driver does no I/O; the driver
 owns the bus it opens and shuts it down in `close()`. Works with any python-can interface: socketcan,
