@@ -10,44 +10,9 @@ from lerobot_anydexrt.datasets import copying
 from lerobot_anydexrt.datasets.local import DatasetError
 from lerobot_anydexrt.datasets.reretarget import reretarget_dataset
 from lerobot_anydexrt.datasets.training_copy import training_copy
-from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
+from lerobot_anydexrt.fault_injection import synthetic_recording as make_recording
 
-N_EPISODES, N_FRAMES = 2, 40
-
-
-def _names():
-    from lerobot_anydexrt.hands import load_hand
-
-    hand = load_hand("wuji")
-    return keys.action_keys(hand), list(keys.observation_features(hand))
-
-
-def make_recording(root, glove_fault=None, state_fault=None):
-    """A small recording in the plugin's layout; `glove_fault` / `state_fault`: a value written into 30
-    frames of the glove slots / one robot slot of episode 1."""
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-    action_names, state_names = _names()
-    feats = {
-        "action": {"dtype": "float32", "shape": (len(action_names),), "names": action_names},
-        "observation.state": {"dtype": "float32", "shape": (len(state_names),), "names": state_names},
-    }
-    ds = LeRobotDataset.create("local/tools", 30, feats, root=root, robot_type="anydexrt_flexiv_wuji", use_videos=False)
-    rng = np.random.default_rng(0)
-    glove = [state_names.index(k) for k in keys.glove_keys()]
-    for episode in range(N_EPISODES):
-        for k in range(N_FRAMES):
-            state = rng.uniform(-0.1, 0.1, len(state_names)).astype(np.float32)
-            if episode == 1 and 5 <= k < 35:
-                if glove_fault is not None:
-                    state[glove] = glove_fault
-                if state_fault is not None:
-                    state[0] = state_fault
-            action = rng.uniform(-0.1, 0.1, len(action_names)).astype(np.float32)
-            ds.add_frame({"action": action, "observation.state": state, "task": "t"})
-        ds.save_episode()
-    ds.finalize()
-    return root
+N_EPISODES, N_FRAMES = 2, 40  # what `synthetic_recording` writes
 
 
 @pytest.mark.parametrize("value", [np.nan, np.inf, 1e6])

@@ -1,10 +1,6 @@
 """A real `lerobot-record` SIGKILLed during episode 2: episode 1 is restored offline, the Hub never asked."""
 
-import json
 import shutil
-import signal
-import subprocess
-import time
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -13,38 +9,13 @@ import pytest
 from lerobot_anydexrt.cli import main
 from lerobot_anydexrt.datasets.local import DatasetError, open_local
 from lerobot_anydexrt.datasets.recover import read_finished_episodes, recover_dataset
-from lerobot_anydexrt.teleoperators.anydexrt_manus.demo_record import record_command
-
-
-def _kill_during_episode_2(root, timeout_s=900.0):
-    """Start lerobot-record (mock robot, simulated glove) and SIGKILL it 1 s into its second episode."""
-    proc = subprocess.Popen(
-        record_command(root, episodes=3, episode_s=3.0, fps=30, reset_s=0.2),
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    info, deadline = root / "meta" / "info.json", time.monotonic() + timeout_s
-    try:
-        while time.monotonic() < deadline and proc.poll() is None:
-            try:
-                if json.loads(info.read_text())["total_episodes"] >= 1:
-                    break
-            except (OSError, ValueError, KeyError):
-                pass
-            time.sleep(0.05)
-        time.sleep(1.0)
-        assert proc.poll() is None, "lerobot-record ended before it could be killed"
-    finally:
-        proc.send_signal(signal.SIGKILL)
-        proc.wait()
-    return json.loads(info.read_text())
+from lerobot_anydexrt.fault_injection import kill_during_episode
 
 
 @pytest.fixture(scope="module")
 def killed(tmp_path_factory):
     root = tmp_path_factory.mktemp("kill") / "run1"
-    info = _kill_during_episode_2(root)
+    info = kill_during_episode(root, episode=2)
     assert info["total_episodes"] == 1  # killed in episode 2, as wanted
     return root, info
 

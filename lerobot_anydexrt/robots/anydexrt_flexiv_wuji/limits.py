@@ -53,7 +53,7 @@ def relative_caps(max_relative_target: float | dict[str, float] | None, keys: Se
 
 def limit_joint_step(q: np.ndarray, previous: np.ndarray, max_step: float) -> np.ndarray:
     """Joint targets at most `max_step` (the velocity limit times the time step) from the previous command."""
-    return previous + np.clip(q - previous, -max_step, max_step)
+    return np.clip(q, previous - max_step, previous + max_step)  # exactly q when within reach
 
 
 def cap_relative(q: np.ndarray, present: np.ndarray, caps: np.ndarray) -> np.ndarray:
