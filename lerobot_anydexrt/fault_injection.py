@@ -353,7 +353,8 @@ def can_campaign(steps: int = 300, loss: float = 0.05, seed: int = 0, channel: s
     result = CampaignResult("CAN", f"{steps} send+read rounds of a 20-joint hand, {100 * loss:.0f} % replies lost")
     device = SimulatedCanHand(channel, nodes, lower, upper, np.zeros(20), time_constant_s=0.01)
     device.start()
-    hand = CanHand(lambda: can.Bus(interface="virtual", channel=channel), names, nodes, timeout_s=0.02)
+    # The robot's default deadline (can_timeout_s) and retries: on loaded cores a slow answer is a lost one too.
+    hand = CanHand(lambda: can.Bus(interface="virtual", channel=channel), names, nodes, timeout_s=0.05)
     try:
         hand.connect()
         device.set_reply_loss(loss, seed)
@@ -365,7 +366,10 @@ def can_campaign(steps: int = 300, loss: float = 0.05, seed: int = 0, channel: s
             except Exception:
                 result.escapes += 1  # a session the loss ended
                 break
-        hand.close()
+        try:
+            hand.close()
+        except Exception:
+            result.escapes += 1  # a disable that failed
     finally:
         device.close()
     result.faults = hand.lost_replies
@@ -390,9 +394,11 @@ def synthetic_recording(root: Any, glove_fault: float | None = None, state_fault
     ds = LeRobotDataset.create("local/tools", 30, feats, root=root, robot_type="anydexrt_flexiv_wuji", use_videos=False)
     rng = np.random.default_rng(0)
     glove = [state_names.index(k) for k in features.glove_keys()]
+    palm = state_names.index(features.PALM_KEY)
     for episode in range(2):
         for k in range(40):
             state = rng.uniform(-0.1, 0.1, len(state_names)).astype(np.float32)
+            state[palm] = 0.09  # one operator
             if episode == 1 and 5 <= k < 35:
                 if glove_fault is not None:
                     state[glove] = glove_fault
