@@ -79,8 +79,9 @@ def test_silent_device_times_out_on_connect(driver, sim):
 def test_device_falling_silent_times_out_the_read(driver, sim):
     driver.connect()
     sim.set_silent(True)
-    with pytest.raises(HardwareError, match=r"nodes \[11, 12, 13\] did not answer 3 SYNCs"):
-        driver.read()
+    with pytest.raises(HardwareError, match=r"nodes \[11, 12, 13\] did not answer 3 SYNCs .* 3 rounds in a row"):
+        for _ in range(3):  # two missed rounds report the last positions, the third is the fault
+            driver.read()
     sim.set_silent(False)
     driver.close()
     assert sim.enabled() == [False, False, False]
@@ -155,13 +156,15 @@ def test_random_reply_loss_does_not_end_the_session(lossy_driver, sim):
         lossy_driver.send(target)
         q = lossy_driver.read()
     assert np.allclose(q, target, atol=1e-2) and sim.replies_dropped > 0
-    assert lossy_driver.lost_replies == sim.replies_dropped
+    assert 0 < lossy_driver.lost_replies <= sim.replies_dropped  # a re-sent SYNC is answered by every joint
 
 
-def test_replies_lost_retries_plus_one_times_in_a_row_are_a_fault(lossy_driver, sim):
+def test_a_missed_round_reports_the_last_position_and_retries_plus_one_in_a_row_are_a_fault(lossy_driver, sim):
     lossy_driver.connect()
-    sim.drop_replies(3 * len(NODES))  # every node's TPDO of 3 SYNCs in a row
-    with pytest.raises(HardwareError, match="did not answer 3 SYNCs"):
+    sim.drop_replies(3 * 3 * len(NODES))  # every node's TPDO of 3 SYNCs, 3 rounds in a row
+    for _ in range(2):
+        assert np.allclose(lossy_driver.read(), START, atol=1e-6)  # held: the last position reported
+    with pytest.raises(HardwareError, match="did not answer 3 SYNCs .* 3 rounds in a row"):
         lossy_driver.read()
     sim.drop_replies(0)
 

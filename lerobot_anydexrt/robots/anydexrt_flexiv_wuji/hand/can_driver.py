@@ -1,9 +1,10 @@
 """Host side of the CAN hand protocol: enable, stream targets, read positions, disable (python-can).
 
 One node per joint (docs/can-protocol.md). Every request has a deadline; a lost reply is asked for again
-up to `retries` times (a busy bus drops a frame now and then, which is not a fault), and `retries + 1`
-lost replies in a row, an SDO abort, a CAN error frame, an emergency frame or a joint reporting a fault
-become a `HardwareError` naming the node, and the frame that caused it is never turned into a command.
+up to `retries` times (a busy bus drops a frame now and then, which is not a fault), and a position round
+a joint still misses reports its last position, for at most `retries` rounds in a row. `retries + 1`
+lost replies (or missed rounds) in a row, an SDO abort, a CAN error frame, an emergency frame or a joint
+reporting a fault become a `HardwareError` naming the node, and the frame that caused it is never turned into a command.
 Targets are encoded for all joints before the first frame is sent, so a bad value cannot leave the hand
 half-commanded.
 
@@ -48,6 +49,8 @@ class CanHand:
         self._clock = clock
         self._retries = retries
         self.lost_replies = 0  # replies asked for again (each one a lost frame, none a fault)
+        self._last: dict[int, float] = {}  # each node's last reported position
+        self._missed = dict.fromkeys(self._nodes, 0)  # SYNC rounds in a row a node missed
         self._bus: can.BusABC | None = None
 
     def connect(self) -> None:
@@ -61,7 +64,9 @@ class CanHand:
         for node in self._nodes:
             self._check_no_fault(node, self._read(node, codec.STATUSWORD))
         for node in self._nodes:  # hold the present pose, so enabling does not move anything
-            self._write(node, codec.TARGET_POSITION, self._read(node, codec.ACTUAL_POSITION))
+            actual = self._read(node, codec.ACTUAL_POSITION)
+            self._last[node] = codec.decode_position(actual)
+            self._write(node, codec.TARGET_POSITION, actual)
         for node in self._nodes:
             self._write(node, codec.CONTROLWORD, codec.CONTROL_ENABLE)
         for node in self._nodes:
@@ -83,20 +88,28 @@ class CanHand:
             msg = self._recv(deadline)
             if msg is None:
                 silent = [node for node in self._nodes if node not in positions]
+                self.lost_replies += len(silent)
                 if attempts <= self._retries:  # every node answers a SYNC again: the missing ones fill in
-                    self.lost_replies += len(silent)
                     self._send(codec.sync())
                     deadline, attempts = self._clock() + self._timeout_s, attempts + 1
                     continue
+                if all(node in self._last and self._missed[node] < self._retries for node in silent):
+                    for node in silent:  # a round missed: its last position, at most `retries` rounds in a row
+                        self._missed[node] += 1
+                        positions[node] = self._last[node]
+                    break
                 raise HardwareError(
-                    f"CAN nodes {silent} did not answer {attempts} SYNCs within {self._timeout_s * 1e3:.0f} ms each; "
-                    "check the hand's power, wiring, bitrate and --robot.can_node_ids."
+                    f"CAN nodes {silent} did not answer {attempts} SYNCs within {self._timeout_s * 1e3:.0f} ms each, "
+                    f"{self._retries + 1} rounds in a row; check the hand's power, wiring, bitrate and "
+                    "--robot.can_node_ids."
                 )
             decoded = codec.decode_tpdo_actual(msg)
             if decoded is not None and decoded[0] in self._joint_of:
                 node, position, status = decoded
                 self._check_no_fault(node, status)
                 positions[node] = position
+                self._missed[node] = 0
+        self._last.update(positions)
         return np.array([positions[node] for node in self._nodes])
 
     def send(self, q: np.ndarray) -> None:
