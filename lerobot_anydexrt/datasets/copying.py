@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from lerobot_anydexrt.datasets.local import check_complete, open_local
+from lerobot_anydexrt.datasets.local import open_local, read_info
 from lerobot_anydexrt.datasets.validation import check_values
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
@@ -70,7 +70,7 @@ def read_recording(root: str | Path, need: str, repair_glove: bool = False) -> R
     """The dataset at `root`, after checking it holds the recorded echo keys `need` asks for: "glove" (the
     raw fingertips) or "echo" (every operator slot), and its values (`validation.check_values`)."""
     root = Path(root).expanduser()
-    info = check_complete(root)
+    info = read_info(root)  # what it holds first; whether it is complete when it is opened
     state = _names(info, STATE, root)
     what, wanted = {"glove": ("raw glove stream", keys.glove_keys()), "echo": ("operator echo", keys.echo_keys())}[need]
     missing = [k for k in wanted if k not in state]

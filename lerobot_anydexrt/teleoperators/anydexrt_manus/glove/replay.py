@@ -57,10 +57,10 @@ def open_replay(path: Path, episode: int, rate: float, loop: bool, clock: Clock 
 
 def dataset_glove_stream(root: str | Path, episode: int) -> tuple[np.ndarray, float]:
     """The recorded fingertips (N, 5, 3) of one episode of a dataset root, and its fps."""
-    from lerobot_anydexrt.datasets.local import check_complete, open_local
+    from lerobot_anydexrt.datasets.local import open_local, read_info
 
     root = Path(root)
-    info = check_complete(root)
+    info = read_info(root)
     names = info.get("features", {}).get(STATE, {}).get("names") or []
     missing = [k for k in glove_keys() if k not in names]
     if missing:
