@@ -53,6 +53,8 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
     can_bitrate: int = 1_000_000
     can_node_ids: list[int] = field(default_factory=list)
     can_timeout_s: float = 0.05
+    # A lost CAN reply is asked for again this many times before it is a fault (0: the first loss is one).
+    can_retries: int = 2
 
     # TCP command limits, applied by the robot before anything is sent (and passed to the Flexiv motion
     # generator): velocity relative to the previous command, and an axis-aligned workspace box (metres,
@@ -64,6 +66,9 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
     workspace_min: list[float] = field(default_factory=lambda: [0.25, -0.50, 0.05])
     workspace_max: list[float] = field(default_factory=lambda: [0.80, 0.50, 0.80])
     max_step_dt_s: float = 0.1
+    # Hand joint velocity limit (rad/s) relative to the previous command, whoever sends the action
+    # (teleop, replay, a policy); above the teleoperator's own 5 rad/s, so it only catches what bypasses it.
+    max_hand_joint_vel: float = 8.0
     # LeRobot's per-step cap on hand joint targets around the measured positions (rad): one number for
     # all joints or a dict keyed by hand action key; None: only the joint limits apply.
     max_relative_target: float | dict[str, float] | None = None
@@ -114,6 +119,8 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             raise AnyDexRTError(
                 f"can_node_ids must be distinct CANopen node ids in 1..{CAN_MAX_NODE_ID}; fix --robot.can_node_ids."
             )
+        if not 0 <= self.can_retries <= 10:
+            raise AnyDexRTError(f"can_retries must be 0..10 (got {self.can_retries}); fix --robot.can_retries.")
         if not (8 <= self.sim_camera_height <= 1024 and 8 <= self.sim_camera_width <= 1024):
             raise AnyDexRTError(
                 "sim_camera_height and sim_camera_width must be 8..1024 pixels; fix --robot.sim_camera_*."
@@ -125,6 +132,7 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             )
         _check_positive(
             max_tcp_linear_vel=self.max_tcp_linear_vel,
+            max_hand_joint_vel=self.max_hand_joint_vel,
             max_tcp_angular_vel=self.max_tcp_angular_vel,
             max_tcp_linear_acc=self.max_tcp_linear_acc,
             max_tcp_angular_acc=self.max_tcp_angular_acc,
