@@ -10,9 +10,10 @@ they are configured from the hand model). A `Fitted` offers what the metrics nee
 - `map_fingertips(x) -> (..., F, 3)` or None: the method's mapped fingertips before any solver (its
   mapper level); the optimisers have no mapper.
 
-`hyperparameters` names what a user sets or tunes per hand, counted as the paper counts them: AnyDexRT's
-three training settings (its loss terms are summed without weights), GeoRT's four loss weights, and the
-per-hand fields of a dex-retargeting config plus the wrist-frame alignment it assumes.
+Table 2 counts two kinds of hyper-parameter per method: `per_hand`, what a user must set for each new hand
+(beyond the hand spec every method reads: URDF, fingertip links, finger joint groups), and `tuned`, the
+settings chosen once by tuning and then used on every hand (AnyDexRT's `TrainConfig` fields that this
+project tuned, GeoRT's loss weights and optimiser, dex-retargeting's loss and filter settings).
 """
 
 from __future__ import annotations
@@ -33,8 +34,27 @@ if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
     from lerobot_anydexrt.retarget.retargeter import Retargeter
 
-_DEX_RETARGETING_FIELDS = ("scaling_factor", "huber_delta", "normal_delta", "low_pass_alpha")
-_ALIGNMENT = "wrist-frame alignment"
+# `TrainConfig` fields whose defaults were chosen by measurement (their comments and docs/decisions.md say
+# how); the rest are the paper's values, sizes or switches.
+_ANYDEXRT_TUNED = (
+    "points_per_epoch",
+    "lr",
+    "lr_final_ratio",
+    "input_jitter",
+    "contact_batch",
+    "contact_average",
+    "contact_shift_m",
+    "contact_scale",
+)
+_GEORT_TUNED = (*(f"{t} weight" for t in GEORT_LOSS_TERMS), "lr", "batch")
+_DEX_RETARGETING_PER_HAND = (
+    "scaling_factor",
+    "target_origin_link_names",
+    "target_task_link_names",
+    "target_link_human_indices",
+    "wrist-frame alignment",
+)
+_DEX_RETARGETING_TUNED = ("huber_delta", "normal_delta", "low_pass_alpha")
 
 
 @dataclass
@@ -67,8 +87,13 @@ class Method:
     name: str
     label: str
     stochastic: bool  # its result depends on a training seed
-    hyperparameters: tuple[str, ...]
+    per_hand: tuple[str, ...]  # set by a user for each new hand
+    tuned: tuple[str, ...]  # tuned once, the same on every hand
     fit: Callable[..., Fitted]  # (hand, data, seed, size, context, **options) -> Fitted
+
+    @property
+    def hyperparameters(self) -> tuple[str, ...]:
+        return self.per_hand + self.tuned
 
 
 def _anydexrt_runtime(trained: Any, hand: HandModel, context: FitContext) -> Retargeter:
@@ -102,18 +127,20 @@ def fit_anydexrt(
 
 
 def fit_geort(hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, context: FitContext) -> Fitted:
-    """Train the GeoRT re-implementation (its neural FK, then its IK) on the raw training fingertips."""
+    """Train the GeoRT re-implementation on the raw training fingertips; its neural FK is fitted once per
+    hand (as GeoRT does) and shared by every seed and task through the cache directory."""
     from lerobot_anydexrt.baselines.geort import GeoRTConfig, train_geort
+    from lerobot_anydexrt.settings import cache_dir
 
     config = GeoRTConfig(
         steps=size.geort_steps,
         batch=size.geort_batch,
-        fk_steps=size.geort_fk_steps,
+        fk_epochs=size.geort_fk_epochs,
         fk_samples=size.geort_fk_samples,
         seed=seed,
         device=context.device,
     )
-    model = train_geort(hand, data.human.fingertips, config, progress=False).cpu()
+    model = train_geort(hand, data.human.fingertips, config, progress=False, fk_dir=cache_dir() / "geort_fk").cpu()
     info = {
         "train_seconds": float(sum(model.train_seconds.values())),
         "steps": config.steps,
@@ -138,35 +165,22 @@ def _fit_optimizer(kind: str) -> Callable[..., Fitted]:
 METHODS: dict[str, Method] = {
     m.name: m
     for m in (
-        Method("anydexrt", "AnyDexRT", True, ("epochs", "lr", "batch_size"), fit_anydexrt),
-        Method("geort", "GeoRT", True, tuple(f"{t} weight" for t in GEORT_LOSS_TERMS), fit_geort),
+        Method("anydexrt", "AnyDexRT", True, (), _ANYDEXRT_TUNED, fit_anydexrt),
+        Method("geort", "GeoRT", True, (), _GEORT_TUNED, fit_geort),
         Method(
             "optimization-vector",
             "Optimization (vector)",
             False,
-            (
-                *_DEX_RETARGETING_FIELDS,
-                "target_origin_link_names",
-                "target_task_link_names",
-                "target_link_human_indices",
-                _ALIGNMENT,
-            ),
+            _DEX_RETARGETING_PER_HAND,
+            _DEX_RETARGETING_TUNED,
             _fit_optimizer("vector"),
         ),
         Method(
             "dexpilot",
             "DexPilot",
             False,
-            (
-                *_DEX_RETARGETING_FIELDS,
-                "project_dist",
-                "escape_dist",
-                "eta1",
-                "eta2",
-                "wrist_link_name",
-                "finger_tip_link_names",
-                _ALIGNMENT,
-            ),
+            _DEX_RETARGETING_PER_HAND,
+            (*_DEX_RETARGETING_TUNED, "project_dist", "escape_dist", "eta1", "eta2"),
             _fit_optimizer("dexpilot"),
         ),
     )

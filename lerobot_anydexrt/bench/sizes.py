@@ -31,7 +31,7 @@ class BenchSize:
     anydexrt_steps: int  # Adam steps of AnyDexRT's mapper
     geort_steps: int  # AdamW steps of GeoRT's IK
     geort_batch: int  # human points per finger per GeoRT step (its paper: 2048)
-    geort_fk_steps: int  # steps of GeoRT's neural FK
+    geort_fk_epochs: int  # passes of GeoRT's neural FK over its joint samples (its recipe: 200, batch 256)
     geort_fk_samples: int  # uniform joint samples of GeoRT's neural FK
     rotations: tuple[float, ...]  # degrees about y (and about x and z when `rotation_axes` has them)
     rotation_axes: tuple[str, ...]
@@ -63,7 +63,7 @@ FULL = BenchSize(
     anydexrt_steps=200,
     geort_steps=GeoRTConfig().steps,
     geort_batch=2048,
-    geort_fk_steps=2000,
+    geort_fk_epochs=200,
     geort_fk_samples=100_000,
     rotations=(-90.0, -45.0, 45.0, 90.0),
     rotation_axes=("y", "x", "z"),
@@ -88,7 +88,7 @@ QUICK = BenchSize(
     anydexrt_steps=60,
     geort_steps=100,
     geort_batch=512,
-    geort_fk_steps=200,
+    geort_fk_epochs=20,
     geort_fk_samples=20_000,
     rotations=(-90.0, -45.0, 45.0, 90.0),
     rotation_axes=("y",),

@@ -8,6 +8,7 @@ joint shared by both fingers and a wrist joint that belongs to no finger.
 from __future__ import annotations
 
 import dataclasses
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -82,7 +83,7 @@ def _human(n: int = 600, seed: int = 1) -> np.ndarray:
     return np.concatenate([tips, rest], axis=1)
 
 
-SMALL = GeoRTConfig(steps=40, batch=128, fk_steps=300, fk_samples=4000, seed=3)
+SMALL = GeoRTConfig(steps=150, batch=128, fk_epochs=20, fk_samples=4000, human_points=2000, seed=3)
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -105,11 +106,50 @@ def trained() -> GeoRT:
     return _train()
 
 
-def test_hyperparameter_count_is_the_four_loss_weights():
+def test_defaults_are_georts_published_recipe():
     assert N_HYPERPARAMETERS == 4
     assert LOSS_TERMS == ("direction", "chamfer", "curvature", "pinch")
     assert dataclasses.astuple(LossWeights()) == (1.0, 80.0, 0.1, 1.0)
-    assert GeoRTConfig().lr == 1e-4 and GeoRTConfig().batch == 2048
+    config = GeoRTConfig()
+    assert (config.lr, config.batch, config.fk_lr, config.fk_batch, config.fk_epochs) == (1e-4, 2048, 5e-4, 256, 200)
+    assert config.steps == 200 * 25  # 200 epochs over 50k points per finger in batches of 2048
+    assert config.fk_steps == 200 * math.ceil(98_000 / 256)
+    model = GeoRT.for_hand(ToyHand(), SMALL)
+    assert model.ik.sizes == (3, 128, 128, 4) and model.fk.sizes == (4, 128, 128, 3)
+    assert [n.num_features for n in model.ik.norms] == [2 * 128, 2 * 128]
+
+
+def test_the_map_spans_the_workspace_not_a_point(trained: GeoRT):
+    """The failure of a plain MLP on metre inputs: every human point mapped to one robot point."""
+    x = _human(400, seed=8)
+    mapped = trained.map_fingertips(x)
+    reach = _uniform(ToyHand(), 2000, seed=12).tips
+    extent, workspace = np.ptp(mapped, axis=0).max(-1), np.ptp(reach, axis=0).max(-1)
+    assert np.all(extent > 0.3 * workspace), (extent, workspace)
+
+
+def test_batchnorm_trains_on_batch_statistics_and_retargets_with_running_ones(trained: GeoRT):
+    assert not trained.training and not trained.fk.training
+    x = _human(64, seed=13)
+    single = np.concatenate([trained.retarget(x[i : i + 1], None) for i in range(4)])
+    assert np.allclose(single, trained.retarget(x[:4], None), atol=1e-6)  # eval: a row does not depend on its batch
+    trained.train()
+    assert trained.ik.training and not trained.fk.training  # a fitted FK stays frozen
+    trained.eval()
+
+
+def test_neural_fk_is_fitted_once_per_hand_and_reused(tmp_path):
+    tiny = dataclasses.replace(SMALL, steps=2, fk_epochs=2)
+    first = train_geort(
+        ToyHand(), _human(), tiny, samples=_uniform(ToyHand(), 4000, 0), progress=False, fk_dir=tmp_path
+    )
+    other_seed = dataclasses.replace(tiny, seed=5)
+    samples = _uniform(ToyHand(), 4000, 0)
+    second = train_geort(ToyHand(), _human(), other_seed, samples=samples, progress=False, fk_dir=tmp_path)
+    assert len(list(tmp_path.iterdir())) == 1 and second.fk_error_mm == first.fk_error_mm
+    for a, b in zip(first.fk.state_dict().values(), second.fk.state_dict().values()):
+        assert torch.equal(a, b)
+    assert not torch.equal(first.ik.w0, second.ik.w0)
 
 
 def test_shapes_and_joint_limits(trained: GeoRT):
@@ -136,8 +176,8 @@ def test_shared_joint_is_the_average_of_its_fingers(trained: GeoRT):
 
 
 def test_neural_fk_error_decreases_and_is_small():
-    short = _train(dataclasses.replace(SMALL, fk_steps=10, steps=1))
-    long = _train(dataclasses.replace(SMALL, fk_steps=600, steps=1))
+    short = _train(dataclasses.replace(SMALL, fk_epochs=1, steps=1))
+    long = _train(dataclasses.replace(SMALL, fk_epochs=40, steps=1))
     assert len(long.fk_error_mm) == 2
     assert max(long.fk_error_mm) < 0.5 * min(short.fk_error_mm)
     assert max(long.fk_error_mm) < 3.0  # mm, on a ~10 cm workspace
@@ -154,10 +194,10 @@ def test_neural_fk_tracks_the_hand(trained: GeoRT):
 @pytest.mark.parametrize("term", ["direction", "chamfer", "pinch"])
 def test_loss_term_decreases_when_trained_alone(term: str):
     only = LossWeights(**{name: (1.0 if name == term else 0.0) for name in LOSS_TERMS})
-    model = _train(dataclasses.replace(SMALL, steps=100, fk_steps=50, lr=3e-3, weights=only))
+    model = _train(dataclasses.replace(SMALL, steps=200, fk_epochs=3, lr=3e-3, weights=only))
     first, last = np.mean(model.history[term][:3]), np.mean(model.history[term][-10:])
     if term == "direction":  # a mean cosine, negated
-        assert last < -0.9 and last < first - 0.2
+        assert last < -0.7 and last < first - 0.3
     else:  # squared distances (the toy's reach bounds how low they can go): down by at least 30 %
         assert last < 0.7 * first
 
@@ -182,11 +222,7 @@ def test_loss_terms_on_known_maps():
 
 
 def test_curvature_term_is_the_second_difference():
-    """f(x) = c |x|^2 e has the second difference 2 c |delta|^2 e, whatever the direction of delta.
-
-    (Trained alone it cannot be shown to fall: a ReLU net on metre-scale inputs is piecewise linear, so
-    the 2 mm second difference starts at float32 round-off, ~1e-14 m^2.)
-    """
+    """f(x) = c |x|^2 e has the second difference 2 c |delta|^2 e, whatever the direction of delta."""
     x, pinch_x, mask, robot, gen = _loss_inputs()
     c = 10.0
     bowl = geort_losses(lambda v: c * v.square().sum(-1, keepdim=True).expand_as(v), x, pinch_x, mask, robot, gen)
@@ -201,7 +237,7 @@ def test_full_objective_decreases(trained: GeoRT):
 
 
 def test_same_seed_same_model_other_seed_differs():
-    tiny = dataclasses.replace(SMALL, steps=10, fk_steps=30)
+    tiny = dataclasses.replace(SMALL, steps=10, fk_epochs=2)
     first, again, other = _train(tiny), _train(tiny), _train(dataclasses.replace(tiny, seed=4))
     x = _human(20, seed=9)
     assert np.array_equal(again.retarget(x, None), first.retarget(x, None))
@@ -212,7 +248,7 @@ def test_same_seed_same_model_other_seed_differs():
 def test_no_pinch_frames_gives_zero_pinch_loss():
     human = _human()
     human[:, 0] = human[:, 1] + np.array([0.0, 3 * PINCH_THRESHOLD_M, 0.0])  # thumb never near the index
-    model = _train(dataclasses.replace(SMALL, steps=5, fk_steps=10), human)
+    model = _train(dataclasses.replace(SMALL, steps=5, fk_epochs=1), human)
     assert model.history["pinch"] == [0.0] * 5
 
 
@@ -252,7 +288,7 @@ def test_bad_input_is_one_clear_error(trained: GeoRT):
 
 def test_on_step_sees_every_ik_step_of_the_run():
     """The checkpoint hook (`benchmarks/bench_geort_length.py`): 1-based steps, the model as trained so far."""
-    hand, config = ToyHand(), dataclasses.replace(SMALL, steps=4, fk_steps=10)
+    hand, config = ToyHand(), dataclasses.replace(SMALL, steps=4, fk_epochs=1)
     seen = []
     model = train_geort(
         hand,

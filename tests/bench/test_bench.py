@@ -35,7 +35,7 @@ TINY = replace(
     anydexrt_steps=4,
     geort_steps=3,
     geort_batch=64,
-    geort_fk_steps=5,
+    geort_fk_epochs=1,
     geort_fk_samples=20_000,
     rotations=(90.0,),
     ablation_seeds=0,
@@ -163,7 +163,7 @@ def test_the_training_device_reaches_both_learning_methods_and_geort_comes_back_
             seen["geort back on"] = "cpu"
             return self
 
-    def fake_geort(hand, tips, config, progress):
+    def fake_geort(hand, tips, config, progress, fk_dir=None):
         seen["geort"] = config.device
         return Trained()
 
