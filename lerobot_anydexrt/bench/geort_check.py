@@ -176,7 +176,22 @@ def render(data: dict[str, Any]) -> str:
             f"{100 * v['pinch_success']:.0f} | {v['pinch_median_mm']:.0f} | | |",
             "",
         ]
-    lines += ["GeoRT's paper on Allegro: GMC 0.94 on its MANUS data, with its coverage and pinch figures.", ""]
+    lines += [
+        "## Why the earlier re-implementation collapsed",
+        "",
+        "It fed raw metre coordinates (a finger moves over ~0.1 m) into plain MLPs without GeoRT's BatchNorm1d layers, "
+        "so every hidden unit saw a nearly constant input and the IK answered almost the same joints for every human "
+        "point: its mapped extent was 0-1 mm on all seven hands with GMC 96-99 (docs/benchmarks.md at f0eff18). The "
+        "direction term is a cosine and ignores the map's scale, and the squared Chamfer term of a collapsed cloud is "
+        "a few 1e-3 m^2, too weak a pull at AdamW 1e-4. BatchNorm after each hidden layer rescales the centimetre "
+        "input variation to unit variance in training, which is what lets GeoRT skip input normalisation; its running "
+        "statistics take ~100 steps (momentum 0.1) to forget their initial unit variance, so very short runs still "
+        "look shrunk in eval mode.",
+        "",
+        "GeoRT's paper on Allegro reports GMC 0.94 on its own MANUS data; the shape to reproduce is high GMC with the "
+        "mapped extent and coverage of a map that fills the robot's space, and pinch gaps that close.",
+        "",
+    ]
     return "\n".join(lines)
 
 

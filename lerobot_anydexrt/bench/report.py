@@ -11,13 +11,14 @@ import datetime
 import json
 import os
 import platform
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lerobot_anydexrt.baselines.geort import GeoRTConfig
 from lerobot_anydexrt.bench import figures
 from lerobot_anydexrt.bench.methods import METHODS
 from lerobot_anydexrt.bench.protocol import TRAINING_OPERATOR
@@ -129,25 +130,60 @@ def _real_pinch_note(real: dict[str, Any]) -> str:
     n, most = int(min(counts)), int(max(counts))
     note = f"Pinch frames scored: {n}" + ("" if n == most else f" to {most}") + " (the same recording for every hand)"
     if n < _FEW_PINCH_FRAMES:
-        note += "; with so few, these pinch figures are single observations, not rates (Table 1's pinch success is the measure)"
+        note += (
+            "; with so few, these pinch figures are single observations, not rates "
+            "(Table 1's pinch success is the measure)"
+        )
     return note + "."
 
 
-def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figure_names: dict[str, str]) -> str:
-    hands, methods = run["hands"], run["methods"]
-    labels = [METHODS[m].label for m in methods]
-    t1 = summary["table1"]
-    quick = size.name != "full"
+def _operator_list(operators: list[dict[str, Any]]) -> str:
+    return ", ".join(f"{o['operator']} (hand scale {o['hand_scale']:.2f})" for o in operators)
+
+
+@dataclass(frozen=True)
+class _Page:
+    """What every section of the page reads."""
+
+    summary: dict[str, Any]
+    run: dict[str, Any]
+    size: BenchSize
+    figures: dict[str, str]
+
+    def parts(self) -> tuple:
+        hands, methods = self.run["hands"], self.run["methods"]
+        labels = [METHODS[m].label for m in methods]
+        mapped = [m for m in methods if self.summary["average"][m]["mapper_lmc"] is not None]
+        return (
+            self.summary,
+            self.run,
+            self.size,
+            self.figures,
+            hands,
+            methods,
+            labels,
+            self.summary["table1"],
+            self.size.name != "full",
+            mapped,
+        )
+
+
+def _header(page: _Page) -> list[str]:
+    """Title, run-size and partial-run notes, and the provenance lines."""
+    summary, run, size, figure_names, hands, methods, labels, t1, quick, mapped = page.parts()
     lines = [
         "# Benchmarks: AnyDexRT against GeoRT and dex-retargeting (the paper's Table 1-3 and figures)",
         "",
         *(
             [
                 f"> **This is a `{size.name}` run** ({size.seeds} seed(s), {size.anydexrt_steps} AnyDexRT steps, "
-                f"{size.geort_steps} GeoRT IK steps, {size.eval_frames} frames per held-out operator): fewer seeds, samples and "
-                "steps than the full study, same code path. Regenerate the full study with the same command without `--quick`."
+                f"{size.geort_steps} GeoRT IK steps, {size.eval_frames} frames per held-out operator): fewer seeds, "
+                "samples and "
+                "steps than the full study, same code path. Regenerate the full study with the same command without "
+                "`--quick`."
                 + (
-                    f" GeoRT gets {size.geort_steps} of its {FULL.geort_steps} IK steps here, which leaves it far from converged (see its "
+                    f" GeoRT gets {size.geort_steps} of its {FULL.geort_steps} IK steps here, which leaves it far "
+                    "from converged (see its "
                     "mapped extent): its rows are a smoke reading, not a fair measure of GeoRT."
                     if size.geort_steps < FULL.geort_steps
                     else ""
@@ -159,8 +195,10 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         ),
         *(
             [
-                f"> **Partial run: {run['tasks_done']} of {run['tasks']} tasks done** (the run was given a time budget). "
-                "Tables show the tasks done (`n` counts the seeds of each cell); cells of tasks not run yet are empty, and "
+                f"> **Partial run: {run['tasks_done']} of {run['tasks']} tasks done** (the run was given a time "
+                "budget). "
+                "Tables show the tasks done (`n` counts the seeds of each cell); cells of tasks not run yet are "
+                "empty, and "
                 "the ordering checks cover only what is there. The same command resumes from the cache.",
                 "",
             ]
@@ -168,8 +206,10 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             else []
         ),
         f"Command: `{run['command']}`  ",
-        f"Date: {run['date']}; wall time of this invocation {run['wall_seconds'] / 60:.1f} min ({run['tasks_run']} task(s) run, "
-        f"{run['tasks_cached']} from the cache); the {run.get('tasks_done', run['tasks'])} tasks done took {run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
+        f"Date: {run['date']}; wall time of this invocation {run['wall_seconds'] / 60:.1f} min ({run['tasks_run']} "
+        "task(s) run, "
+        f"{run['tasks_cached']} from the cache); the {run.get('tasks_done', run['tasks'])} tasks done took "
+        f"{run['task_seconds'] / 60:.1f} min in all (sum of their wall times).  ",
         f"Machine: {run['machine']['processor']}, {run['machine']['cpu_count']} logical CPUs, "
         + (
             f"{run['jobs']} tasks at once (worker processes sharing the threads), "
@@ -186,24 +226,51 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         + " (shared machine: times are upper bounds).  ",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in run["versions"].items()) + ".",
         "",
+    ]
+    return lines
+
+
+def _protocol(page: _Page) -> list[str]:
+    """What was trained on what, and how it was scored."""
+    summary, run, size, figure_names, hands, methods, labels, t1, quick, mapped = page.parts()
+    lines = [
         "## Protocol",
         "",
         f"- Training data (learning methods): simulated operator {TRAINING_OPERATOR} with the `manus` simulated glove, "
-        f"{size.train_frames} free-motion frames, the paper's anchors through the same glove, {size.contact_poses} labelled pinch poses. "
-        "GeoRT trains on the same fingertips (raw metres, shared wrist frame); the optimisers are configured from the hand model "
+        f"{size.train_frames} free-motion frames, the paper's anchors through the same glove, {size.contact_poses} "
+        "labelled pinch poses. "
+        "GeoRT trains on the same fingertips (raw metres, shared wrist frame); the optimisers are configured from the "
+        "hand model "
         "(offline protocol: no filter, no temporal term, fixed initial guess).",
-        f"- Test data: {size.held_out} held-out operators ({', '.join(f'{o["operator"]} (hand scale {o["hand_scale"]:.2f})' for o in run['operators'])}), "
-        f"each {size.eval_frames} trajectory frames through their own glove session, and {size.pinch_frames} labelled pinch poses; "
+        f"- Test data: {size.held_out} held-out operators ({_operator_list(run['operators'])}), "
+        f"each {size.eval_frames} trajectory frames through their own glove session, and {size.pinch_frames} labelled "
+        "pinch poses; "
         f"each operator's hand scaled about the wrist to the training hand's palm length (factors "
-        f"{', '.join(f'{o.get("size_factor", 1.0):.3f}' for o in run['operators'])}; `Retargeter.set_operator` at run time), "
+        f"{', '.join(f'{o.get("size_factor", 1.0):.3f}' for o in run['operators'])}; "
+        "`Retargeter.set_operator` at run time), "
         "the same frames for every method.",
-        f"- GMC / LMC: eps = 5 mm, {size.n_dirs} random directions per frame and finger (seed 0 for every method), averaged per finger, "
-        "then over fingers, then over operators. **End to end** = FK of the solved joints (what the robot does); **mapper** = the "
+        f"- GMC / LMC: eps = 5 mm, {size.n_dirs} random directions per frame and finger (seed 0 for every method), "
+        "averaged per finger, "
+        "then over fingers, then over operators. **End to end** = FK of the solved joints (what the robot does); "
+        "**mapper** = the "
         "mapped tips before the solver (frame of the nearest human-like robot sample), only for methods with a mapper.",
-        f"- Seeds: {size.seeds} for the stochastic methods (mean ± sample std); the optimisers are deterministic (one run).",
-        f"- AnyDexRT: default `TrainConfig` for {size.anydexrt_steps} steps; GeoRT: {size.geort_fk_steps} neural-FK steps on "
-        f"{size.geort_fk_samples} uniform samples, {size.geort_steps} IK steps of batch {size.geort_batch} (its paper's weights, AdamW 1e-4; its paper: batch 2048).",
+        f"- Seeds: {size.seeds} for the stochastic methods (mean ± sample std); the optimisers are deterministic (one "
+        "run).",
+        f"- AnyDexRT: default `TrainConfig` for {size.anydexrt_steps} steps; GeoRT as published (per-finger FK and IK "
+        "MLPs of "
+        "width 128 with LeakyReLU + BatchNorm1d, loss weights 1 / 80 / 0.1 / 1, IK AdamW 1e-4): its neural FK fitted "
+        "once per "
+        f"hand ({size.geort_fk_epochs} epochs of batch 256 on {size.geort_fk_samples} uniform samples, Adam 5e-4), "
+        f"{size.geort_steps} IK steps of batch {size.geort_batch} (its schedule: {GeoRTConfig().steps} steps of 2048).",
         "",
+    ]
+    return lines
+
+
+def _table1(page: _Page) -> list[str]:
+    """Table 1 at both levels, and the zero responses."""
+    summary, run, size, figure_names, hands, methods, labels, t1, quick, mapped = page.parts()
+    lines = [
         "## Table 1: motion consistency on held-out operators",
         "",
         "End to end, GMC / LMC (%):",
@@ -262,9 +329,18 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
         *_table(
             ["hand", *labels], [[h, *[_num(t1[h][m]["zero_response"], 1, 100) + " %" for m in methods]] for h in hands]
         ),
+    ]
+    return lines
+
+
+def _coverage_pinch(page: _Page) -> list[str]:
+    """Coverage and pinch success per hand."""
+    summary, run, size, figure_names, hands, methods, labels, t1, quick, mapped = page.parts()
+    lines = [
         "## Coverage and pinch success",
         "",
-        "C-space coverage (%, end-to-end tips of the held-out trajectories, 5 mm voxels, 1 cm radius) / pinch success (%, robot "
+        "C-space coverage (%, end-to-end tips of the held-out trajectories, 5 mm voxels, 1 cm radius) / pinch success "
+        "(%, robot "
         "thumb-finger < 1 cm on true human pinch frames, glove-measured input) / its median robot gap (mm):",
         "",
         *_table(
@@ -273,7 +349,8 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
                 [
                     h,
                     *[
-                        f"{_num(t1[h][m]['coverage'], 1, 100)} / {_num(t1[h][m]['pinch_success'], 0, 100)} / {_num(t1[h][m]['pinch_median_mm'], 0)}"
+                        f"{_num(t1[h][m]['coverage'], 1, 100)} / {_num(t1[h][m]['pinch_success'], 0, 100)} / "
+                        f"{_num(t1[h][m]['pinch_median_mm'], 0)}"
                         for m in methods
                     ],
                 ]
@@ -283,7 +360,8 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
                 [
                     "**average**",
                     *[
-                        f"{_num(summary['average'][m]['coverage'], 1, 100)} / {_num(summary['average'][m]['pinch_success'], 0, 100)} / "
+                        f"{_num(summary['average'][m]['coverage'], 1, 100)} / "
+                        f"{_num(summary['average'][m]['pinch_success'], 0, 100)} / "
                         f"{_num(summary['average'][m]['pinch_median_mm'], 0)}"
                         for m in methods
                     ],
@@ -291,20 +369,40 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             ],
         ),
     ]
+    return lines
+
+
+def _table2(page: _Page) -> list[str]:
+    """Table 2: hyper-parameters and speed."""
+    summary, run, size, figure_names, hands, methods, labels, t1, quick, mapped = page.parts()
+    lines: list[str] = []
     t2 = summary["table2"]
     lines += [
         "## Table 2: hyper-parameters and speed",
         "",
-        f"Per-frame stateful call, batch 1, torch limited to one thread, {size.latency_frames} held-out frames in order, measured in "
-        f"this run (hand {next(iter(t2.values()))['hand']}, seed 0; the optimisers with dex-retargeting's teleoperation settings).",
+        f"Per-frame stateful call, batch 1, torch limited to one thread, {size.latency_frames} held-out frames in "
+        "order, measured in "
+        f"this run (hand {next(iter(t2.values()))['hand']}; for the stochastic methods the mean over their "
+        f"{size.seeds} seed(s), the optimisers one run with dex-retargeting's teleoperation settings). "
+        "Hyper-parameters: **per hand** = what a user sets for each new hand beyond the hand spec every method reads "
+        "(URDF, fingertip links, finger joint groups); **tuned** = chosen once by measurement and used on every hand.",
         "",
         *_table(
-            ["method", "# HP", "what is tuned", "Hz (median)", "Hz (p95 frame)", "median Hz over hands"],
+            [
+                "method",
+                "# per hand",
+                "# tuned",
+                "set per hand / tuned",
+                "Hz (median)",
+                "Hz (p95 frame)",
+                "median Hz over hands",
+            ],
             [
                 [
                     METHODS[m].label,
-                    str(t2[m]["n_hyperparameters"]),
-                    ", ".join(t2[m]["hyperparameters"]),
+                    str(len(METHODS[m].per_hand)),
+                    str(len(METHODS[m].tuned)),
+                    (", ".join(METHODS[m].per_hand) or "none") + " / " + ", ".join(METHODS[m].tuned),
                     _num(t2[m]["hz_median"], 0),
                     _num(t2[m]["hz_p95"], 0),
                     _num(t2[m]["hz_median_all_hands"], 0),
@@ -329,12 +427,20 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             + ".",
             "",
         ]
+    return lines
+
+
+def _table3(page: _Page) -> list[str]:
+    """Table 3: the ablation on the ablation hand."""
+    summary, run, size, figure_names, hands, methods, labels, t1, quick, mapped = page.parts()
+    lines: list[str] = []
     if summary["table3"]:
         t3 = summary["table3"]
         lines += [
             f"## Table 3: ablation on {ABLATION_HAND}",
             "",
-            f"AnyDexRT with loss terms switched off ({size.ablation_seeds} seed(s) per variant; the full method is the Table 1 run).",
+            f"AnyDexRT with loss terms switched off ({size.ablation_seeds} seed(s) per variant; the full method is "
+            "the Table 1 run).",
             "",
             *_table(
                 ["objective", "LMC end to end", "GMC end to end", "mapper LMC", "mapped extent mm", "paper LMC"],
@@ -351,12 +457,20 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
                 ],
             ),
         ]
+    return lines
+
+
+def _calibration(page: _Page) -> list[str]:
+    """The calibration-sensitivity sweep."""
+    summary, run, size, figure_names, hands, methods, labels, t1, quick, mapped = page.parts()
+    lines: list[str] = []
     if summary["calibration"]:
         cal = summary["calibration"]
         lines += [
             f"## Calibration sensitivity ({CALIBRATION_HAND})",
             "",
-            "Training and test data rotated alike about one wrist axis (a misaligned glove frame); seed 0; 0° is the Table 1 run. "
+            "Training and test data rotated alike about one wrist axis (a misaligned glove frame); seed 0; 0° is the "
+            "Table 1 run. "
             "End-to-end LMC (%), mapper LMC in brackets:",
             "",
             f"![calibration]({figure_names['calibration']})",
@@ -378,10 +492,18 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
                     for m, lv in per_method.items()
                 ],
             )
+    return lines
+
+
+def _stability(page: _Page) -> list[str]:
+    """Spread of the retargeted positions over seeds."""
+    summary, run, size, figure_names, hands, methods, labels, t1, quick, mapped = page.parts()
+    lines: list[str] = []
     lines += [
         "## Stability over seeds",
         "",
-        "Spread of the retargeted (end-to-end) fingertip positions over training seeds: per frame and finger the norm of the "
+        "Spread of the retargeted (end-to-end) fingertip positions over training seeds: per frame and finger the norm "
+        "of the "
         f"per-axis std over seeds, averaged over {size.stability_frames} held-out frames and the fingers (mm).",
         "",
         f"![stability]({figure_names['stability']})",
@@ -391,13 +513,22 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             [[h, *[_num(t1[h][m]["stability_mm"], 3) for m in methods if METHODS[m].stochastic]] for h in hands],
         ),
     ]
+    return lines
+
+
+def _real_data(page: _Page) -> list[str]:
+    """The real-recording check."""
+    summary, run, size, figure_names, hands, methods, labels, t1, quick, mapped = page.parts()
+    lines: list[str] = []
     if summary["real"]:
         real = summary["real"]
         lines += [
             f"## Real-data check: `{run['real_data']}`",
             "",
-            "Trained on the first 80 % of the recording (anchors: the simulated operator's carried into its space; contact poses: "
-            "the simulated operator's), scored on the last 20 %. End to end, GMC / LMC (%), and the mapper LMC of the methods with a mapper:",
+            "Trained on the first 80 % of the recording (anchors: the simulated operator's carried into its space; "
+            "contact poses: "
+            "the simulated operator's), scored on the last 20 %. End to end, GMC / LMC (%), and the mapper LMC of the "
+            "methods with a mapper:",
             "",
             *_table(
                 ["hand", *labels, *[f"{METHODS[m].label} mapper LMC" for m in mapped]],
@@ -424,10 +555,44 @@ def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figu
             _real_pinch_note(real),
             "",
         ]
+    return lines
+
+
+def _closing(page: _Page) -> list[str]:
+    """Cloud figures, the ordering checks, and where the raw numbers are."""
+    summary, run, size, figure_names, hands, methods, labels, t1, quick, mapped = page.parts()
+    lines: list[str] = []
     lines += ["## Fingertip clouds", "", *[f"![{h}]({name})" for h, name in figure_names.items() if h in hands], ""]
     lines += ["## The published ordering, checked on these numbers", "", *_ordering_lines(summary["ordering"])]
     lines += ["Raw numbers: `benchmarks.json` beside this page (per task results in the run's cache).", ""]
-    return "\n".join(lines)
+    return lines
+
+
+# The page's sections in order; a study that adds a table adds its section here.
+SECTIONS = (
+    _header,
+    _protocol,
+    _table1,
+    _coverage_pinch,
+    _table2,
+    _table3,
+    _calibration,
+    _stability,
+    _real_data,
+    _closing,
+)
+
+
+def markdown(summary: dict[str, Any], run: dict[str, Any], size: BenchSize, figure_names: dict[str, str]) -> str:
+    """The page, from the summary and the run's provenance alone (so it re-renders from its JSON)."""
+    page = _Page(summary, run, size, figure_names)
+    return "\n".join(line for section in SECTIONS for line in section(page))
+
+
+def render(data: dict[str, Any]) -> str:
+    """The page from its `benchmarks.json` alone (what `write` wrote beside it)."""
+    size = BenchSize(**{k: tuple(v) if isinstance(v, list) else v for k, v in data["size"].items()})
+    return markdown(data["summary"], data["run"], size, data["figures"])
 
 
 def write(
@@ -459,7 +624,7 @@ def write(
     page = out / "benchmarks.md"
     page.write_text(markdown(summary, run, size, names), encoding="utf-8")
     raw = [{k: v for k, v in r.items() if k not in ("positions", "clouds")} for _, r in sorted(results.items())]
-    data = {"run": run, "size": asdict(size), "summary": summary, "tasks": raw}
+    data = {"run": run, "size": asdict(size), "summary": summary, "figures": names, "tasks": raw}
     (out / "benchmarks.json").write_text(json.dumps(data, indent=1, default=_json_default), encoding="utf-8")
     return page
 

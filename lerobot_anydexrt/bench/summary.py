@@ -210,7 +210,10 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
         failed = ([] if ours is None or ours <= FLAT_LMC_POINTS else ["AnyDexRT not flat"]) + [
             METHODS[m].label for m, v in drops.items() if m != "anydexrt" and None not in (v, ours) and v <= ours
         ]
-        claim = f"AnyDexRT's end-to-end LMC flat (within {FLAT_LMC_POINTS:g} points) under rotations about {axis} while the baselines drop"
+        claim = (
+            f"AnyDexRT's end-to-end LMC flat (within {FLAT_LMC_POINTS:g} points) under rotations about {axis} "
+            "while the baselines drop"
+        )
         checks.append(_check(claim, failed, missing, len(drops)) | {"largest_drop": drops})
     t2 = summary["table2"]
     ours = t2["anydexrt"]["hz_median"]
@@ -228,7 +231,7 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
 
 
 def _above_peers(table: dict[str, Any], hands: list[str], peers: list[str], level: str, claim: str) -> dict[str, Any]:
-    """AnyDexRT's `level` LMC above each peer's on each hand of `table` (a peer without that level: its end-to-end LMC)."""
+    """AnyDexRT's `level` LMC above each peer's on each hand of `table` (a peer without that level: its e2e LMC)."""
     failed, missing = [], []
     for h in hands:
         ours = _lmc(table[h]["anydexrt"], level)

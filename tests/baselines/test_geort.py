@@ -287,7 +287,7 @@ def test_bad_input_is_one_clear_error(trained: GeoRT):
 
 
 def test_on_step_sees_every_ik_step_of_the_run():
-    """The checkpoint hook (`benchmarks/bench_geort_length.py`): 1-based steps, the model as trained so far."""
+    """The checkpoint hook (`bench/geort_check.py`): 1-based steps, the model as trained so far."""
     hand, config = ToyHand(), dataclasses.replace(SMALL, steps=4, fk_epochs=1)
     seen = []
     model = train_geort(

@@ -14,6 +14,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from lerobot_anydexrt.bench import report
 from lerobot_anydexrt.bench.cache import ResultCache, TaskKey
 from lerobot_anydexrt.bench.runner import ABLATION, plan
 from lerobot_anydexrt.bench.sizes import FULL, QUICK
@@ -92,11 +93,10 @@ def test_ordering_states_where_a_claim_fails_and_checks_the_real_recording_too()
         return {"lmc": {"mean": lmc}, "mapper_lmc": {"mean": mapper}, "stability_mm": spread}
 
     methods = ["anydexrt", "geort", "optimization-vector"]
-    row = lambda ours, geort, opt: {
-        "anydexrt": cell(ours, 90.0, 1.0),
-        "geort": cell(geort, geort, 5.0),
-        "optimization-vector": cell(opt),
-    }  # noqa: E731
+
+    def row(ours, geort, opt):
+        return {"anydexrt": cell(ours, 90.0, 1.0), "geort": cell(geort, geort, 5.0), "optimization-vector": cell(opt)}
+
     summary = {
         "table1": {"wuji": row(80.0, 60.0, 70.0), "leap": row(70.0, 40.0, 20.0)},
         "real": {"wuji": row(64.0, 48.0, 66.0)},
@@ -205,6 +205,7 @@ def test_tiny_study_writes_the_page_and_resumes_from_the_cache(tmp_path):
         assert f"figures/{figure}" in page
 
     data = json.loads((out / "benchmarks.json").read_text())
+    assert report.render(data) == page  # the page re-renders from its JSON alone
     t1 = data["summary"]["table1"]["wuji"]
     assert t1["anydexrt"]["seeds"] == 2 and t1["anydexrt"]["lmc"]["std"] is not None
     assert t1["optimization-vector"]["seeds"] == 1 and t1["optimization-vector"]["lmc"]["std"] is None
@@ -212,7 +213,9 @@ def test_tiny_study_writes_the_page_and_resumes_from_the_cache(tmp_path):
     assert -100 <= t1["anydexrt"]["mapper_lmc"]["mean"] <= 100
     assert t1["geort"]["stability_mm"] > 0
     speed = data["summary"]["table2"]
-    assert speed["geort"]["n_hyperparameters"] == 4 and speed["anydexrt"]["hz_median"] > 0
+    assert speed["anydexrt"]["hz_median"] > 0
+    assert "| AnyDexRT | 0 | 8 | none / points_per_epoch" in page  # no per-hand setting, eight tuned once
+    assert f"the mean over their {TINY.seeds} seed(s)" in page
     curve = data["summary"]["calibration"]["y"]["dexpilot"]["end_to_end"]
     assert set(curve) == {"0.0", "90.0"} and None not in curve.values()
 
