@@ -49,6 +49,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from lerobot_anydexrt.bench.summary import spread_mm as seed_spread_mm  # noqa: E402
 from lerobot_anydexrt.frames import FRAME_RULE_VERSION  # noqa: E402
 from lerobot_anydexrt.provenance import code_fingerprint  # noqa: E402
 from lerobot_anydexrt.settings import cache_dir  # noqa: E402
@@ -436,9 +437,8 @@ def f1(v) -> str:
 
 
 def spread_mm(runs: list[dict]) -> float:
-    """Mapped-tip spread over seeds: per probe point and finger, the norm of the per-axis std; mean, mm."""
-    probe = np.array([x["probe_mapped"] for x in runs])  # (S, P, F, 3)
-    return float(np.sqrt(probe.var(axis=0).sum(-1)).mean() * 1000)
+    """Mapped-tip spread over seeds (`bench.summary.spread_mm`: sample std, the benchmarks' one definition)."""
+    return seed_spread_mm(np.array([x["probe_mapped"] for x in runs]))  # (S, P, F, 3)
 
 
 def verdicts(results: dict, peers: dict, args: argparse.Namespace) -> list[str]:
@@ -590,7 +590,7 @@ def report(bench: Bench, results: dict, peers: dict, args: argparse.Namespace, s
             )
     lines += [
         "",
-        f"## Stability over seeds 0-{args.seeds - 1} (bar: LMC std ≤ 0.5, mapped-tip spread ≤ 2 mm)",
+        f"## Stability over seeds 0-{args.seeds - 1} (bar: LMC std ≤ 0.5, mapped-tip spread ≤ 2 mm; every std a sample std, ddof 1)",
         "",
         "| hand | seeds done | mapper LMC mean ± std | e2e LMC mean ± std | mapped-tip spread mm |",
         "|---|---|---|---|---|",

@@ -72,7 +72,9 @@ def peer_urdf(hand: HandModel) -> str:
     root = ET.fromstring(Path(spec.urdf).read_text(encoding="utf-8"))
     keep = _descendants(root, spec.root_link)
     for element in list(root):
-        if element.tag == "link" and element.get("name") not in keep or element.tag == "joint" and element.find("parent").get("link") not in keep:
+        outside_link = element.tag == "link" and element.get("name") not in keep
+        outside_joint = element.tag == "joint" and element.find("parent").get("link") not in keep
+        if outside_link or outside_joint:
             root.remove(element)
         elif element.tag not in ("link", "joint"):
             root.remove(element)  # materials, transmissions, gazebo tags: not kinematics

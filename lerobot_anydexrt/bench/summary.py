@@ -75,12 +75,18 @@ def _errors(results: Results, hand: str, method: str, variant: str) -> list[str]
     )
 
 
+def spread_mm(positions: np.ndarray) -> float:
+    """The benchmarks' one spread over seeds: positions (S, ..., 3) in metres -> per point the norm of the
+    per-axis sample std (ddof 1) over the S seeds, averaged over points, in mm."""
+    return float(np.linalg.norm(np.std(np.asarray(positions), axis=0, ddof=1), axis=-1).mean() * 1000)
+
+
 def stability_mm(runs: list[dict[str, Any]]) -> float | None:
-    """Mean over frames and fingers of the spread (norm of the per-axis std over seeds) of the retargeted tips, mm."""
+    """`spread_mm` of the retargeted tips over the seeds' runs (None with fewer than two)."""
     positions = [np.asarray(r["positions"]) for r in runs if "positions" in r]
     if len(positions) < 2:
         return None
-    return float(np.linalg.norm(np.std(np.stack(positions), axis=0, ddof=1), axis=-1).mean() * 1000)
+    return spread_mm(np.stack(positions))
 
 
 def cell(results: Results, hand: str, method: str, variant: str = DEFAULT) -> dict[str, Any]:
