@@ -18,7 +18,14 @@ from pathlib import Path
 
 # The parts of the package whose code decides a benchmark number (not the LeRobot devices or the CLI).
 _RESULT_CODE = ("frames.py", "hands", "human", "metrics", "retarget", "baselines", "bench")
-_PRESENTATION = ("bench/report.py", "bench/figures.py", "bench/summary.py", "bench/study.py", "bench/cache.py")
+_PRESENTATION = (
+    "bench/report.py",
+    "bench/figures.py",
+    "bench/summary.py",
+    "bench/study.py",
+    "bench/cache.py",
+    "bench/geort_page.py",
+)
 
 
 def _code(path: Path) -> bytes:

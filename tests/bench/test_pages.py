@@ -7,12 +7,12 @@ from pathlib import Path
 
 import pytest
 
-from lerobot_anydexrt.bench import geort_check, report
+from lerobot_anydexrt.bench import geort_page, report
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 PAGES = [
     (DOCS / "quick" / "benchmarks.md", report.render),
-    (DOCS / "bench-geort.md", geort_check.render),
+    (DOCS / "bench-geort.md", geort_page.render),
 ]
 
 
