@@ -182,11 +182,9 @@ def _header(page: _Page) -> list[str]:
                 "steps than the full study, same code path. Regenerate the full study with the same command without "
                 "`--quick`."
                 + (
-                    f" GeoRT gets {size.geort_steps} of its {FULL.geort_steps} IK steps here, which leaves it far "
-                    "from converged (see its "
-                    "mapped extent): its rows are a smoke reading, not a fair measure of GeoRT."
-                    if size.geort_steps < FULL.geort_steps
-                    else ""
+                    f" GeoRT gets {size.geort_steps} IK steps of batch {size.geort_batch} here (the full study "
+                    f"{FULL.geort_steps} of 2048, its schedule {GeoRTConfig().steps}): its rows are a smoke reading, "
+                    "not a fair measure of GeoRT (docs/bench-geort.md has it at longer runs)."
                 ),
                 "",
             ]

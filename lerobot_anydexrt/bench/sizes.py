@@ -12,8 +12,6 @@ import hashlib
 import json
 from dataclasses import asdict, dataclass, replace
 
-from lerobot_anydexrt.baselines.geort import GeoRTConfig
-
 
 @dataclass(frozen=True)
 class BenchSize:
@@ -49,7 +47,10 @@ class BenchSize:
         return replace(self, seeds=seeds)
 
 
-# The study of the paper: 5 seeds, GeoRT and AnyDexRT at their own default training lengths.
+# The study of the paper: 5 seeds. GeoRT's IK gets 300 of its schedule's 5000 steps (`GeoRTConfig.steps`): at
+# ~0.45 s per step on one core the schedule would cost ~37 min per training and ~30 h for the study's ~46 GeoRT
+# trainings; 300 steps keep the study near 2 h on 2 cores (docs/README.md). Its neural FK keeps GeoRT's 200
+# epochs on 20k (not 100k) uniform samples, fitted once per hand. The calibration sweep is the paper's (about y).
 FULL = BenchSize(
     name="full",
     seeds=5,
@@ -61,12 +62,12 @@ FULL = BenchSize(
     pinch_frames=200,
     latency_frames=300,
     anydexrt_steps=200,
-    geort_steps=GeoRTConfig().steps,
+    geort_steps=300,
     geort_batch=2048,
     geort_fk_epochs=200,
     geort_fk_samples=20_000,
     rotations=(-90.0, -45.0, 45.0, 90.0),
-    rotation_axes=("y", "x", "z"),
+    rotation_axes=("y",),
     ablation_seeds=5,
     real_hands=None,
     stability_frames=200,
