@@ -25,6 +25,7 @@ from lerobot_anydexrt.bench.protocol import TRAINING_OPERATOR
 from lerobot_anydexrt.bench.runner import ABLATION_HAND, CALIBRATION_HAND, DEFAULT
 from lerobot_anydexrt.bench.sizes import FULL, BenchSize
 from lerobot_anydexrt.bench.summary import Results
+from lerobot_anydexrt.provenance import code_fingerprint
 
 TABLE3_LABELS = {
     "ablate-p-chamfer": "P-Chamfer",
@@ -222,6 +223,11 @@ def _header(page: _Page) -> list[str]:
             else ""
         )
         + " (shared machine: times are upper bounds).  ",
+        f"Code fingerprint {run.get('code_fingerprint', 'not recorded')} (`provenance.code_fingerprint`, the "
+        f"result-computing code); seeds 0-{size.seeds - 1} of the stochastic methods, perturbation directions seed 0; "
+        f"data: simulated operator {TRAINING_OPERATOR} for training, {size.held_out} held-out operators for testing"
+        + (f", the recording `{run['real_data']}`" if run.get("real_data") else "")
+        + ".  ",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in run["versions"].items()) + ".",
         "",
     ]
@@ -657,4 +663,5 @@ def run_info(
         "machine": machine(),
         "versions": versions(),
         "load": [os.getloadavg()[0]],
+        "code_fingerprint": code_fingerprint(),
     }
