@@ -7,6 +7,25 @@ from typing import Any
 PAGE = "bench-geort.md"
 
 
+def _claims(hand: dict[str, Any]) -> list[str]:
+    """GeoRT's qualitative claims, checked on the longest run of `hand`."""
+    last, vector = hand["geort"][-1], hand["vector"]
+    checks = [
+        ("high GMC (end to end >= 90)", last["e2e_gmc"] >= 90),
+        (
+            "a map that spans the robot (mapped extent >= half the robot's)",
+            last["mapped_extent_mm"] >= 0.5 * hand["robot_extent_mm"],
+        ),
+        ("real coverage (at least the vector optimizer's)", last["coverage"] >= vector["coverage"]),
+        ("pinches that close (success above 0 %)", last["pinch_success"] > 0),
+    ]
+    return (
+        [f"At {last['step']} IK steps:", ""]
+        + [f"- {c}: {'holds' if ok else '**does not hold**'}" for c, ok in checks]
+        + [""]
+    )
+
+
 def render(data: dict[str, Any]) -> str:
     """The page, from the JSON `run` writes (nothing else)."""
     run, size = data["run"], data["size"]
@@ -38,7 +57,12 @@ def render(data: dict[str, Any]) -> str:
             "",
             f"Robot fingertip extent {hand['robot_extent_mm']:.0f} mm; neural-FK held-out error "
             f"{', '.join(f'{e:.1f}' for e in hand['fk_error_mm'])} mm per finger ({hand['fk_steps']} FK steps, "
-            f"{hand['fk_seconds']:.0f} s); {hand['seconds_per_ik_step']:.2f} s per IK step.",
+            + (
+                f"{hand['fk_seconds']:.0f} s); "
+                if hand["fk_seconds"] >= 1
+                else "fitted by an earlier run and loaded from the per-hand cache); "
+            )
+            + f"{hand['seconds_per_ik_step']:.2f} s per IK step at this run's load.",
             "",
             "| IK steps | e2e GMC | e2e LMC | mapper GMC | mapper LMC | extent mm | coverage % | pinch success % | "
             "pinch median mm | direction loss | training s |",
@@ -55,6 +79,7 @@ def render(data: dict[str, Any]) -> str:
             f"| vector optimizer | {v['e2e_gmc']:.1f} | {v['e2e_lmc']:.1f} | | | | {100 * v['coverage']:.1f} | "
             f"{100 * v['pinch_success']:.0f} | {v['pinch_median_mm']:.0f} | | |",
             "",
+            *_claims(hand),
         ]
     lines += [
         "## Why the earlier re-implementation collapsed",
