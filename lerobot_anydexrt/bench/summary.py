@@ -75,12 +75,18 @@ def _errors(results: Results, hand: str, method: str, variant: str) -> list[str]
     )
 
 
+def spread_mm(positions: np.ndarray) -> float:
+    """The benchmarks' one spread over seeds: positions (S, ..., 3) in metres -> per point the norm of the
+    per-axis sample std (ddof 1) over the S seeds, averaged over points, in mm."""
+    return float(np.linalg.norm(np.std(np.asarray(positions), axis=0, ddof=1), axis=-1).mean() * 1000)
+
+
 def stability_mm(runs: list[dict[str, Any]]) -> float | None:
-    """Mean over frames and fingers of the spread (norm of the per-axis std over seeds) of the retargeted tips, mm."""
+    """`spread_mm` of the retargeted tips over the seeds' runs (None with fewer than two)."""
     positions = [np.asarray(r["positions"]) for r in runs if "positions" in r]
     if len(positions) < 2:
         return None
-    return float(np.linalg.norm(np.std(np.stack(positions), axis=0, ddof=1), axis=-1).mean() * 1000)
+    return spread_mm(np.stack(positions))
 
 
 def cell(results: Results, hand: str, method: str, variant: str = DEFAULT) -> dict[str, Any]:
@@ -211,8 +217,8 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
             METHODS[m].label for m, v in drops.items() if m != "anydexrt" and None not in (v, ours) and v <= ours
         ]
         claim = (
-            f"AnyDexRT's end-to-end LMC flat (within {FLAT_LMC_POINTS:g} points) under rotations about {axis} while "
-            "the baselines drop"
+            f"AnyDexRT's end-to-end LMC flat (within {FLAT_LMC_POINTS:g} points) under rotations about {axis} "
+            "while the baselines drop"
         )
         checks.append(_check(claim, failed, missing, len(drops)) | {"largest_drop": drops})
     t2 = summary["table2"]
@@ -231,8 +237,7 @@ def ordering(summary: dict[str, Any], hands: list[str], methods: list[str]) -> l
 
 
 def _above_peers(table: dict[str, Any], hands: list[str], peers: list[str], level: str, claim: str) -> dict[str, Any]:
-    """AnyDexRT's `level` LMC above each peer's on each hand of `table` (a peer without that level: its end-to-end
-    LMC)."""
+    """AnyDexRT's `level` LMC above each peer's on each hand of `table` (a peer without that level: its e2e LMC)."""
     failed, missing = [], []
     for h in hands:
         ours = _lmc(table[h]["anydexrt"], level)

@@ -14,6 +14,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from lerobot_anydexrt.bench import report
 from lerobot_anydexrt.bench.cache import ResultCache, TaskKey
 from lerobot_anydexrt.bench.runner import ABLATION, plan
 from lerobot_anydexrt.bench.sizes import FULL, QUICK
@@ -35,7 +36,7 @@ TINY = replace(
     anydexrt_steps=4,
     geort_steps=3,
     geort_batch=64,
-    geort_fk_steps=5,
+    geort_fk_epochs=1,
     geort_fk_samples=20_000,
     rotations=(90.0,),
     ablation_seeds=0,
@@ -160,7 +161,7 @@ def test_the_training_device_reaches_both_learning_methods_and_geort_comes_back_
             seen["geort back on"] = "cpu"
             return self
 
-    def fake_geort(hand, tips, config, progress):
+    def fake_geort(hand, tips, config, progress, fk_dir=None):
         seen["geort"] = config.device
         return Trained()
 
@@ -202,6 +203,7 @@ def test_tiny_study_writes_the_page_and_resumes_from_the_cache(tmp_path):
         assert f"figures/{figure}" in page
 
     data = json.loads((out / "benchmarks.json").read_text())
+    assert report.render(data) == page  # the page re-renders from its JSON alone
     t1 = data["summary"]["table1"]["wuji"]
     assert t1["anydexrt"]["seeds"] == 2 and t1["anydexrt"]["lmc"]["std"] is not None
     assert t1["optimization-vector"]["seeds"] == 1 and t1["optimization-vector"]["lmc"]["std"] is None
@@ -209,7 +211,9 @@ def test_tiny_study_writes_the_page_and_resumes_from_the_cache(tmp_path):
     assert -100 <= t1["anydexrt"]["mapper_lmc"]["mean"] <= 100
     assert t1["geort"]["stability_mm"] > 0
     speed = data["summary"]["table2"]
-    assert speed["geort"]["n_hyperparameters"] == 4 and speed["anydexrt"]["hz_median"] > 0
+    assert speed["anydexrt"]["hz_median"] > 0
+    assert "| AnyDexRT | 0 | 8 | none / points_per_epoch" in page  # no per-hand setting, eight tuned once
+    assert f"the mean over their {TINY.seeds} seed(s)" in page
     curve = data["summary"]["calibration"]["y"]["dexpilot"]["end_to_end"]
     assert set(curve) == {"0.0", "90.0"} and None not in curve.values()
 
