@@ -3,7 +3,8 @@ SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-export ANYDEXRT_HAND_DIR ?= $(abspath ../shared/hands)
+# Hands the package does not ship (Inspire, XHand) come from ../shared/hands when it is there.
+export ANYDEXRT_HAND_DIR ?= $(if $(wildcard ../shared/hands),$(abspath ../shared/hands))
 export OMP_WAIT_POLICY ?= PASSIVE
 
 .PHONY: demo test lint install clean bench

@@ -58,9 +58,7 @@ class HandModel:
     def __init__(self, spec: HandSpec):
         self.spec = spec
         if not spec.urdf.is_file():
-            raise self._fail(
-                "the URDF file does not exist; fix `urdf:` in the spec or the hand-asset directory (ANYDEXRT_HAND_DIR)."
-            )
+            raise self._fail(spec.missing_urdf_message())
         tree = read_urdf(spec.urdf)
         self.name = spec.name
         self.fingers: tuple[str, ...] = spec.finger_names

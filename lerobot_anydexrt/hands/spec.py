@@ -9,6 +9,7 @@ the human-like sampler abducts a finger.
 ```yaml
 name: myhand
 urdf: $ANYDEXRT_HAND_DIR/myhand/myhand_right_kinematics.urdf   # or relative to this file, or absolute
+urdf_source: where to get the URDF when it is missing   # optional, shown in the error
 root_link: palm
 base_rotation: [0.0, 0.0, 0.0]      # optional rpy (rad), URDF root axes -> shared convention
 fixed_joints: {wrist_joint: 0.0}    # optional: held at this value, excluded from the finger groups
@@ -46,9 +47,10 @@ DEFAULT_DIP_PIP_RATIO = 2.0 / 3.0
 DEFAULT_ABDUCTION_LIMIT_DEG = 30.0
 REQUIRED_FINGERS = FINGERS[:4]
 
-_TOP_KEYS = {"name", "urdf", "root_link", "fingers", "base_rotation", "fixed_joints"}
+_TOP_KEYS = {"name", "urdf", "urdf_source", "root_link", "fingers", "base_rotation", "fixed_joints"}
 _FINGER_KEYS = {"tip_link", "tip_offset", "flexion_joints", "abduction_joints", "coupling", "abduction_limit_deg"}
 _HAND_DIR_VAR = re.compile(r"\$\{?" + settings.HAND_DIR_ENV + r"\}?")
+_HAND_DIR_PREFIX = re.compile(_HAND_DIR_VAR.pattern + r"[/\\](?P<relative>.+)")
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,8 @@ class HandSpec:
     base_rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     fixed_joints: dict[str, float] = field(default_factory=dict)
     source: Path | None = None
+    # Where to get a URDF the package does not ship (its licence does not allow it).
+    urdf_source: str | None = None
 
     @property
     def finger_names(self) -> tuple[str, ...]:
@@ -84,7 +88,19 @@ class HandSpec:
         data = asdict(self)
         data.pop("urdf")
         data.pop("source")
+        data.pop("urdf_source")
         return json.dumps(data, sort_keys=True)
+
+    def missing_urdf_message(self) -> str:
+        """What to do when `urdf` does not exist: where to get it and how to point the package at it."""
+        if self.urdf_source is None:
+            env = settings.HAND_DIR_ENV
+            return f"the URDF file does not exist; fix `urdf:` in the spec or the hand-asset directory ({env})."
+        relative = f"{self.name}/{self.urdf.name}"
+        return (
+            f"the {self.name} URDF is not shipped with the package (its licence does not allow it): get it from "
+            f"{self.urdf_source} and set {settings.HAND_DIR_ENV} (or --hand-dir) to the folder holding {relative}."
+        )
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> HandSpec:
@@ -133,6 +149,7 @@ class _SpecReader:
             base_rotation=self._vector(data.get("base_rotation", (0.0, 0.0, 0.0)), "base_rotation"),
             fixed_joints=self._fixed_joints(data.get("fixed_joints") or {}),
             source=self.path,
+            urdf_source=self._string(data["urdf_source"], "urdf_source") if "urdf_source" in data else None,
         )
 
     def _no_unknown(self, data: dict, allowed: set[str], where: str) -> None:
@@ -171,14 +188,13 @@ class _SpecReader:
         return tuple(self._string(v, key) for v in value)
 
     def _urdf_path(self, value: str) -> Path:
+        prefixed = _HAND_DIR_PREFIX.fullmatch(value)
+        if prefixed:  # the hand-asset directory, else the copy shipped with the package
+            return settings.resolve_hand_asset(prefixed["relative"])
         if _HAND_DIR_VAR.search(value):
-            hand_dir = settings.hand_asset_dir()
-            if hand_dir is None:
-                raise self.fail(
-                    f"`urdf` uses ${settings.HAND_DIR_ENV}, which is not set; set it to the folder holding "
-                    "<hand>/<hand>_right_kinematics.urdf (or pass --hand-dir)."
-                )
-            value = _HAND_DIR_VAR.sub(lambda _: str(hand_dir.resolve()), value)  # a relative setting means the cwd
+            raise self.fail(
+                f"`urdf` may use ${settings.HAND_DIR_ENV} only at its start, as ${settings.HAND_DIR_ENV}/..."
+            )
         value = os.path.expandvars(value)
         if "$" in value:
             raise self.fail(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -9,7 +10,8 @@ import yaml
 
 from lerobot_anydexrt.hands import builtin_hands, load_hand
 
-SHARED_HANDS = Path(__file__).resolve().parents[2].parent / "shared" / "hands"
+# The test data (tests/conftest.py points ANYDEXRT_HAND_DIR at ../shared/hands unless it is set).
+SHARED_HANDS = Path(os.environ["ANYDEXRT_HAND_DIR"]).resolve()
 
 # A small hand whose joints exercise the URDF corner cases: a mimic of a mimic (middle), joints
 # without <axis> (ring: the URDF default is x), a continuous joint (ring), a mimic with an offset
@@ -54,7 +56,23 @@ TOY_URDF = """<?xml version="1.0"?>
 """.format(
     links="\n  ".join(
         f'<link name="{name}"/>'
-        for name in ["thumb_1", "thumb_2", "thumb_tip", "index_0", "index_1", "index_2", "index_3", "index_tip", "middle_1", "middle_2", "middle_3", "middle_tip", "ring_1", "ring_2", "ring_tip"]
+        for name in [
+            "thumb_1",
+            "thumb_2",
+            "thumb_tip",
+            "index_0",
+            "index_1",
+            "index_2",
+            "index_3",
+            "index_tip",
+            "middle_1",
+            "middle_2",
+            "middle_3",
+            "middle_tip",
+            "ring_1",
+            "ring_2",
+            "ring_tip",
+        ]
     )
 )
 

@@ -50,7 +50,7 @@ def test_hand_dir_option_overrides_the_environment(monkeypatch, capsys, tmp_path
         assert main(["hands", "check", "--hand-dir", str(SHARED_HANDS), "xhand"]) == 0
         assert main(["hands", "--hand-dir", str(tmp_path)]) == 0
         out = capsys.readouterr().out
-        assert "xhand      ?" in out and "note: wuji:" in out
+        assert "xhand      ?" in out and "note: xhand:" in out and "wuji      20" in out
     finally:
         settings.set_hand_asset_dir(None)
 

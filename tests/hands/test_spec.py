@@ -32,6 +32,8 @@ def test_builtin_spec_reads_urdf_from_the_hand_asset_directory(tmp_path):
     assert spec.finger_names == ("thumb", "index", "middle", "ring", "pinky")
     assert spec.fingers["index"].coupling == pytest.approx(DEFAULT_DIP_PIP_RATIO)
     assert spec.fingers["thumb"].coupling is None
+    (tmp_path / "wuji").mkdir()
+    (tmp_path / "wuji" / "wuji_right_kinematics.urdf").write_text(spec.urdf.read_text())
     settings.set_hand_asset_dir(tmp_path)
     try:
         assert load_spec("wuji").urdf == tmp_path / "wuji" / "wuji_right_kinematics.urdf"
@@ -128,17 +130,32 @@ def test_yaml_syntax_error_and_missing_file(tmp_path):
         load_hand("wujii")
 
 
-def test_unset_hand_asset_directory_is_explained(monkeypatch):
+@pytest.mark.parametrize("hand", ["wuji", "ability", "allegro", "leap", "shadow"])
+def test_redistributable_hands_load_from_the_package_without_a_hand_directory(monkeypatch, hand):
     monkeypatch.delenv(settings.HAND_DIR_ENV)
-    with pytest.raises(HandSpecError, match=r"ANYDEXRT_HAND_DIR, which is not set"):
-        load_hand("leap")
+    spec = load_spec(hand)
+    assert spec.urdf.is_relative_to(settings.PACKAGED_HAND_DIR)
+    assert spec.urdf.read_bytes() == (SHARED_HANDS / hand / spec.urdf.name).read_bytes()
+    assert any(p.name.startswith("LICENSE") for p in spec.urdf.parent.iterdir())
+    assert load_hand(spec).dof > 0
 
 
-def test_builtin_spec_with_empty_hand_asset_directory(tmp_path):
+@pytest.mark.parametrize("hand", ["inspire", "xhand"])
+def test_hands_not_shipped_say_where_to_get_them(monkeypatch, hand):
+    monkeypatch.delenv(settings.HAND_DIR_ENV)
+    with pytest.raises(HandSpecError) as exc:
+        load_hand(hand)
+    message = _one_sentence(exc)
+    assert "not shipped with the package" in message and "github.com/" in message
+    assert f"set ANYDEXRT_HAND_DIR (or --hand-dir) to the folder holding {hand}/{hand}_right_kinematics.urdf" in message
+
+
+def test_empty_hand_asset_directory_falls_back_to_the_packaged_copy(tmp_path):
     settings.set_hand_asset_dir(tmp_path)
     try:
-        with pytest.raises(HandSpecError, match=r"leap_right_kinematics\.urdf\): the URDF file does not exist"):
-            load_hand("leap")
+        assert load_spec("leap").urdf == settings.PACKAGED_HAND_DIR / "leap" / "leap_right_kinematics.urdf"
+        with pytest.raises(HandSpecError, match=r"inspire_right_kinematics\.urdf\): the inspire URDF is not shipped"):
+            load_hand("inspire")
     finally:
         settings.set_hand_asset_dir(None)
 

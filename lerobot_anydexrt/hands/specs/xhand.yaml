@@ -1,6 +1,8 @@
 # Robotera XHand, right (12 actuated joints). URDF: dex-urdf-plus; no licence stated by the maker (test use only).
 name: xhand
 urdf: $ANYDEXRT_HAND_DIR/xhand/xhand_right_kinematics.urdf
+# Not shipped (no licence stated by the maker): where to get it.
+urdf_source: the maker (Robotera) or github.com/wengmister/dex-urdf-plus robots/hands/xhand (xhand_right.urdf)
 root_link: base_link
 fingers:
   thumb: {tip_link: right_hand_thumb_rota_tip}
