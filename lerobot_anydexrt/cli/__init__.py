@@ -28,7 +28,6 @@ SUBCOMMANDS: tuple[str, ...] = (
     "retarget",
     "report",
     "reretarget",
-    "training_copy",
     "bench",
 )
 

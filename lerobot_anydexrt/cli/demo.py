@@ -92,9 +92,7 @@ def run(args: argparse.Namespace) -> int:
         root = args.out / time.strftime("dataset-%Y%m%d-%H%M%S")
         summary = record_demo(root, episodes=args.episodes, episode_s=args.episode_s)
         print(json.dumps(summary, indent=2, default=str))
-        print(
-            f"next: `anydexrt training-copy --dataset {root} --out {root}_train`, then lerobot-train on the copy (docs/teleop-recording.md)"
-        )
+        print(f"next: lerobot-train --dataset.root={root} (docs/teleop-recording.md; examples/record_with_lerobot.sh)")
     return 0
 
 

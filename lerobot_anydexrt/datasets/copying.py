@@ -62,9 +62,9 @@ def require_new_output(out: str | Path) -> Path:
     return path
 
 
-def read_recording(root: str | Path, need: str) -> Recording:
-    """The dataset at `root`, after checking it holds the recorded echo keys `need` asks for: "glove" (the
-    raw fingertips) or "echo" (every operator slot)."""
+def read_recording(root: str | Path) -> Recording:
+    """The dataset at `root`, after checking its actions are this plugin's: the robot command, then the raw
+    operator data (`features.operator_keys`, with the glove stream)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     root = Path(root).expanduser()
@@ -72,18 +72,17 @@ def read_recording(root: str | Path, need: str) -> Recording:
     if not path.is_file():
         raise AnyDexRTError(f"{root} is not a LeRobotDataset (no meta/info.json); pass the dataset's root folder.")
     info = json.loads(path.read_text())
-    state = _names(info, STATE, root)
-    what, wanted = {"glove": ("raw glove stream", keys.glove_keys()), "echo": ("operator echo", keys.echo_keys())}[need]
-    missing = [k for k in wanted if k not in state]
+    action = _names(info, ACTION, root)
+    missing = [k for k in keys.glove_keys() if k not in action]
     if missing:
         raise AnyDexRTError(
-            f"Dataset {root} has no {what} ({missing[0]} is not in {STATE}); only datasets recorded with "
+            f"Dataset {root} has no raw glove stream ({missing[0]} is not in {ACTION}); only datasets recorded with "
             "--teleop.type=anydexrt_manus hold it."
         )
-    action = _names(info, ACTION, root)
-    if [k for k in action if not k.startswith("hand.")] != keys.arm_action_keys():
+    if [k for k in action if not k.startswith("hand.")] != keys.arm_action_keys() + keys.operator_keys():
         raise AnyDexRTError(
-            f"The actions of {root} are not arm TCP + hand joints of the anydexrt_flexiv_wuji robot; this tool handles only those."
+            f"The actions of {root} are not arm TCP + hand joints + operator data of the anydexrt_flexiv_wuji robot; "
+            "this tool handles only those."
         )
     dataset = LeRobotDataset(info.get("repo_id") or "local/source", root=root)
     table = dataset.hf_dataset.with_format("numpy")

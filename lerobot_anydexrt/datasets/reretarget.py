@@ -1,7 +1,7 @@
 """Re-retargeting a recorded LeRobotDataset: new hand actions from its saved raw glove stream.
 
-Every episode recorded with this plugin keeps the operator's raw fingertips (`glove.*` slots of
-`observation.state`, echoed one frame late by the robot: `robots/.../features.py`). Replaying that stream
+Every episode recorded with this plugin keeps the operator's raw fingertips (`glove.*` slots of `action`,
+after the command they produced: `robots/.../features.py`). Replaying that stream
 through the `anydexrt_manus` teleoperator's own pipeline (retargeter, then the safety pipeline: engage
 gate, smoothing, clamps, velocity limits) gives the hand actions the session would have produced for
 another robot hand or a newer calibration. The teleoperator itself does the work, fed by a replay glove
@@ -11,9 +11,7 @@ What is kept and what is rewritten:
 - the `action` hand slots are rewritten (renamed to the new hand's joints when the hand changes); the arm
   slots, every other feature, the episodes, tasks and timestamps are copied;
 - the episodes are replayed in order as one continuous session, as `lerobot-record` ran them (the
-  retargeter's continuity and the safety state carry over). The input of each episode's last action was
-  never recorded (the echo comes a frame late), so that action holds the previous input (with the
-  default smoothing the difference halves every frame into the next episode);
+  retargeter's continuity and the safety state carry over);
 - with another hand, the `observation.state` hand slots hold the new hand's command of the previous frame
   (what a position-controlled hand that tracks its command would report; the first frame: its neutral
   pose), since no measurement of that hand exists.
@@ -55,31 +53,19 @@ class ReretargetResult:
 
 
 def glove_inputs(
-    state: np.ndarray, names: list[str], episode_index: np.ndarray, episodes: list[int]
+    action: np.ndarray, names: list[str], episode_index: np.ndarray, episodes: list[int]
 ) -> list[np.ndarray]:
-    """Per episode, the fingertips (N_e, 5, 3) that produced each action.
-
-    The echo in frame t is the input of action t - 1, so action t's input is in frame t + 1; the last
-    action's input was never recorded and repeats the previous one.
-    """
+    """Per episode, the fingertips (N_e, 5, 3) that produced each action (recorded in the same row)."""
     columns = [names.index(k) for k in keys.glove_keys()]
-    out = []
-    for episode in episodes:
-        rows = state[episode_index == episode][:, columns].astype(np.float64).reshape(-1, 5, 3)
-        if len(rows) < 2:
-            raise AnyDexRTError(
-                f"Episode {episode} has fewer than two frames, so none of its glove inputs was recorded."
-            )
-        out.append(np.concatenate([rows[1:], rows[-1:]]))
-    return out
+    return [action[episode_index == e][:, columns].astype(np.float64).reshape(-1, 5, 3) for e in episodes]
 
 
-def recorded_palm(state: np.ndarray, names: list[str]) -> float | None:
+def recorded_palm(action: np.ndarray, names: list[str]) -> float | None:
     """The operator's palm length the recording's size match used (`glove.palm_m`), None when it used none
     (or the dataset predates the key); one value for the whole dataset, which is replayed as one session."""
     if keys.PALM_KEY not in names:
         return None
-    values = state[:, names.index(keys.PALM_KEY)].astype(np.float64)
+    values = action[:, names.index(keys.PALM_KEY)].astype(np.float64)
     measured = values[values > 0]
     if measured.size == 0:
         return None
@@ -174,13 +160,13 @@ def reretarget_dataset(
     from lerobot_anydexrt.hands import load_hand
 
     require_new_output(out)  # before the replay, which takes a while
-    rec = read_recording(root, need="glove")
+    rec = read_recording(root)
     columns, episodes = rec.columns, rec.episodes
     action_names, state_names = rec.names(ACTION), rec.names(STATE)
-    inputs = glove_inputs(columns[STATE], state_names, columns["episode_index"], episodes)
+    inputs = glove_inputs(columns[ACTION], action_names, columns["episode_index"], episodes)
     new_hand = load_hand(hand)
     new_keys = keys.hand_action_keys(new_hand)
-    palm = operator_palm_m if operator_palm_m is not None else recorded_palm(columns[STATE], state_names)
+    palm = operator_palm_m if operator_palm_m is not None else recorded_palm(columns[ACTION], action_names)
     q = replay_hand_actions(
         np.concatenate(inputs),
         float(rec.dataset.fps),

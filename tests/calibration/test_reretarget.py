@@ -12,7 +12,6 @@ from .conftest import EPISODES, REPO
 
 # Frames after an episode's last action within which the smoothing transient of the held input decays
 # (smoothing_alpha 0.5 halves it every frame).
-SETTLE_FRAMES = 15
 
 
 def _table(root):
@@ -44,19 +43,14 @@ def test_same_hand_and_artifact_reproduce_the_recorded_actions(recorded, tmp_pat
     recorded_q, replayed_q = a["action"][:, hand_cols], b["action"][:, hand_cols]
     assert np.ptp(recorded_q, axis=0).max() > 0.05  # the hand moved
     assert len(np.unique(recorded_q.round(4), axis=0)) > 10  # engage, velocity-limited motion, smoothing
-    # Exact everywhere but each episode's last action (its input was never recorded, the replay holds the
-    # previous one) and the smoothing transient that this leaves at the start of the next episode.
-    ends = np.cumsum(EPISODES) - 1
-    settle = np.concatenate([np.arange(e, e + SETTLE_FRAMES) for e in ends])
-    exact = np.setdiff1d(np.arange(sum(EPISODES)), settle)
-    np.testing.assert_allclose(replayed_q[exact], recorded_q[exact], atol=1e-5)
-    error = np.abs(replayed_q - recorded_q).max(axis=1)
-    for end in ends[:-1]:
-        assert np.all(np.diff(error[end : end + SETTLE_FRAMES]) <= 1e-6)  # the transient only decays
+    # Each action row holds the glove frame that produced it, so the replay reproduces every frame.
+    np.testing.assert_allclose(replayed_q, recorded_q, atol=1e-5)
+    operator = [src.meta.features["action"]["names"].index(n) for n in keys.operator_keys()]
     np.testing.assert_array_equal(a["action"][:, :7], b["action"][:, :7])  # arm actions copied
+    np.testing.assert_array_equal(a["action"][:, operator], b["action"][:, operator])  # operator data copied
     # the session measured the operator's palm on its first glove frame, and the replay matched it
-    palm = a["observation.state"][:, src.meta.features["observation.state"]["names"].index(keys.PALM_KEY)]
-    assert palm[0] == 0.0 and 0.07 < palm[1] == palm.max() == palm[-1] < 0.12
+    palm = a["action"][:, src.meta.features["action"]["names"].index(keys.PALM_KEY)]
+    assert 0.07 < palm[0] == palm.max() == palm[-1] < 0.12
 
 
 def test_the_recorded_palm_is_one_per_dataset():
@@ -81,8 +75,8 @@ def test_refuses_datasets_without_glove_stream_and_existing_output(recorded, tmp
     with pytest.raises(AnyDexRTError, match="not a LeRobotDataset"):
         reretarget_dataset(tmp_path, "wuji", tmp_path / "out")
     info = json.loads((root / "meta" / "info.json").read_text())
-    names = info["features"]["observation.state"]["names"]
-    info["features"]["observation.state"]["names"] = [n for n in names if not n.startswith("glove.")]
+    names = info["features"]["action"]["names"]
+    info["features"]["action"]["names"] = [n for n in names if not n.startswith("glove.")]
     other = tmp_path / "plain"
     (other / "meta").mkdir(parents=True)
     (other / "meta" / "info.json").write_text(json.dumps(info))
@@ -116,23 +110,23 @@ def test_reretarget_to_another_hand_renames_hand_slots(recorded, allegro_artifac
     src, a = _table(root)
     dst, b = _table(out)
     allegro = load_hand("allegro")
-    assert dst.meta.features["action"]["names"] == keys.action_keys(allegro)
+    assert dst.meta.features["action"]["names"] == keys.action_keys(allegro) + keys.operator_keys()
     state_names = dst.meta.features["observation.state"]["names"]
     assert state_names == keys.observation_keys(allegro)
     assert (dst.num_episodes, dst.num_frames) == (src.num_episodes, src.num_frames)
     np.testing.assert_array_equal(a["timestamp"], b["timestamp"])
-    hand_q = b["action"][:, 7:]
+    hand_q = b["action"][:, 7 : 7 + allegro.dof]
     assert (
         np.all(np.isfinite(hand_q))
         and np.all(hand_q >= allegro.lower - 1e-6)
         and np.all(hand_q <= allegro.upper + 1e-6)
     )
-    # The state's hand slots hold the new hand's previous command; the glove echo is copied unchanged.
+    # The state's hand slots hold the new hand's previous command; the glove stream is copied unchanged.
     hand_state = b["observation.state"][:, [state_names.index(k) for k in keys.hand_action_keys(allegro)]]
     np.testing.assert_allclose(hand_state[1:], hand_q[:-1], atol=1e-6)
-    glove = [state_names.index(k) for k in keys.glove_keys()]
-    src_glove = [src.meta.features["observation.state"]["names"].index(k) for k in keys.glove_keys()]
-    np.testing.assert_array_equal(b["observation.state"][:, glove], a["observation.state"][:, src_glove])
+    glove = [dst.meta.features["action"]["names"].index(k) for k in keys.glove_keys()]
+    src_glove = [src.meta.features["action"]["names"].index(k) for k in keys.glove_keys()]
+    np.testing.assert_array_equal(b["action"][:, glove], a["action"][:, src_glove])
 
 
 def test_the_operator_palm_of_the_recording_changes_the_replayed_hand(recorded):

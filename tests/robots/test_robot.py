@@ -53,7 +53,7 @@ def test_features_without_cameras(tmp_path):
     robot = make(tmp_path)
     assert robot.cameras == {}
     assert robot.action_features == features.action_features(robot.hand_model)
-    assert len(robot.action_features) == 7 + 20
+    assert len(robot.action_features) == 7 + 20 + 23 and len(robot.observation_features) == 7 + 7 + 20
     assert robot.observation_features == features.observation_features(robot.hand_model)
 
 
@@ -93,15 +93,15 @@ def test_send_action_clamps_joints_and_limits_tcp_speed(robot, clock):
     clock.advance(0.1)
     sent = robot.send_action(action(robot, tcp=far, q=upper + 1.0))
     assert [sent[k] for k in features.hand_action_keys(robot.hand_model)] == pytest.approx(upper)
-    assert sent["arm.tcp.x"] == pytest.approx(HOME[0] + 0.025)
+    assert sent["ee.x.pos"] == pytest.approx(HOME[0] + 0.025)
     clock.advance(5.0)  # a stalled loop is limited as if only max_step_dt_s had passed
-    assert robot.send_action(action(robot, tcp=far))["arm.tcp.x"] == pytest.approx(HOME[0] + 0.05)
+    assert robot.send_action(action(robot, tcp=far))["ee.x.pos"] == pytest.approx(HOME[0] + 0.05)
     outside = list(HOME)
     outside[2] = -1.0
     for _ in range(100):
         clock.advance(0.1)
         sent = robot.send_action(action(robot, tcp=outside))
-    assert sent["arm.tcp.z"] == pytest.approx(robot.config.workspace_min[2])
+    assert sent["ee.z.pos"] == pytest.approx(robot.config.workspace_min[2])
 
 
 def test_nan_and_inf_never_reach_the_devices(robot, clock, caplog):
@@ -112,7 +112,7 @@ def test_nan_and_inf_never_reach_the_devices(robot, clock, caplog):
     clock.advance(0.1)
     sent = robot.send_action(bad)
     assert all(np.isfinite(v) for v in sent.values())
-    assert sent["arm.tcp.x"] == good["arm.tcp.x"] and sent["arm.tcp.qz"] == pytest.approx(good["arm.tcp.qz"])
+    assert sent["ee.x.pos"] == good["ee.x.pos"] and sent["ee.qz.pos"] == pytest.approx(good["ee.qz.pos"])
     assert sent["hand.right_finger2_joint1.pos"] == good["hand.right_finger2_joint1.pos"]
     clock.advance(0.1)
     robot.send_action(bad)
@@ -129,7 +129,7 @@ def test_missing_keys_are_refused_and_nothing_is_sent(robot, clock):
     with pytest.raises(AnyDexRTError, match="right_finger5_joint4"):
         robot.send_action(incomplete)
     clock.advance(1.0)
-    assert robot.get_observation()["arm.tcp.y"] == pytest.approx(0.0)
+    assert robot.get_observation()["ee.y.pos"] == pytest.approx(0.0)
     with pytest.raises(AnyDexRTError, match="numbers"):
         robot.send_action(action(robot, tcp=["x"] * 7))
 
@@ -145,14 +145,12 @@ def test_max_relative_target_caps_hand_steps_around_the_measured_pose(tmp_path, 
     robot.disconnect()
 
 
-def test_glove_and_tracker_values_are_echoed_as_observations(robot):
-    echo = {key: 0.01 * i for i, key in enumerate(features.echo_keys())}
-    robot.send_action(action(robot, **echo))
-    obs = robot.get_observation()
-    assert {k: obs[k] for k in echo} == pytest.approx(echo)
-    robot.send_action(action(robot, **{"glove.thumb.x": np.nan}))
-    assert robot.get_observation()["glove.thumb.x"] == pytest.approx(echo["glove.thumb.x"])
-    assert robot.faults.count("echo.nonfinite") == 1
+def test_operator_data_are_action_features_the_robot_does_not_send_or_observe(robot):
+    operator = {key: 0.01 * i for i, key in enumerate(features.operator_keys())}
+    assert set(operator) <= set(robot.action_features) and not set(operator) & set(robot.observation_features)
+    sent = robot.send_action(action(robot, **operator))
+    assert list(sent) == features.action_keys(robot.hand_model)
+    assert not set(operator) & set(robot.get_observation())
 
 
 class FailingSend:

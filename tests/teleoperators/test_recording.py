@@ -1,8 +1,10 @@
-"""A real headless `lerobot-record` session on embedded defaults, read back, replayed, trained on.
+"""The whole LeRobot loop on embedded defaults through the real console scripts, with no step in between:
+`lerobot-record` -> `lerobot-train` (ACT) -> `lerobot-rollout` of the checkpoint -> `anydexrt reretarget`.
 
 Defaults: sim glove, sim tracker, mock arm, mock hand, Wuji, the simulated-operator retargeter (trained
 once into the test cache), plus the robot's sim camera so an image policy (ACT) accepts the dataset.
-Two 2-second episodes at 30 fps keep it to about a minute on 2 loaded cores.
+Two 2-second episodes at 30 fps, 2 training steps of a tiny ACT and a 1 s rollout keep it to a few
+minutes on 2 loaded cores.
 """
 
 import numpy as np
@@ -23,7 +25,7 @@ def recorded(tmp_path_factory):
     return record_demo(tmp_path_factory.mktemp("rec") / "run1", episodes=2, episode_s=2.0, fps=30)
 
 
-def test_recorded_dataset_loads_with_robot_actions_raw_glove_stream_and_camera(recorded):
+def test_recorded_dataset_holds_robot_state_commands_raw_glove_stream_and_camera(recorded):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     from lerobot_anydexrt.hands import load_hand
@@ -31,22 +33,40 @@ def test_recorded_dataset_loads_with_robot_actions_raw_glove_stream_and_camera(r
     ds = LeRobotDataset(DEMO_REPO_ID, root=recorded["root"])
     hand = load_hand("wuji")
     assert recorded["episodes"] == ds.num_episodes == 2 and ds.num_frames >= 2 * 30
-    assert ds.meta.features["action"]["names"] == features.action_keys(hand)
-    assert recorded["features"]["observation.images.sim"] == (48, 64, 3)
+    # The state is the robot's own, every key a `.pos` (what lerobot-rollout builds a policy's state from).
     state_names = ds.meta.features["observation.state"]["names"]
-    assert set(features.echo_keys()) <= set(state_names)
+    assert state_names == features.observation_keys(hand) and all(k.endswith(".pos") for k in state_names)
+    # The action is the command (all `.pos`), then the raw operator data (none `.pos`, dropped by rollout).
+    action_names = ds.meta.features["action"]["names"]
+    assert action_names == features.action_keys(hand) + features.operator_keys()
+    assert [k for k in action_names if k.endswith(".pos")] == features.action_keys(hand)
+    assert recorded["features"]["observation.images.sim"] == (48, 64, 3)
     table = numeric_columns(ds)
     state, action = table["observation.state"], table["action"]
     assert np.all(np.isfinite(state)) and np.all(np.isfinite(action))
-    glove = state[:, [state_names.index(k) for k in features.glove_keys()]]
-    assert np.ptp(glove[1:], axis=0).max() > 0.005  # the operator's fingertips moved and were recorded
-    hand_cols = [features.action_keys(hand).index(k) for k in features.hand_action_keys(hand)]
+    glove = action[:, [action_names.index(k) for k in features.glove_keys()]]
+    assert np.ptp(glove, axis=0).max() > 0.005  # the operator's fingertips moved and were recorded
+    hand_cols = [action_names.index(k) for k in features.hand_action_keys(hand)]
     assert np.ptp(action[:, hand_cols], axis=0).max() > 0.05  # retargeting drove the hand
     assert recorded["retargeted_hz"] > 20 and recorded["hand_moving_fraction"] > 0.2
     assert ds[5]["observation.images.sim"].shape == (3, 48, 64)
 
 
-def test_dataset_glove_stream_replays_the_echo(recorded):
+def test_quaternions_never_flip_sign_between_frames_of_an_episode(recorded):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset(DEMO_REPO_ID, root=recorded["root"])
+    table = numeric_columns(ds)
+    quat_keys = [f"ee.{axis}.pos" for axis in ("qw", "qx", "qy", "qz")]
+    for vector in ("observation.state", "action"):
+        names = ds.meta.features[vector]["names"]
+        for episode in (0, 1):
+            q = table[vector][table["episode_index"] == episode][:, [names.index(k) for k in quat_keys]]
+            np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-5)
+            assert np.all(np.sum(q[1:] * q[:-1], axis=1) > 0), f"{vector} quaternion flips sign in episode {episode}"
+
+
+def test_dataset_glove_stream_replays_the_recorded_fingertips(recorded):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.replay import dataset_glove_stream
@@ -54,10 +74,10 @@ def test_dataset_glove_stream_replays_the_echo(recorded):
     tips, fps = dataset_glove_stream(recorded["root"], 1)
     ds = LeRobotDataset(DEMO_REPO_ID, root=recorded["root"])
     table = numeric_columns(ds)
-    names = ds.meta.features["observation.state"]["names"]
-    ep = table["observation.state"][table["episode_index"] == 1]
-    assert fps == 30 and tips.shape == (len(ep) - 1, 5, 3)
-    np.testing.assert_allclose(tips[0].reshape(-1), ep[1, [names.index(k) for k in features.glove_keys()]])
+    names = ds.meta.features["action"]["names"]
+    ep = table["action"][table["episode_index"] == 1]
+    assert fps == 30 and tips.shape == (len(ep), 5, 3)
+    np.testing.assert_allclose(tips[3].reshape(-1), ep[3, [names.index(k) for k in features.glove_keys()]])
 
 
 def test_lerobot_replay_drives_the_mock_robot(recorded):
@@ -75,59 +95,15 @@ def test_lerobot_replay_drives_the_mock_robot(recorded):
 
 
 @pytest.fixture(scope="module")
-def training_copy(recorded, tmp_path_factory):
-    from lerobot_anydexrt.cli import main
-
-    out = tmp_path_factory.mktemp("train") / "run1_train"
-    assert main(["training-copy", "--dataset", str(recorded["root"]), "--out", str(out)]) == 0
-    return out
-
-
-def test_training_copy_moves_the_operator_echo_out_of_the_state(recorded, training_copy, capsys):
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-    from lerobot_anydexrt.cli import main
-    from lerobot_anydexrt.hands import load_hand
-
-    src = LeRobotDataset(DEMO_REPO_ID, root=recorded["root"])
-    dst = LeRobotDataset(DEMO_REPO_ID + "_train", root=training_copy)
-    robot_keys = [k for k in features.observation_keys(load_hand("wuji")) if k not in features.echo_keys()]
-    assert dst.meta.features["observation.state"]["names"] == robot_keys
-    assert dst.meta.features["observation.operator"]["names"] == features.echo_keys()
-    assert (dst.num_episodes, dst.num_frames) == (src.num_episodes, src.num_frames)
-    table = lambda ds: ds.hf_dataset.with_format("numpy")  # noqa: E731
-    a, b = table(src), table(dst)
-    names = src.meta.features["observation.state"]["names"]
-    robot, echo = [names.index(k) for k in robot_keys], [names.index(k) for k in features.echo_keys()]
-    state = np.stack(a["observation.state"])
-    np.testing.assert_array_equal(np.stack(b["observation.state"]), state[:, robot])
-    np.testing.assert_array_equal(np.stack(b["observation.operator"]), state[:, echo])
-    for key in ("action", "timestamp", "episode_index"):
-        np.testing.assert_array_equal(np.asarray(b[key]), np.asarray(a[key]))
-    # The statistics a policy normalises with are those of the slots it is given (LeRobot's writer).
-    np.testing.assert_allclose(
-        dst.meta.stats["observation.state"]["mean"], state[:, robot].mean(axis=0), rtol=1e-5, atol=1e-6
-    )
-    np.testing.assert_allclose(dst.meta.stats["observation.operator"]["max"], state[:, echo].max(axis=0), rtol=1e-6)
-    np.testing.assert_array_equal(dst[7]["observation.images.sim"].numpy(), src[7]["observation.images.sim"].numpy())
-    # The copy holds no echo in its state, so it cannot be copied again.
-    assert main(["training-copy", "--dataset", str(training_copy), "--out", str(training_copy.parent / "again")]) == 2
-    assert "has no operator echo" in capsys.readouterr().err
-    # An existing output folder is refused, and left as it was.
-    before = sorted(p.relative_to(training_copy) for p in training_copy.rglob("*"))
-    assert main(["training-copy", "--dataset", str(recorded["root"]), "--out", str(training_copy)]) == 2
-    assert "already exists" in capsys.readouterr().err
-    assert sorted(p.relative_to(training_copy) for p in training_copy.rglob("*")) == before
-
-
-def test_lerobot_train_runs_act_on_the_training_copy(training_copy, tmp_path):
-    """ACT with a randomly initialised backbone (no download), a tiny transformer, 3 CPU steps, a checkpoint."""
-    out = tmp_path / "act"
+def checkpoint(recorded, tmp_path_factory):
+    """ACT trained by `lerobot-train` on the recording as written: a random backbone (no download), a tiny
+    transformer, 2 CPU steps."""
+    out = tmp_path_factory.mktemp("train") / "act"
     run_script(
         [
             lerobot_script("lerobot-train"),
-            f"--dataset.repo_id={DEMO_REPO_ID}_train",
-            f"--dataset.root={training_copy}",
+            f"--dataset.repo_id={DEMO_REPO_ID}",
+            f"--dataset.root={recorded['root']}",
             "--policy.type=act",
             "--policy.device=cpu",
             "--policy.push_to_hub=false",
@@ -139,8 +115,8 @@ def test_lerobot_train_runs_act_on_the_training_copy(training_copy, tmp_path):
             "--policy.n_encoder_layers=1",
             "--policy.n_decoder_layers=1",
             "--policy.use_vae=false",
-            "--steps=3",
-            "--save_freq=3",
+            "--steps=2",
+            "--save_freq=2",
             "--batch_size=2",
             "--num_workers=0",
             "--log_freq=1",
@@ -148,5 +124,51 @@ def test_lerobot_train_runs_act_on_the_training_copy(training_copy, tmp_path):
             f"--output_dir={out}",
         ]
     )
-    model = out / "checkpoints" / "last" / "pretrained_model"
-    assert (model / "model.safetensors").is_file() and (model / "config.json").is_file()
+    return out / "checkpoints" / "last" / "pretrained_model"
+
+
+def test_lerobot_train_writes_an_act_checkpoint_of_the_robot_state(checkpoint):
+    import json
+
+    config = json.loads((checkpoint / "config.json").read_text())
+    assert (checkpoint / "model.safetensors").is_file()
+    assert config["input_features"]["observation.state"]["shape"] == [34]  # 7 arm joints, 7 TCP, 20 hand joints
+
+
+@pytest.mark.parametrize("hand", ["mock", "can_sim"])
+def test_lerobot_rollout_runs_the_checkpoint_on_the_robot(checkpoint, hand):
+    out = run_script(
+        [
+            lerobot_script("lerobot-rollout"),
+            "--strategy.type=base",
+            "--robot.type=anydexrt_flexiv_wuji",
+            f"--robot.hand={hand}",
+            "--robot.sim_camera=true",
+            f"--policy.path={checkpoint}",
+            "--policy.device=cpu",
+            "--duration=1",
+            "--fps=30",
+            "--task=grasp cube",
+            "--play_sounds=false",
+        ]
+    )
+    log = out.stdout + out.stderr
+    assert "Base strategy control loop started" in log and "Rollout finished" in log
+    assert "Traceback" not in log and "must match the size" not in log
+
+
+def test_anydexrt_reretarget_reads_the_recording_as_lerobot_wrote_it(recorded, tmp_path):
+    """The console script on the recording: the same hand and retargeter reproduce its hand commands."""
+    import sys
+    from pathlib import Path
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    out = tmp_path / "again"
+    anydexrt = str(Path(sys.executable).parent / "anydexrt")
+    run_script([anydexrt, "reretarget", "--dataset", recorded["root"], "--hand", "wuji", "--out", str(out)])
+    src, dst = LeRobotDataset(DEMO_REPO_ID, root=recorded["root"]), LeRobotDataset(DEMO_REPO_ID + "_wuji", root=out)
+    assert dst.meta.features["action"]["names"] == src.meta.features["action"]["names"]
+    a, b = numeric_columns(src)["action"], numeric_columns(dst)["action"]
+    assert a.shape == b.shape
+    np.testing.assert_allclose(b, a, atol=1e-4)

@@ -103,7 +103,7 @@ def _hand(action):
 
 def test_action_has_every_robot_key_and_the_raw_operator_data(teleop):
     action = _steps(teleop, 3, tips=TIPS)
-    assert list(action) == features.action_keys(StubHand()) + features.echo_keys()
+    assert list(action) == features.action_keys(StubHand()) + features.operator_keys()
     assert list(teleop.action_features) == list(action)
     assert all(isinstance(v, float) and np.isfinite(v) for v in action.values())
     assert [action[f"glove.{f}.z"] for f in ("thumb", "pinky")] == [0.15, 0.15]

@@ -15,14 +15,15 @@ disables the hand and leaves the robot disconnected before the error reaches the
 command can go out after a fault. `disconnect()` does the same shutdown, is idempotent, and still tries
 every device when one of them fails.
 
-The raw glove / tracker values that the teleoperator sends beside the action (`features.echo_keys`)
-are kept and returned by the next `get_observation()`, which is how they get recorded.
+The raw operator data the teleoperator sends beside the command (`features.operator_keys`) are part of
+`action_features`, so `lerobot-record` writes them after the command in every action; `send_action` does
+not use them. The observation holds the robot's own state only, with the TCP quaternion kept in one
+hemisphere (`pose.Hemisphere`).
 """
 
 from __future__ import annotations
 
 import logging
-import math
 import time
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
@@ -50,6 +51,7 @@ from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.limits import (
     limit_tcp,
     relative_caps,
 )
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.pose import Hemisphere
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.sim_camera import SIM_CAMERA_KEY, SimCamera, render_bars
 
 logger = logging.getLogger(__name__)
@@ -70,8 +72,8 @@ class AnyDexRTFlexivWuji(Robot):
         self._arm_keys = features.arm_action_keys()
         self._hand_keys = features.hand_action_keys(self.hand_model)
         # Key lists built once: the 100 Hz loop only zips values into them.
-        self._state_keys = features.arm_joint_keys() + self._arm_keys + self._hand_keys
-        self._echo_keys = features.echo_keys()
+        self._state_keys = features.observation_keys(self.hand_model)
+        self._tcp_sign = Hemisphere()
         self._lower = np.asarray(self.hand_model.lower, dtype=float)
         self._upper = np.asarray(self.hand_model.upper, dtype=float)
         self._caps = relative_caps(config.max_relative_target, self._hand_keys)
@@ -84,10 +86,15 @@ class AnyDexRTFlexivWuji(Robot):
             self.cameras[SIM_CAMERA_KEY] = SimCamera(
                 self._render_state, config.sim_camera_height, config.sim_camera_width
             )
+        if not self.cameras:
+            logger.warning(
+                "%s has no camera: ACT and diffusion refuse a dataset without images; record with "
+                "--robot.cameras=... or --robot.sim_camera=true to train them.",
+                self,
+            )
         self.faults = FaultLog(logger, str(self))
         self._clock = time.monotonic
         self._connected = False
-        self._echo = dict.fromkeys(self._echo_keys, 0.0)
         self._last_tcp = np.zeros(7)
         self._last_q = np.zeros(len(self._hand_keys))
         self._last_time = 0.0
@@ -148,6 +155,7 @@ class AnyDexRTFlexivWuji(Robot):
                 cam.connect()
             self._last_tcp = self.arm.read().tcp
             self._last_q = self.hand.read()
+        self._tcp_sign.reset()
         self._last_time = self._clock()
         self._connected = True
         logger.info(
@@ -207,10 +215,8 @@ class AnyDexRTFlexivWuji(Robot):
                     images[key] = cam.read_latest()
                 if getattr(cam, "use_depth", False):
                     images[f"{key}_depth"] = cam.read_latest_depth()
-        obs: dict[str, Any] = dict(
-            zip(self._state_keys, chain(arm.q.tolist(), arm.tcp.tolist(), q.tolist()), strict=True)
-        )
-        obs.update(self._echo)
+        tcp = self._tcp_sign.keep(arm.tcp)
+        obs: dict[str, Any] = dict(zip(self._state_keys, chain(arm.q.tolist(), tcp.tolist(), q.tolist()), strict=True))
         obs.update(images)
         return obs
 
@@ -229,7 +235,6 @@ class AnyDexRTFlexivWuji(Robot):
         """Validate, limit and send one action; returns the action actually sent (see the module docstring)."""
         tcp_wanted = self._values(action, self._arm_keys)
         q_wanted = self._values(action, self._hand_keys)
-        self._keep_echo(action)
 
         tcp_wanted, tcp_bad = hold_nonfinite(tcp_wanted, self._last_tcp)
         q_wanted, q_bad = hold_nonfinite(q_wanted, self._last_q)
@@ -268,17 +273,3 @@ class AnyDexRTFlexivWuji(Robot):
             ) from None
         except (TypeError, ValueError) as exc:
             raise AnyDexRTError(f"Action values must be numbers ({exc}); send one float per action key.") from exc
-
-    def _keep_echo(self, action: Mapping[str, Any]) -> None:
-        """Remember the operator data sent with the action; a non-finite value keeps the previous one."""
-        for key in self._echo_keys:
-            if key not in action:
-                continue
-            try:
-                value = float(action[key])
-            except (TypeError, ValueError):
-                value = math.nan
-            if math.isfinite(value):
-                self._echo[key] = value
-            else:
-                self.faults.report("echo.nonfinite", f"{key} is not a finite number; the previous value is recorded")

@@ -1,23 +1,28 @@
 """Feature keys of the `anydexrt_flexiv_wuji` robot: the one place both the robot and the teleoperator read.
 
 LeRobot turns every `float` feature into one slot of the `action` / `observation.state` vectors, so all
-keys here are flat `name -> float`. The contract with the `anydexrt_manus` teleoperator:
+keys here are flat `name -> float`. The names follow LeRobot's conventions so that its own scripts keep
+them: `lerobot-rollout` builds a policy's state and action from the robot keys ending in `.pos` / `.vel`
+only, and `lerobot-record` writes every float key, so
 
-- Actions: `get_action()` returns every key of `action_keys(hand)`:
-  `arm.tcp.{x,y,z,qw,qx,qy,qz}` (TCP target in the arm base frame, metres, unit quaternion w-first as
-  the Flexiv RDK orders a pose) and `hand.<joint>.pos` (radians, one per actuated joint of the hand
-  model, in `hand.joint_names` order).
-- Raw operator data: `get_action()` also returns every key of `echo_keys()`:
-  `glove.<finger>.{x,y,z}` (the five human fingertips, metres, operator wrist frame, `FINGERS` order)
-  and `tracker.{x,y,z,qw,qx,qy,qz}` (the wrist tracker pose, metres, w-first quaternion), and
-  `glove.palm_m` (the operator's palm length the size match used, metres; 0: none). The stock
-  record loop passes the whole teleop action to `robot.send_action` but stores only
-  `robot.action_features` as `action`, so the robot keeps these values and returns them from the next
-  `get_observation()`; they are recorded as `observation.state` slots and survive `lerobot-record`.
-  Because the loop reads the observation before it asks for the action, the echo in frame `t` is the
-  operator data that produced the action of frame `t - 1` (shift by one to re-retarget a dataset).
-- Observations: `observation_keys(hand)`: `arm.joint{1..7}.pos` (rad), `arm.tcp.*` (measured pose),
-  `hand.<joint>.pos` (measured, rad), then the echo keys.
+- `observation.state` (`observation_keys(hand)`) holds only the robot's own measured state, all `.pos`:
+  `arm.joint{1..7}.pos` (rad), `ee.{x,y,z,qw,qx,qy,qz}.pos` (TCP pose in the arm base frame, metres, unit
+  quaternion w-first as the Flexiv RDK orders a pose; LeRobot's `ee.*` end-effector naming) and
+  `hand.<joint>.pos` (rad, one per actuated joint of the hand model, in `hand.joint_names` order);
+- `action` (`action_keys(hand)` first, then `operator_keys()`) holds the robot command, `ee.*.pos` (TCP
+  target) and `hand.<joint>.pos` (joint targets), followed by the raw operator data that produced it:
+  `glove.<finger>.{x,y,z}` (the five human fingertips, metres, operator wrist frame, `FINGERS` order),
+  `tracker.{x,y,z,qw,qx,qy,qz}` (the raw wrist tracker pose) and `glove.palm_m` (the operator's palm
+  length the size match used, metres; 0: none).
+
+The operator data sit in `action` because `lerobot-record` writes nothing but `action`,
+`observation.state` and camera images from a robot's features, and `action` is the one a policy does not
+read: `lerobot-rollout` drops the non-`.pos` action keys, and a policy trained on the whole vector maps its
+first `len(action_keys(hand))` outputs, the command, to the robot. Each row holds the operator frame that
+produced that row's command (no shift) for `anydexrt reretarget`.
+
+Quaternions are kept in one hemisphere along a session (`pose.Hemisphere`): consecutive frames never
+flip sign, so a policy's regression target does not jump by 2 for the same orientation.
 """
 
 from __future__ import annotations
@@ -43,8 +48,8 @@ def hand_action_keys(hand: HasJointNames) -> list[str]:
 
 
 def arm_action_keys() -> list[str]:
-    """The TCP target pose `arm.tcp.{x,y,z,qw,qx,qy,qz}` (Flexiv pose order)."""
-    return [f"arm.tcp.{axis}" for axis in POSE_AXES]
+    """TCP pose keys `ee.{x,y,z,qw,qx,qy,qz}.pos` (Flexiv order): the target in actions, measured in observations."""
+    return [f"ee.{axis}.pos" for axis in POSE_AXES]
 
 
 def arm_joint_keys() -> list[str]:
@@ -66,8 +71,8 @@ def tracker_keys() -> list[str]:
 PALM_KEY = "glove.palm_m"
 
 
-def echo_keys() -> list[str]:
-    """Operator data the teleoperator sends beside the action and the robot records as observations."""
+def operator_keys() -> list[str]:
+    """The raw operator data recorded after the command in every action (none ends in `.pos` / `.vel`)."""
     return glove_keys() + tracker_keys() + [PALM_KEY]
 
 
@@ -78,12 +83,12 @@ def action_keys(hand: HasJointNames) -> list[str]:
 
 def observation_keys(hand: HasJointNames) -> list[str]:
     """Every float key `get_observation` returns (cameras come on top)."""
-    return arm_joint_keys() + arm_action_keys() + hand_action_keys(hand) + echo_keys()
+    return arm_joint_keys() + arm_action_keys() + hand_action_keys(hand)
 
 
 def action_features(hand: HasJointNames) -> dict[str, type]:
-    """`action_keys` as a LeRobot feature dict."""
-    return dict.fromkeys(action_keys(hand), float)
+    """The recorded action: `action_keys` (the command), then `operator_keys`, as a LeRobot feature dict."""
+    return dict.fromkeys(action_keys(hand) + operator_keys(), float)
 
 
 def observation_features(hand: HasJointNames) -> dict[str, type]:

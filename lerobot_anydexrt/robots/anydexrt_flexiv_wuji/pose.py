@@ -132,3 +132,34 @@ def step_toward(current: np.ndarray, target: np.ndarray, max_distance: float, ma
         k = max_angle / angle
         rx, ry, rz = rx * k, ry * k, rz * k
     return join(position, quat_mul(quat_from_rotvec((rx, ry, rz)), q_current))
+
+
+# The tool pointing down (rotation by pi about y): a hand on an arm working on a table, the mock arm's home.
+TOOL_DOWN_QUAT = (0.0, 0.0, 1.0, 0.0)
+
+
+class Hemisphere:
+    """Keeps the quaternions of a pose stream in one hemisphere: q and -q are one orientation, and a stream
+    that picks `qw >= 0` flips sign whenever qw crosses 0 (around the tool-down pose, all the time).
+
+    Each pose takes the sign nearer the previous one (dot >= 0), the first the sign nearer `reference`; so
+    consecutive frames never flip, and a session starts on the same side as every other.
+    """
+
+    def __init__(self, reference: tuple[float, float, float, float] = TOOL_DOWN_QUAT):
+        self.reference = reference
+        self._previous = reference
+
+    def reset(self) -> None:
+        """A new session: the next pose is signed by the reference again."""
+        self._previous = self.reference
+
+    def keep(self, pose: np.ndarray) -> np.ndarray:
+        """`pose` (7,) with its quaternion's sign continuing the stream (a copy when it flips)."""
+        q = quat(pose)
+        if sum(a * b for a, b in zip(q, self._previous, strict=True)) < 0.0:
+            pose = np.concatenate([pose[:3], -pose[3:7]])
+            q = quat(pose)
+        if all(math.isfinite(v) for v in q):  # a garbage pose must not steer the ones after it
+            self._previous = q
+        return pose

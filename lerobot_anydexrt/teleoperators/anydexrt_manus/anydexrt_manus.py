@@ -2,8 +2,8 @@
 
 Retargeting runs inside `get_action()` because LeRobot's stock record / teleoperate loops have no
 processor hook (see `docs/teleop-recording.md`). The action holds every `anydexrt_flexiv_wuji` action
-key plus the raw operator data (`glove.*` fingertips and palm length, `tracker.*` pose), which the robot echoes into
-its observation so every recorded episode keeps the glove stream for later re-retargeting.
+key plus the raw operator data (`glove.*` fingertips and palm length, `tracker.*` pose), which the robot lists in its
+action features, so every recorded action keeps the glove frame it came from for later re-retargeting.
 
 The retargeter artifact is this teleoperator's calibration; it is a directory, not LeRobot's
 `{id}.json` of `MotorCalibration`s, so the JSON load / save hooks of the base class are overridden.
@@ -25,6 +25,7 @@ from lerobot.utils.decorators import check_if_already_connected, check_if_not_co
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.faults import FaultLog
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.pose import Hemisphere
 
 from . import poses
 from .artifact import load_retargeter
@@ -60,6 +61,7 @@ class AnyDexRTManus(Teleoperator):
         self._raw_tips = np.zeros((5, 3))
         self._raw_tracker = poses.IDENTITY_POSE.copy()
         self._palm_m: float | None = None  # the palm the size match used
+        self._tcp_sign = Hemisphere()
         self._measure_palm = False
 
     # The calibration is the artifact directory (resolved in `connect`), never `{id}.json`.
@@ -77,7 +79,7 @@ class AnyDexRTManus(Teleoperator):
 
     @cached_property
     def action_features(self) -> dict[str, type]:
-        return dict.fromkeys(features.action_keys(self.hand) + features.echo_keys(), float)
+        return features.action_features(self.hand)
 
     @property
     def feedback_features(self) -> dict[str, type]:
@@ -141,6 +143,7 @@ class AnyDexRTManus(Teleoperator):
             tracker.stop()
             raise
         self.glove, self.tracker = glove, tracker
+        self._tcp_sign.reset()
         if self.retargeter is not None:
             self.retargeter.reset()
             self._measure_palm = self._palm_from_glove  # perhaps another operator
@@ -173,7 +176,7 @@ class AnyDexRTManus(Teleoperator):
             wrist = self.mounting.wrist_in_base(sample.pose)
         cmd = self.safety.step(self.clock(), hand_target, wrist, self.glove.age(), self.tracker.age())
         values = chain(
-            cmd.tcp.tolist(),
+            self._tcp_sign.keep(cmd.tcp).tolist(),
             cmd.hand_q.tolist(),
             self._raw_tips.ravel().tolist(),
             self._raw_tracker.tolist(),

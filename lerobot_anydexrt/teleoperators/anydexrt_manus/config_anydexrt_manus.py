@@ -21,8 +21,9 @@ LIVE_FORMATS = ("anydexrt", "geort", "bidex")
 LIVE_TRANSPORTS = ("udp", "zmq")
 
 
-class TeleopConfigError(AnyDexRTError, ValueError):
-    """A teleoperator setting is out of range (also a ValueError, as LeRobot's own configs raise)."""
+class TeleopConfigError(AnyDexRTError):
+    """A teleoperator setting is out of range. Not a ValueError: draccus replaces a ValueError or TypeError from
+    a config's constructor by "Couldn't instantiate class ...", and passes any other exception's message on."""
 
 
 @dataclass

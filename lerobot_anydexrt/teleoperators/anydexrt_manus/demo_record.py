@@ -104,9 +104,8 @@ def summarize(root: Path, repo_id: str) -> dict[str, Any]:
 
     ds = LeRobotDataset(repo_id, root=root)
     table = numeric_columns(ds)
-    state_names = ds.meta.features["observation.state"]["names"]
     action_names = ds.meta.features["action"]["names"]
-    glove = table["observation.state"][:, [state_names.index(k) for k in features.glove_keys()]]
+    glove = table["action"][:, [action_names.index(k) for k in features.glove_keys()]]
     hand = table["action"][:, [i for i, k in enumerate(action_names) if k.startswith("hand.")]]
     episode = table["episode_index"]
     same_episode = episode[1:] == episode[:-1]

@@ -1,9 +1,8 @@
 """Replay glove: a recorded human-data file, or the raw glove stream of a recorded dataset episode.
 
 Frames play at a fixed rate on the source's clock (inject one to step a test deterministically). A
-dataset recorded by this plugin carries the fingertips as `glove.*` slots of `observation.state`;
-because the robot echoes them one frame late, frame `t + 1` holds the input of action `t` and the
-first frame holds no input at all, so playback starts at the second frame.
+dataset recorded by this plugin carries the fingertips as `glove.*` slots of `action`, each row the input
+of that row's command.
 """
 
 from __future__ import annotations
@@ -20,7 +19,7 @@ from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.features import glove_keys
 from .base import Clock
 from .ticked import TickedGlove
 
-STATE = "observation.state"
+ACTION = "action"
 
 
 class ReplayGlove(TickedGlove):
@@ -60,18 +59,19 @@ def dataset_glove_stream(root: str | Path, episode: int) -> tuple[np.ndarray, fl
     """The recorded fingertips (N, 5, 3) of one episode of a dataset root, and its fps."""
     root = Path(root)
     info = json.loads((root / "meta" / "info.json").read_text())
-    names = info.get("features", {}).get(STATE, {}).get("names") or []
+    names = info.get("features", {}).get(ACTION, {}).get("names") or []
     missing = [k for k in glove_keys() if k not in names]
     if missing:
         raise HumanDataError(
-            f"Dataset {root} has no raw glove stream ({missing[0]} is not in {STATE}); record it with --teleop.type=anydexrt_manus."
+            f"Dataset {root} has no raw glove stream ({missing[0]} is not in {ACTION}); "
+            "record it with --teleop.type=anydexrt_manus."
         )
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     ds = LeRobotDataset(info.get("repo_id", "local/replay"), root=root, episodes=[episode])
-    table = ds.hf_dataset.select_columns([STATE, "episode_index"]).with_format("numpy")[:]  # images not decoded
-    rows = np.asarray(table[STATE])[np.asarray(table["episode_index"]) == episode]
-    if len(rows) < 2:
-        raise HumanDataError(f"Episode {episode} of {root} has fewer than two frames to replay.")
+    table = ds.hf_dataset.select_columns([ACTION, "episode_index"]).with_format("numpy")[:]  # images not decoded
+    rows = np.asarray(table[ACTION])[np.asarray(table["episode_index"]) == episode]
+    if len(rows) == 0:
+        raise HumanDataError(f"Episode {episode} of {root} has no frames to replay.")
     idx = [names.index(k) for k in glove_keys()]
-    return np.asarray(rows[1:, idx], dtype=np.float64).reshape(-1, 5, 3), float(info["fps"])
+    return np.asarray(rows[:, idx], dtype=np.float64).reshape(-1, 5, 3), float(info["fps"])
