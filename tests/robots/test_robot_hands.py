@@ -53,3 +53,23 @@ def test_robot_drives_each_hand(tmp_path, channel, hand_kind, backend):
         if device is not None:
             assert not any(device.enabled())
             device.close()
+
+
+def test_can_sim_starts_its_own_simulated_device_and_stops_it(tmp_path):
+    """`--robot.hand=can_sim`: no device to start by hand; the driver's frames reach the simulated hand."""
+    robot = AnyDexRTFlexivWuji(AnyDexRTFlexivWujiConfig(id="t", calibration_dir=tmp_path, hand="can_sim"))
+    keys = features.hand_action_keys(robot.hand_model)
+    robot.connect()
+    device = robot.hand.device
+    assert device is not None and device.is_alive() and all(device.enabled())
+    target = np.asarray(robot.hand_model.neutral_q()) + 0.05
+    action = dict(zip(features.action_keys(robot.hand_model), robot.arm.read().tcp.tolist() + target.tolist()))
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline:
+        robot.send_action(action)
+        observed = np.array([robot.get_observation()[k] for k in keys])
+        if np.allclose(observed, np.clip(target, robot.hand_model.lower, robot.hand_model.upper), atol=2e-3):
+            break
+    np.testing.assert_allclose(device.positions(), observed, atol=1e-3)
+    robot.disconnect()
+    assert not device.is_alive() and not any(device.enabled()) and robot.hand.device is None

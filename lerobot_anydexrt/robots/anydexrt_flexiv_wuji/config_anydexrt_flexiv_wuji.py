@@ -16,7 +16,7 @@ from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.sim_camera import SIM_CAMERA_KEY
 
 ARM_BACKENDS = ("mock", "flexiv")
-HAND_BACKENDS = ("mock", "wuji", "can")
+HAND_BACKENDS = ("mock", "wuji", "can", "can_sim")
 CAN_MAX_NODE_ID = 127
 
 
@@ -30,7 +30,8 @@ def _check_positive(**values: float) -> None:
 @dataclass
 class AnyDexRTFlexivWujiConfig(RobotConfig):
     # Backends: `mock` simulates in-process; `flexiv` needs the `flexiv` extra, `wuji` the `wuji` extra,
-    # `can` drives the hand's CANopen-style joint registers over python-can (see docs/can-protocol.md).
+    # `can` drives the hand's CANopen-style joint registers over python-can (see docs/can-protocol.md);
+    # `can_sim` drives a simulated CAN hand started in the same process over the same protocol.
     arm: str = "mock"
     hand: str = "mock"
     # Which hand model (and so which joint keys): one of the built-in hands or a hand spec path.

@@ -1,4 +1,4 @@
-"""Hand backends (`--robot.hand=mock|wuji|can`) and the factory that builds the configured one."""
+"""Hand backends (`--robot.hand=mock|wuji|can|can_sim`) and the factory that builds the configured one."""
 
 from __future__ import annotations
 
@@ -11,10 +11,11 @@ import numpy as np
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.backends import HandBackend
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.config_anydexrt_flexiv_wuji import AnyDexRTFlexivWujiConfig
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.hand.can_driver import CanHand
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.hand.can_sim_backend import SimulatedCanHandBackend
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.hand.mock import MockHand
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.hand.wuji import WujiHand
 
-__all__ = ["CanHand", "MockHand", "WujiHand", "can_node_ids", "make_hand"]
+__all__ = ["CanHand", "MockHand", "SimulatedCanHandBackend", "WujiHand", "can_node_ids", "make_hand"]
 
 
 def can_node_ids(config: AnyDexRTFlexivWujiConfig, n_joints: int) -> list[int]:
@@ -32,6 +33,17 @@ def make_hand(config: AnyDexRTFlexivWujiConfig, hand: Any) -> HandBackend:
         )
         nodes = can_node_ids(config, len(hand.joint_names))
         return CanHand(open_bus, hand.joint_names, nodes, config.can_timeout_s)
+    if config.hand == "can_sim":
+        nodes = can_node_ids(config, len(hand.joint_names))
+        return SimulatedCanHandBackend(
+            hand.joint_names,
+            nodes,
+            np.asarray(hand.lower),
+            np.asarray(hand.upper),
+            np.asarray(hand.neutral_q()),
+            config.can_timeout_s,
+            config.mock_hand_time_constant_s,
+        )
     return MockHand(
         np.asarray(hand.lower), np.asarray(hand.upper), np.asarray(hand.neutral_q()), config.mock_hand_time_constant_s
     )
