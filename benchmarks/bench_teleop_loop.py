@@ -28,7 +28,7 @@ def run(seconds: float, fps: float) -> dict[str, np.ndarray]:
     from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import AnyDexRTFlexivWuji, AnyDexRTFlexivWujiConfig
     from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
 
-    teleop = AnyDexRTManus(AnyDexRTManusConfig(id="bench"))
+    teleop = AnyDexRTManus(AnyDexRTManusConfig(default_retargeter=True, id="bench"))
     robot = AnyDexRTFlexivWuji(AnyDexRTFlexivWujiConfig(id="bench"))
     teleop.connect()  # loads (or first builds) the default retargeter, before any timing
     robot.connect()

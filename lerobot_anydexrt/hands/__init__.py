@@ -14,12 +14,22 @@ from lerobot_anydexrt.hands.spec import FingerSpec, HandSpec
 
 SPEC_DIR = Path(__file__).parent / "specs"
 
-__all__ = ["FingerSpec", "HandModel", "HandSpec", "builtin_hands", "load_hand", "load_spec"]
+__all__ = ["FingerSpec", "HandModel", "HandSpec", "builtin_hands", "check_hand_choice", "load_hand", "load_spec"]
 
 
 def builtin_hands() -> tuple[str, ...]:
     """Names of the hands with a spec shipped in this package."""
     return tuple(sorted(p.stem for p in SPEC_DIR.glob("*.yaml")))
+
+
+def check_hand_choice(value: str | Path, flag: str) -> None:
+    """Raise unless `value` names a built-in hand or an existing spec file (a config check; loads nothing)."""
+    if str(value) in builtin_hands() or Path(value).expanduser().is_file():
+        return
+    raise HandSpecError(
+        f"{flag}={str(value)!r} is neither a built-in hand ({', '.join(builtin_hands())}) nor a hand spec file; "
+        "pick one of those or give the path of your spec YAML."
+    )
 
 
 def load_spec(name_or_spec_path: str | Path) -> HandSpec:

@@ -27,7 +27,14 @@ def make_teleop(calibration_dir, teleop_id="op1", **overrides):
     from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
 
     config = AnyDexRTManusConfig(
-        **{"id": teleop_id, "calibration_dir": calibration_dir, "glove": "sim", "tracker": "sim", **overrides}
+        **{
+            "id": teleop_id,
+            "calibration_dir": calibration_dir,
+            "glove": "sim",
+            "tracker": "sim",
+            "default_retargeter": True,  # calibrated by the tests themselves
+            **overrides,
+        }
     )
     config.calibration = small_settings()
     return AnyDexRTManus(config)

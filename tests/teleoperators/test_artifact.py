@@ -25,7 +25,7 @@ def fake_build(monkeypatch):
 
 
 def test_a_stale_default_is_rebuilt_once(tmp_path, fake_build, monkeypatch):
-    config = AnyDexRTManusConfig(id="op")
+    config = AnyDexRTManusConfig(default_retargeter=True, id="op")
     default = artifact.default_artifact_dir(config.hand, config.glove_preset, config.seed)
     default.mkdir(parents=True, exist_ok=True)
     (default / MANIFEST_FILE).write_text('{"format_version": 0}')
@@ -46,7 +46,7 @@ def test_a_users_artifact_error_is_not_papered_over(tmp_path, fake_build, monkey
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / MANIFEST_FILE).write_text("{}")
-    config = AnyDexRTManusConfig(id="op", artifact=str(mine))
+    config = AnyDexRTManusConfig(default_retargeter=True, id="op", artifact=str(mine))
 
     def load(path, hand=None):
         raise ArtifactError("this artifact is for another hand")
@@ -60,7 +60,7 @@ def test_a_users_artifact_error_is_not_papered_over(tmp_path, fake_build, monkey
 def test_a_calibration_that_no_longer_loads_names_the_retrain_command(tmp_path, fake_build, monkeypatch):
     from lerobot_anydexrt.calibration import store
 
-    config = AnyDexRTManusConfig(id="alice")
+    config = AnyDexRTManusConfig(default_retargeter=True, id="alice")
     calibrated = store.artifact_dir(store.calibration_folder(tmp_path, "alice"), config.hand)
     calibrated.mkdir(parents=True)
     (calibrated / MANIFEST_FILE).write_text("{}")

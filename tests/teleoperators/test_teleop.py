@@ -76,7 +76,11 @@ TIPS = np.tile([0.0, 0.0, 0.15], (5, 1))
 @pytest.fixture
 def teleop():
     cfg = AnyDexRTManusConfig(
-        id="glove_test", glove="sim", tracker="none", safety=SafetyConfig(engage_delay_s=0.0, smoothing_alpha=1.0)
+        default_retargeter=True,
+        id="glove_test",
+        glove="sim",
+        tracker="none",
+        safety=SafetyConfig(engage_delay_s=0.0, smoothing_alpha=1.0),
     )
     t = AnyDexRTManus(cfg)
     t.hand = StubHand()
@@ -151,14 +155,14 @@ def test_stale_glove_holds_then_stops(teleop):
 
 
 def test_get_action_needs_connect():
-    t = AnyDexRTManus(AnyDexRTManusConfig(id="unconnected"))
+    t = AnyDexRTManus(AnyDexRTManusConfig(default_retargeter=True, id="unconnected"))
     with pytest.raises(DeviceNotConnectedError):
         t.get_action()
 
 
 def test_a_foreign_calibration_json_does_not_break_the_constructor(tmp_path):
     (tmp_path / "mine.json").write_text(json.dumps({"artifact": "x", "anchors": [1, 2, 3]}))
-    t = AnyDexRTManus(AnyDexRTManusConfig(id="mine", calibration_dir=tmp_path))
+    t = AnyDexRTManus(AnyDexRTManusConfig(default_retargeter=True, id="mine", calibration_dir=tmp_path))
     assert t.calibration == {}
     t._save_calibration()
     assert json.loads((tmp_path / "mine.json").read_text())["anchors"] == [1, 2, 3]
@@ -186,7 +190,13 @@ def test_connect_for_calibration_loads_no_retargeter(monkeypatch):
     """lerobot-calibrate connects with calibrate=False: no default may be trained before the session starts."""
     loads = []
     t = AnyDexRTManus(
-        AnyDexRTManusConfig(id="calib_connect", glove="sim", tracker="none", safety=SafetyConfig(engage_delay_s=0.0))
+        AnyDexRTManusConfig(
+            default_retargeter=True,
+            id="calib_connect",
+            glove="sim",
+            tracker="none",
+            safety=SafetyConfig(engage_delay_s=0.0),
+        )
     )
     t.hand = StubHand()
     monkeypatch.setattr(t, "load_retargeter", lambda: loads.append(1) or setattr(t, "retargeter", StubRetargeter()))
@@ -206,13 +216,17 @@ def test_the_operator_palm_scales_the_hand_to_the_retargeters_training_hand(monk
 
     stub = StubRetargeter()
     monkeypatch.setattr(anydexrt_manus, "load_retargeter", lambda *args: stub)
-    cfg = AnyDexRTManusConfig(id="palm_test", glove="sim", tracker="none", operator_palm_m=0.082)
+    cfg = AnyDexRTManusConfig(
+        default_retargeter=True, id="palm_test", glove="sim", tracker="none", operator_palm_m=0.082
+    )
     t = AnyDexRTManus(cfg)
     t.hand = StubHand()
     t.load_retargeter()
     assert stub.operator_palms == [0.082]
     with pytest.raises(TeleopConfigError, match="operator_palm_m"):
-        AnyDexRTManusConfig(id="palm_test", glove="sim", tracker="none", operator_palm_m=82.0)  # millimetres
+        AnyDexRTManusConfig(
+            default_retargeter=True, id="palm_test", glove="sim", tracker="none", operator_palm_m=82.0
+        )  # millimetres
 
 
 def _keypoints(palm_m):
@@ -231,7 +245,9 @@ def measuring(monkeypatch):
     def make(**kw):
         stub = StubRetargeter()
         monkeypatch.setattr(anydexrt_manus, "load_retargeter", lambda *args: stub)
-        t = AnyDexRTManus(AnyDexRTManusConfig(id="palm_test", glove="sim", tracker="none", **kw))
+        t = AnyDexRTManus(
+            AnyDexRTManusConfig(default_retargeter=True, id="palm_test", glove="sim", tracker="none", **kw)
+        )
         t.hand = StubHand()
         t.connect()
         t.glove = ScriptedGlove()

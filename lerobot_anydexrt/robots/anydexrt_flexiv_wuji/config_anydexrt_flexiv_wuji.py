@@ -7,6 +7,7 @@ disconnect.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 
 from lerobot.cameras import CameraConfig
@@ -18,6 +19,15 @@ from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.sim_camera import SIM_CAMERA_K
 ARM_BACKENDS = ("mock", "flexiv")
 HAND_BACKENDS = ("mock", "wuji", "can", "can_sim")
 CAN_MAX_NODE_ID = 127
+# The robot configs alive in this process: the teleoperator's config checks its hand against them, so a
+# mismatch is found while LeRobot parses the command line, before any dataset folder or retargeter exists.
+# (Keyed by id: a dataclass with eq=True is not hashable.)
+_LIVE_CONFIGS: weakref.WeakValueDictionary[int, AnyDexRTFlexivWujiConfig] = weakref.WeakValueDictionary()
+
+
+def configured_hand_kinds() -> set[str]:
+    """The `hand_kind` of every `anydexrt_flexiv_wuji` robot config alive in this process."""
+    return {config.hand_kind for config in _LIVE_CONFIGS.values()}
 
 
 def _check_positive(**values: float) -> None:
@@ -93,6 +103,9 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             raise AnyDexRTError(
                 f"Unknown hand backend {self.hand!r}; set --robot.hand to one of {', '.join(HAND_BACKENDS)}."
             )
+        from lerobot_anydexrt.hands import check_hand_choice
+
+        check_hand_choice(self.hand_kind, "--robot.hand_kind")
         if self.arm == "flexiv" and not self.robot_sn:
             raise AnyDexRTError("The flexiv arm needs its serial number; set --robot.robot_sn (e.g. Rizon4-123456).")
         if self.hand == "wuji" and self.hand_kind != "wuji":
@@ -135,3 +148,4 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             wuji_filter_cutoff_hz=self.wuji_filter_cutoff_hz,
             mock_hand_time_constant_s=self.mock_hand_time_constant_s,
         )
+        _LIVE_CONFIGS[id(self)] = self

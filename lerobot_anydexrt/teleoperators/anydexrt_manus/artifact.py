@@ -1,19 +1,23 @@
 """Which retargeter the teleoperator loads, and the embedded default when there is none.
 
 Order: `--teleop.artifact` if given; else this id's calibration (written by `lerobot-calibrate`,
-stored as a directory beside LeRobot's calibration files, never as `{id}.json`); else a retargeter
-trained once from the simulated operator and cached, so the defaults run with no set-up at all.
+stored as a directory beside LeRobot's calibration files, never as `{id}.json`); else, without an id or
+with `--teleop.default_retargeter=true`, a retargeter trained once from the simulated operator and cached,
+so the defaults run with no set-up at all. An id with no calibration is an error (a mistyped id must not
+silently train the default), found when the config is built, before LeRobot writes anything.
 """
 
 from __future__ import annotations
 
 import logging
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from lerobot_anydexrt.calibration import store
+from lerobot_anydexrt.calibration.store import CalibrationError
 from lerobot_anydexrt.errors import ArtifactError
 from lerobot_anydexrt.settings import cache_dir
 
@@ -50,17 +54,60 @@ def calibrated_artifact_dir(config: AnyDexRTManusConfig, calibration_dir: Path, 
     return store.artifact_dir(store.calibration_folder(calibration_dir, teleop_id), config.hand)
 
 
+def default_calibration_dir() -> Path:
+    """Where LeRobot's `Teleoperator` puts this teleoperator's calibrations when the config names none."""
+    from lerobot.utils.constants import HF_LEROBOT_CALIBRATION, TELEOPERATORS
+
+    return HF_LEROBOT_CALIBRATION / TELEOPERATORS / "anydexrt_manus"
+
+
+def check_retargeter_source(config: AnyDexRTManusConfig) -> None:
+    """Raise unless the retargeter `resolve_artifact` would load exists or is the default on purpose.
+
+    Skipped inside `lerobot-calibrate`, which creates the calibration of the id it is given.
+    """
+    from lerobot_anydexrt.retarget.artifact import MANIFEST_FILE
+
+    if config.artifact is not None:
+        _given_artifact(config.artifact)
+        return
+    if config.id is None or config.default_retargeter or "lerobot.scripts.lerobot_calibrate" in sys.modules:
+        return
+    calibration_dir = Path(config.calibration_dir) if config.calibration_dir else default_calibration_dir()
+    folder = store.calibration_folder(calibration_dir, config.id)
+    if (calibrated_artifact_dir(config, calibration_dir, config.id) / MANIFEST_FILE).is_file():
+        return
+    if folder.is_dir():
+        raise CalibrationError(
+            f"The calibration of --teleop.id={config.id!r} has no retargeter for {config.hand!r}; "
+            f"`anydexrt train --from-calibration {config.id} --hand {config.hand}` trains it from the stored captures."
+        )
+    raise CalibrationError(
+        f"--teleop.id={config.id!r} has no calibration in {calibration_dir}; calibrate it with "
+        f"`lerobot-calibrate --teleop.type=anydexrt_manus --teleop.id={config.id}`, or add "
+        "--teleop.default_retargeter=true to use the simulated operator's retargeter."
+    )
+
+
+def _given_artifact(artifact: str | Path) -> Path:
+    """`--teleop.artifact` as a path, after checking it holds a retargeter."""
+    from lerobot_anydexrt.retarget.artifact import MANIFEST_FILE
+
+    path = Path(artifact).expanduser()
+    if not (path / MANIFEST_FILE).is_file():
+        raise ArtifactError(
+            f"--teleop.artifact={str(path)!r} is no retargeter artifact (no {MANIFEST_FILE}); train one with "
+            "`anydexrt train` or drop --teleop.artifact."
+        )
+    return path
+
+
 def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None) -> Path:
     """The artifact directory to load; builds and caches the simulated-operator default when needed."""
     from lerobot_anydexrt.retarget.artifact import MANIFEST_FILE
 
     if config.artifact is not None:
-        path = Path(config.artifact).expanduser()
-        if not (path / MANIFEST_FILE).is_file():
-            raise ArtifactError(
-                f"No retargeter artifact at {path} (no {MANIFEST_FILE}); train one with `anydexrt train` or drop --teleop.artifact."
-            )
-        return path
+        return _given_artifact(config.artifact)
     calibrated = calibrated_artifact_dir(config, calibration_dir, teleop_id)
     if (calibrated / MANIFEST_FILE).is_file():
         return calibrated

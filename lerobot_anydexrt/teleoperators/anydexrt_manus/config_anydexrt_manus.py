@@ -72,8 +72,10 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
     tracker: str = "sim"
     # Robot hand to retarget to: a built-in hand name or a hand spec path.
     hand: str = "wuji"
-    # Trained retargeter directory; default: this id's calibration, else one built from the simulated operator.
+    # Trained retargeter directory; default: this id's calibration (`lerobot-calibrate`). Without an id, or
+    # with `default_retargeter=true` for an id that has no calibration, one built from the simulated operator.
     artifact: Path | None = None
+    default_retargeter: bool = False
     # replay: a human-data file (.npz / .npy) or a LeRobotDataset root, with the episode to replay.
     replay_path: Path | None = None
     replay_episode: int = 0
@@ -127,6 +129,28 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
             raise TeleopConfigError(
                 "--teleop.glove=replay needs --teleop.replay_path (a human-data file or a dataset root)"
             )
+        if self.glove == "replay" and not Path(self.replay_path).expanduser().exists():
+            raise TeleopConfigError(
+                f"--teleop.replay_path={str(self.replay_path)!r} does not exist; give a human-data file or a dataset root"
+            )
+        if not self.glove_rate > 0:
+            raise TeleopConfigError(f"--teleop.glove_rate={self.glove_rate} must be a positive frame rate in Hz")
+        if self.replay_episode < 0:
+            raise TeleopConfigError(
+                f"--teleop.replay_episode={self.replay_episode} must be an episode index (0, 1, ...)"
+            )
+        if not 0 < self.live_port < 65536:
+            raise TeleopConfigError(f"--teleop.live_port={self.live_port} must be a UDP / TCP port in 1-65535")
+        from lerobot_anydexrt.hands import check_hand_choice
+        from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.config_anydexrt_flexiv_wuji import configured_hand_kinds
+
+        check_hand_choice(self.hand, "--teleop.hand")
+        robot_hands = configured_hand_kinds()
+        if robot_hands and self.hand not in robot_hands:
+            raise TeleopConfigError(
+                f"--teleop.hand={self.hand!r} retargets to another hand than the robot's "
+                f"--robot.hand_kind={sorted(robot_hands)[0]!r}; give both the same hand"
+            )
         ws_min, ws_max = self.safety.workspace_min, self.safety.workspace_max
         if len(ws_min) != 3 or len(ws_max) != 3 or any(lo >= hi for lo, hi in zip(ws_min, ws_max)):
             raise TeleopConfigError("--teleop.safety.workspace_min/max need 3 values each, min below max on every axis")
@@ -136,3 +160,6 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
             raise TeleopConfigError("--teleop.safety.smoothing_alpha must be in (0, 1]")
         if not 0 < self.safety.hold_after_s <= self.safety.stop_after_s:
             raise TeleopConfigError("--teleop.safety.hold_after_s must be positive and at most stop_after_s")
+        from .artifact import check_retargeter_source  # lazy: keeps plugin discovery light
+
+        check_retargeter_source(self)

@@ -47,6 +47,7 @@ def record_command(
         "--robot.sim_camera=true",
         "--teleop.type=anydexrt_manus",
         "--teleop.id=demo_glove",
+        "--teleop.default_retargeter=true",  # no calibration of this id: the simulated operator's
         f"--dataset.repo_id={repo_id}",
         f"--dataset.root={root}",
         f"--dataset.num_episodes={episodes}",

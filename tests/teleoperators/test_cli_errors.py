@@ -1,0 +1,53 @@
+"""Bad plugin options on `lerobot-record`'s command line: the plugin's one sentence, no traceback, and no
+dataset folder left behind (every check runs while LeRobot parses the config, before it creates one)."""
+
+import subprocess
+
+import pytest
+
+from lerobot_anydexrt.teleoperators.anydexrt_manus.demo_record import lerobot_script
+
+CASES = {
+    "unknown glove": (["--teleop.glove=foo"], "--teleop.glove='foo' is not one of sim, replay, live"),
+    "unknown teleop hand": (["--teleop.hand=foo"], "--teleop.hand='foo' is neither a built-in hand"),
+    "unknown robot hand backend": (["--robot.hand=foo"], "Unknown hand backend 'foo'; set --robot.hand to one of"),
+    "unknown robot hand": (["--robot.hand_kind=foo"], "--robot.hand_kind='foo' is neither a built-in hand"),
+    "missing replay file": (
+        ["--teleop.glove=replay", "--teleop.replay_path=/nonexistent/glove.npz"],
+        "--teleop.replay_path='/nonexistent/glove.npz' does not exist",
+    ),
+    "glove rate 0": (["--teleop.glove_rate=0"], "--teleop.glove_rate=0.0 must be a positive frame rate in Hz"),
+    "teleop hand differs from the robot's": (
+        ["--robot.hand_kind=leap"],
+        "--teleop.hand='wuji' retargets to another hand than the robot's --robot.hand_kind='leap'",
+    ),
+    "calibration id without calibration": (
+        ["--teleop.id=alcie"],
+        "--teleop.id='alcie' has no calibration in",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_bad_option_is_one_sentence_before_any_folder(case, tmp_path):
+    flags, sentence = CASES[case]
+    root = tmp_path / "dataset"
+    args = [
+        lerobot_script("lerobot-record"),
+        "--robot.type=anydexrt_flexiv_wuji",
+        "--teleop.type=anydexrt_manus",
+        "--dataset.repo_id=local/bad",
+        f"--dataset.root={root}",
+        "--dataset.single_task=t",
+        "--dataset.push_to_hub=false",
+        "--play_sounds=false",
+        *flags,
+    ]
+    out = subprocess.run(args, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+    text = out.stdout + out.stderr
+    assert out.returncode != 0, text
+    assert sentence in text and "Traceback" not in text, text
+    assert not root.exists() and not any(tmp_path.iterdir())
+    if case == "calibration id without calibration":
+        assert "lerobot-calibrate --teleop.type=anydexrt_manus --teleop.id=alcie" in text
+        assert "--teleop.default_retargeter=true" in text
