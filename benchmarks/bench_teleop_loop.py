@@ -1,12 +1,16 @@
 """Teleop loop timing at 100 Hz with retargeting in the loop -> docs/bench-teleop.md.
 
-The loop is LeRobot's record loop without the dataset: robot observation, `teleop.get_action()`
-(glove frame -> AnyDexRT retargeting -> safety pipeline), `robot.send_action()`, then a precise sleep
-to the 10 ms period. Embedded defaults: sim glove (100 Hz, `manus` error model), sim tracker, mock
+Two measurements. (1) `lerobot-record` itself at `--dataset.fps=100`: one episode of `--record-seconds`
+on embedded defaults (no camera), run once with the teleoperator's default `--teleop.inference_threads=1`
+and once with `0` (the BLAS / OpenMP libraries' own thread counts) in the same run; the frames kept in the
+written dataset against fps x seconds, and LeRobot's "running slower" warnings. OMP_NUM_THREADS is removed
+from the scripts' environment, so only the plugin's own setting acts. (2) The loop by hand, timed per
+part (LeRobot's record loop without the dataset): robot observation, `teleop.get_action()` (glove
+frame -> AnyDexRT retargeting -> safety pipeline), `robot.send_action()`, a precise sleep to the period. Embedded defaults: sim glove (100 Hz, `manus` error model), sim tracker, mock
 arm, mock Wuji hand, the cached default retargeter (built first if missing, outside the timing). The
 1-minute load average is written before and after: on shared cores it explains the tail.
 
-    .venv/bin/python benchmarks/bench_teleop_loop.py --seconds 30 --out docs/bench-teleop.md
+    .venv/bin/python benchmarks/bench_teleop_loop.py --seconds 30 --record-seconds 10 --out docs/bench-teleop.md
 """
 
 from __future__ import annotations
@@ -15,7 +19,9 @@ import argparse
 import datetime
 import os
 import platform
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -67,6 +73,62 @@ def run(seconds: float, fps: float) -> dict[str, np.ndarray]:
     }
 
 
+def record_run(threads: int, seconds: float, fps: int) -> dict[str, float]:
+    """One `lerobot-record` episode of `seconds` at `fps`; frames kept, "running slower" warnings, load."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from lerobot_anydexrt.teleoperators.anydexrt_manus.demo_record import lerobot_script
+
+    env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
+    with tempfile.TemporaryDirectory(prefix="bench-record-") as tmp:
+        root = Path(tmp) / "ds"
+        args = [
+            lerobot_script("lerobot-record"),
+            "--robot.type=anydexrt_flexiv_wuji",
+            "--teleop.type=anydexrt_manus",
+            f"--teleop.inference_threads={threads}",
+            "--dataset.repo_id=local/bench_record",
+            f"--dataset.root={root}",
+            "--dataset.num_episodes=1",
+            f"--dataset.episode_time_s={seconds}",
+            "--dataset.reset_time_s=0",
+            f"--dataset.fps={fps}",
+            "--dataset.single_task=bench",
+            "--dataset.push_to_hub=false",
+            "--display_data=false",
+            "--play_sounds=false",
+        ]
+        before = os.getloadavg()[0]
+        out = subprocess.run(args, capture_output=True, text=True, env=env, stdin=subprocess.DEVNULL, timeout=900)
+        if out.returncode != 0:
+            sys.exit(f"lerobot-record failed: {out.stderr.strip().splitlines()[-1]}")
+        frames = LeRobotDataset("local/bench_record", root=root).num_frames
+    slower = (out.stdout + out.stderr).count("Record loop is running slower")
+    return {"threads": threads, "frames": frames, "slower": slower, "load": (before, os.getloadavg()[0])}
+
+
+def record_rows(runs: list[dict[str, float]], seconds: float, fps: int) -> list[str]:
+    expected = round(seconds * fps)
+    name = {1: "1 (default)", 0: "0 (library defaults)"}
+    return [
+        "## Through `lerobot-record`",
+        "",
+        f"One episode of {seconds:g} s at `--dataset.fps={fps}` ({expected} frames due), embedded defaults, no camera; "
+        "frames kept in the written dataset.",
+        "",
+        '| `--teleop.inference_threads` | frames kept | kept (%) | "running slower" warnings | load before / after |',
+        "|---|---|---|---|---|",
+        *[
+            f"| {name.get(r['threads'], r['threads'])} | {r['frames']} | {100 * r['frames'] / expected:.1f} | "
+            f"{r['slower']} | {r['load'][0]:.2f} / {r['load'][1]:.2f} |"
+            for r in runs
+        ],
+        "",
+        "## The loop by hand, per part",
+        "",
+    ]
+
+
 def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str, load: tuple[float, float]) -> str:
     ms = lambda a, q: f"{np.percentile(a, q) * 1e3:.2f}"  # noqa: E731
     # What the sleep added beyond the target period (or beyond an overrunning step's work): OS wake-up latency.
@@ -107,6 +169,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=30.0)
     parser.add_argument("--fps", type=float, default=100.0)
+    parser.add_argument(
+        "--record-seconds", type=float, default=10.0, help="episode length of the lerobot-record runs (0: skip them)"
+    )
     parser.add_argument("--out", type=Path, default=None, help="write the Markdown report here")
     args = parser.parse_args()
     before = os.getloadavg()[0]
@@ -114,6 +179,10 @@ def main() -> None:
     text = report(
         result, args.seconds, args.fps, " ".join([".venv/bin/python", *sys.argv]), (before, os.getloadavg()[0])
     )
+    if args.record_seconds > 0:
+        runs = [record_run(threads, args.record_seconds, int(args.fps)) for threads in (1, 0)]
+        head, sep, rest = text.partition("Loop: mock robot observation")
+        text = head + "\n".join(record_rows(runs, args.record_seconds, int(args.fps))) + "\n" + sep + rest
     print(text)
     if args.out:
         args.out.write_text(text)

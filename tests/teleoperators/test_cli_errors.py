@@ -28,26 +28,38 @@ CASES = {
 }
 
 
+BASE = [
+    "--robot.type=anydexrt_flexiv_wuji",
+    "--teleop.type=anydexrt_manus",
+    "--dataset.repo_id=local/bad",
+    "--dataset.single_task=t",
+    "--dataset.push_to_hub=false",
+    "--play_sounds=false",
+]
+
+
 @pytest.mark.parametrize("case", CASES)
-def test_bad_option_is_one_sentence_before_any_folder(case, tmp_path):
+def test_bad_option_fails_while_lerobot_record_parses_its_config(case):
+    """The parse `lerobot-record` runs first (draccus): it fails with the plugin's sentence in its message."""
+    import draccus
+    from lerobot.scripts.lerobot_record import RecordConfig
+
+    flags, sentence = CASES[case]
+    with pytest.raises(draccus.utils.ParsingError) as exc:
+        draccus.parse(RecordConfig, args=BASE + flags)
+    assert sentence in str(exc.value)
+    if case == "calibration id without calibration":
+        assert "lerobot-calibrate --teleop.type=anydexrt_manus --teleop.id=alcie" in str(exc.value)
+        assert "--teleop.default_retargeter=true" in str(exc.value)
+
+
+@pytest.mark.parametrize("case", ["unknown glove", "teleop hand differs from the robot's"])
+def test_lerobot_record_prints_the_sentence_without_a_traceback_and_writes_nothing(case, tmp_path):
     flags, sentence = CASES[case]
     root = tmp_path / "dataset"
-    args = [
-        lerobot_script("lerobot-record"),
-        "--robot.type=anydexrt_flexiv_wuji",
-        "--teleop.type=anydexrt_manus",
-        "--dataset.repo_id=local/bad",
-        f"--dataset.root={root}",
-        "--dataset.single_task=t",
-        "--dataset.push_to_hub=false",
-        "--play_sounds=false",
-        *flags,
-    ]
+    args = [lerobot_script("lerobot-record"), *BASE, f"--dataset.root={root}", *flags]
     out = subprocess.run(args, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
     text = out.stdout + out.stderr
     assert out.returncode != 0, text
     assert sentence in text and "Traceback" not in text, text
-    assert not root.exists() and not any(tmp_path.iterdir())
-    if case == "calibration id without calibration":
-        assert "lerobot-calibrate --teleop.type=anydexrt_manus --teleop.id=alcie" in text
-        assert "--teleop.default_retargeter=true" in text
+    assert not any(tmp_path.iterdir())

@@ -19,15 +19,16 @@ from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.sim_camera import SIM_CAMERA_K
 ARM_BACKENDS = ("mock", "flexiv")
 HAND_BACKENDS = ("mock", "wuji", "can", "can_sim")
 CAN_MAX_NODE_ID = 127
-# The robot configs alive in this process: the teleoperator's config checks its hand against them, so a
-# mismatch is found while LeRobot parses the command line, before any dataset folder or retargeter exists.
-# (Keyed by id: a dataclass with eq=True is not hashable.)
-_LIVE_CONFIGS: weakref.WeakValueDictionary[int, AnyDexRTFlexivWujiConfig] = weakref.WeakValueDictionary()
+# The robot config built last in this process (while it lives): the teleoperator's config checks its hand
+# against it, so a mismatch is found while LeRobot parses the command line (the robot's config comes first),
+# before any dataset folder or retargeter exists.
+_latest_config: weakref.ref[AnyDexRTFlexivWujiConfig] | None = None
 
 
-def configured_hand_kinds() -> set[str]:
-    """The `hand_kind` of every `anydexrt_flexiv_wuji` robot config alive in this process."""
-    return {config.hand_kind for config in _LIVE_CONFIGS.values()}
+def configured_hand_kind() -> str | None:
+    """The `hand_kind` of the `anydexrt_flexiv_wuji` robot config built last, None when none is alive."""
+    config = _latest_config() if _latest_config is not None else None
+    return config.hand_kind if config is not None else None
 
 
 def _check_positive(**values: float) -> None:
@@ -148,4 +149,5 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             wuji_filter_cutoff_hz=self.wuji_filter_cutoff_hz,
             mock_hand_time_constant_s=self.mock_hand_time_constant_s,
         )
-        _LIVE_CONFIGS[id(self)] = self
+        global _latest_config
+        _latest_config = weakref.ref(self)

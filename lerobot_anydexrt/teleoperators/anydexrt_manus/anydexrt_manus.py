@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import time
+from contextlib import AbstractContextManager, nullcontext
 from functools import cached_property
 from itertools import chain
 from pathlib import Path
@@ -62,6 +63,7 @@ class AnyDexRTManus(Teleoperator):
         self._raw_tracker = poses.IDENTITY_POSE.copy()
         self._palm_m: float | None = None  # the palm the size match used
         self._tcp_sign = Hemisphere()
+        self._thread_cap: Any = None  # threadpoolctl controller, made once the retargeter's libraries are loaded
         self._measure_palm = False
 
     # The calibration is the artifact directory (resolved in `connect`), never `{id}.json`.
@@ -103,6 +105,10 @@ class AnyDexRTManus(Teleoperator):
     def load_retargeter(self) -> None:
         """Load this id's retargeter (building the simulated-operator default when there is none)."""
         self.retargeter = load_retargeter(self.config, self.calibration_dir, self.id, self.hand)
+        if self.config.inference_threads:
+            from threadpoolctl import ThreadpoolController
+
+            self._thread_cap = ThreadpoolController()
         self._match_operator(self.config.operator_palm_m if self.config.size_match else None)
         self._measure_palm = self._palm_from_glove
 
@@ -202,7 +208,8 @@ class AnyDexRTManus(Teleoperator):
             self._measure_palm = False  # once per session: a scale that changed mid-stream would jump the hand
             self._palm_from(frame.keypoints)
         try:
-            q = np.asarray(self.retargeter.retarget(frame.fingertips), dtype=np.float64)
+            with self._inference_threads():
+                q = np.asarray(self.retargeter.retarget(frame.fingertips), dtype=np.float64)
         except AnyDexRTError as exc:
             self.faults.report("retarget.error", str(exc))
             q = None
@@ -212,6 +219,12 @@ class AnyDexRTManus(Teleoperator):
         self._raw_tips = frame.fingertips.copy()
         self._hand_target = q
         return q
+
+    def _inference_threads(self) -> AbstractContextManager:
+        """BLAS / OpenMP threads capped at `inference_threads` for one retargeting call."""
+        if self._thread_cap is None:
+            return nullcontext()
+        return self._thread_cap.limit(limits=self.config.inference_threads)
 
     def _palm_from(self, keypoints: np.ndarray) -> None:
         """The size match from one trusted frame's wrist to middle knuckle; an implausible one is a fault."""

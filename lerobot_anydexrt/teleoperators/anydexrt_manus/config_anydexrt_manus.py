@@ -105,6 +105,10 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
     # trusted glove frame with keypoints unless `operator_palm_m` gives it; `size_match=false` never scales.
     size_match: bool = True
     operator_palm_m: float | None = None
+    # BLAS / OpenMP threads of the per-frame retargeting (0: the libraries' defaults). One thread is the
+    # fastest for a single frame; more spin on shared cores and slow a 100 Hz loop (docs/bench-teleop.md).
+    # Only the retargeting call is capped: a policy or training in the same process keeps its threads.
+    inference_threads: int = 1
 
     def __post_init__(self) -> None:
         for name, value, allowed in (
@@ -139,17 +143,21 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
             raise TeleopConfigError(
                 f"--teleop.replay_episode={self.replay_episode} must be an episode index (0, 1, ...)"
             )
+        if self.inference_threads < 0:
+            raise TeleopConfigError(
+                f"--teleop.inference_threads={self.inference_threads} must be 0 (library defaults) or a thread count"
+            )
         if not 0 < self.live_port < 65536:
             raise TeleopConfigError(f"--teleop.live_port={self.live_port} must be a UDP / TCP port in 1-65535")
         from lerobot_anydexrt.hands import check_hand_choice
-        from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.config_anydexrt_flexiv_wuji import configured_hand_kinds
+        from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.config_anydexrt_flexiv_wuji import configured_hand_kind
 
         check_hand_choice(self.hand, "--teleop.hand")
-        robot_hands = configured_hand_kinds()
-        if robot_hands and self.hand not in robot_hands:
+        robot_hand = configured_hand_kind()
+        if robot_hand is not None and self.hand != robot_hand:
             raise TeleopConfigError(
                 f"--teleop.hand={self.hand!r} retargets to another hand than the robot's "
-                f"--robot.hand_kind={sorted(robot_hands)[0]!r}; give both the same hand"
+                f"--robot.hand_kind={robot_hand!r}; give both the same hand"
             )
         ws_min, ws_max = self.safety.workspace_min, self.safety.workspace_max
         if len(ws_min) != 3 or len(ws_max) != 3 or any(lo >= hi for lo, hi in zip(ws_min, ws_max)):
