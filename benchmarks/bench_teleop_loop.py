@@ -6,9 +6,10 @@ and once with `0` (the BLAS / OpenMP libraries' own thread counts) in the same r
 written dataset against fps x seconds, and LeRobot's "running slower" warnings. OMP_NUM_THREADS is removed
 from the scripts' environment, so only the plugin's own setting acts. (2) The loop by hand, timed per
 part (LeRobot's record loop without the dataset): robot observation, `teleop.get_action()` (glove
-frame -> AnyDexRT retargeting -> safety pipeline), `robot.send_action()`, a precise sleep to the period. Embedded defaults: sim glove (100 Hz, `manus` error model), sim tracker, mock
-arm, mock Wuji hand, the cached default retargeter (built first if missing, outside the timing). The
-1-minute load average is written before and after: on shared cores it explains the tail.
+frame -> AnyDexRT retargeting -> safety pipeline), `robot.send_action()`, a precise sleep to the period.
+Embedded defaults: sim glove (100 Hz, `manus` error model), sim tracker, mock arm, mock Wuji hand, the
+cached default retargeter (built first if missing, outside the timing). The 1-minute load average is
+written before and after: on shared cores it explains the tail.
 
     .venv/bin/python benchmarks/bench_teleop_loop.py --seconds 30 --record-seconds 10 --out docs/bench-teleop.md
 """

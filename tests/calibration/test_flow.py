@@ -101,6 +101,7 @@ def test_terminal_prompter_keys():
 def test_replay_glove_cannot_calibrate(tmp_path):
     from lerobot_anydexrt.calibration.session import calibrate_teleoperator
 
+    (tmp_path / "x.npz").write_bytes(b"")  # the config checks that the file exists
     teleop = make_teleop(tmp_path, glove="replay", replay_path=tmp_path / "x.npz")
     with pytest.raises(store.CalibrationError, match="cannot follow calibration prompts"):
         calibrate_teleoperator(teleop)
