@@ -280,3 +280,34 @@ def test_no_size_match_and_an_implausible_palm_leave_the_hand_as_measured(measur
     assert t.get_action()[features.PALM_KEY] == 0.0 and stub.operator_palms == [None]
     assert t.faults.count("glove.palm") == 1
     t.disconnect()
+
+
+@pytest.mark.parametrize("threads", [1, 0])
+def test_retargeting_runs_with_the_configured_threads_and_the_process_keeps_its_own(monkeypatch, threads):
+    """`inference_threads` caps BLAS / OpenMP only inside the retargeting call (0: no cap)."""
+    import pykdtree.kdtree  # noqa: F401 - the solver's OpenMP library, loaded as by a real retargeter
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from lerobot_anydexrt.teleoperators.anydexrt_manus import anydexrt_manus
+
+    seen = []
+
+    class CountingRetargeter(StubRetargeter):
+        def retarget(self, tips):
+            seen.append({lib["filepath"]: lib["num_threads"] for lib in threadpool_info()})
+            return super().retarget(tips)
+
+    monkeypatch.setattr(anydexrt_manus, "load_retargeter", lambda *args: CountingRetargeter())
+    cfg = AnyDexRTManusConfig(glove="sim", tracker="none", inference_threads=threads)
+    t = AnyDexRTManus(cfg)
+    t.hand = StubHand()
+    with threadpool_limits(limits=2):  # the process's own setting, e.g. a policy's
+        t.connect()
+        t.glove = ScriptedGlove()
+        t.glove.put(TIPS, 1)
+        t.get_action()
+        after = {lib["filepath"]: lib["num_threads"] for lib in threadpool_info()}
+        t.disconnect()
+    assert seen and set(seen[0]) == set(after)
+    assert set(seen[0].values()) == ({1} if threads == 1 else set(after.values()))
+    assert set(after.values()) == {2}
