@@ -158,8 +158,9 @@ def test_lerobot_rollout_runs_the_checkpoint_on_the_robot(checkpoint, hand):
 
 
 def test_anydexrt_reretarget_reads_the_recording_as_lerobot_wrote_it(recorded, tmp_path):
-    """The console script on the recording: the same hand and retargeter reproduce its hand commands, up to the
-    transients the replay cannot know (the unrecorded reset phase between episodes, wall-clock step times)."""
+    """The console script on the recording: the same hand and retargeter follow its hand commands. Not frame for
+    frame: the live loop's velocity limits and smoothing ran on wall-clock steps and through the unrecorded
+    reset phase, the replay on the frame times (exact replay on a stepped clock: tests/calibration)."""
     import sys
     from pathlib import Path
 
@@ -176,5 +177,6 @@ def test_anydexrt_reretarget_reads_the_recording_as_lerobot_wrote_it(recorded, t
     copied = [i for i in range(len(names)) if i not in hand]
     assert a.shape == b.shape
     np.testing.assert_array_equal(b[:, copied], a[:, copied])  # arm command and operator data
-    same = np.abs(b[:, hand] - a[:, hand]).max(axis=1) < 1e-3
-    assert same.mean() > 0.8, f"only {same.mean():.0%} of the frames reproduce the recorded hand command"
+    recorded_q, replayed_q = a[:, hand], b[:, hand]
+    motion = np.abs(recorded_q - recorded_q.mean(axis=0)).mean()
+    assert motion > 0.01 and np.abs(replayed_q - recorded_q).mean() < 0.2 * motion  # it follows the recording
