@@ -114,9 +114,8 @@ def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_
     default = default_artifact_dir(config.hand, config.glove_preset, config.seed)
     if not (default / MANIFEST_FILE).is_file():
         logger.warning(
-            "No calibration for teleop id %r: training a retargeter for %s from the simulated operator (once, cached in %s). "
-            "Run lerobot-calibrate for your own hand.",
-            teleop_id,
+            "Training the simulated operator's retargeter for %s (once, cached in %s); run lerobot-calibrate "
+            "for your own hand.",
             config.hand,
             default,
         )

@@ -135,7 +135,8 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
             )
         if self.glove == "replay" and not Path(self.replay_path).expanduser().exists():
             raise TeleopConfigError(
-                f"--teleop.replay_path={str(self.replay_path)!r} does not exist; give a human-data file or a dataset root"
+                f"--teleop.replay_path={str(self.replay_path)!r} does not exist; "
+                "give a human-data file or a dataset root"
             )
         if not self.glove_rate > 0:
             raise TeleopConfigError(f"--teleop.glove_rate={self.glove_rate} must be a positive frame rate in Hz")
