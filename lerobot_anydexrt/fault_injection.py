@@ -393,34 +393,45 @@ def synthetic_recording(root: Any, glove_fault: float | None = None, state_fault
     }
     ds = LeRobotDataset.create("local/tools", 30, feats, root=root, robot_type="anydexrt_flexiv_wuji", use_videos=False)
     rng = np.random.default_rng(0)
-    glove = [state_names.index(k) for k in features.glove_keys()]
-    palm = state_names.index(features.PALM_KEY)
+    action_names += features.operator_keys()
+    glove = [action_names.index(k) for k in features.glove_keys()]
+    palm = action_names.index(features.PALM_KEY)
     for episode in range(2):
         for k in range(40):
             state = rng.uniform(-0.1, 0.1, len(state_names)).astype(np.float32)
-            state[palm] = 0.09  # one operator
+            action = rng.uniform(-0.1, 0.1, len(action_names)).astype(np.float32)
+            action[palm] = 0.09  # one operator
             if episode == 1 and 5 <= k < 35:
                 if glove_fault is not None:
-                    state[glove] = glove_fault
+                    action[glove] = glove_fault
                 if state_fault is not None:
                     state[0] = state_fault
-            action = rng.uniform(-0.1, 0.1, len(action_names)).astype(np.float32)
             ds.add_frame({"action": action, "observation.state": state, "task": "t"})
         ds.save_episode()
     ds.finalize()
     return root
 
 
+def plain_copy(src: Any, out: Any, repair_glove: bool = False) -> int:
+    """The recording copied as it is (bad glove samples refused or held), through the tools' atomic writer."""
+    from lerobot_anydexrt.datasets import copying
+
+    rec = copying.read_recording(src, repair_glove=repair_glove)
+    actions = rec.columns["action"]
+    return copying.write_copy(
+        rec, out, "local/copy", copying.dataset_features(rec), lambda i: {"action": actions[i]}, progress=False
+    )
+
+
 def dataset_campaign(workdir: Any, reretarget: bool = True) -> CampaignResult:
-    """NaN, inf and 1e6 in 30 frames of a recording's glove stream through training-copy and reretarget: refused
-    without --repair-glove, repaired with it; counts the non-finite values the tools wrote."""
+    """NaN, inf and 1e6 in 30 frames of a recording's glove stream through the dataset copy and reretarget:
+    refused without --repair-glove, repaired with it; counts the non-finite values the tools wrote."""
     from pathlib import Path
 
     from lerobot_anydexrt.datasets.local import DatasetError, open_local
     from lerobot_anydexrt.datasets.reretarget import reretarget_dataset
-    from lerobot_anydexrt.datasets.training_copy import training_copy
 
-    tools = {"training-copy": lambda src, out, repair: training_copy(src, out, progress=False, repair_glove=repair)}
+    tools = {"copy": lambda src, out, repair: plain_copy(src, out, repair)}
     if reretarget:
         tools["reretarget"] = lambda src, out, repair: reretarget_dataset(
             src, "wuji", out, progress=False, repair_glove=repair

@@ -67,29 +67,27 @@ def require_new_output(out: str | Path) -> Path:
     return path
 
 
-def read_recording(root: str | Path, need: str, repair_glove: bool = False) -> Recording:
-    """The dataset at `root`, after checking it holds the recorded echo keys `need` asks for: "glove" (the
-    raw fingertips) or "echo" (every operator slot), and its values (`validation.check_values`)."""
+def read_recording(root: str | Path, repair_glove: bool = False) -> Recording:
+    """The dataset at `root`, after checking its actions are this plugin's (the robot command, then the raw
+    operator data, `features.operator_keys`, with the glove stream) and its values (`validation.check_values`)."""
     root = Path(root).expanduser()
     info = read_info(root)  # what it holds first; whether it is complete when it is opened
-    state = _names(info, STATE, root)
-    what, wanted = {"glove": ("raw glove stream", keys.glove_keys()), "echo": ("operator echo", keys.echo_keys())}[need]
-    missing = [k for k in wanted if k not in state]
+    action = _names(info, ACTION, root)
+    missing = [k for k in keys.glove_keys() if k not in action]
     if missing:
         raise AnyDexRTError(
-            f"Dataset {root} has no {what} ({missing[0]} is not in {STATE}); only datasets recorded with "
+            f"Dataset {root} has no raw glove stream ({missing[0]} is not in {ACTION}); only datasets recorded with "
             "--teleop.type=anydexrt_manus hold it."
         )
-    action = _names(info, ACTION, root)
-    if [k for k in action if not k.startswith("hand.")] != keys.arm_action_keys():
+    if [k for k in action if not k.startswith("hand.")] != keys.arm_action_keys() + keys.operator_keys():
         raise AnyDexRTError(
-            f"The actions of {root} are not arm TCP + hand joints of the anydexrt_flexiv_wuji robot; this tool "
-            "handles only those."
+            f"The actions of {root} are not arm TCP + hand joints + operator data of the anydexrt_flexiv_wuji robot; "
+            "this tool handles only those."
         )
     dataset = open_local(root)
     table = dataset.hf_dataset.with_format("numpy")
     columns = {k: np.asarray(table[k]) for k in _COLUMNS}
-    columns, repaired = check_values(root, columns, state, repair_glove)
+    columns, repaired = check_values(root, columns, action, repair_glove)
     episodes = sorted(int(e) for e in np.unique(columns["episode_index"]))
     return Recording(root, dataset, columns, episodes, repaired)
 

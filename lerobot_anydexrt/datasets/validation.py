@@ -19,23 +19,24 @@ from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.frame import MAX_REACH_
 MAX_GLOVE_M = MAX_REACH_M + 0.1
 
 
-def bad_glove_rows(state: np.ndarray, names: list[str]) -> np.ndarray:
-    """Rows (N,) whose glove fingertips are non-finite or beyond a hand's reach."""
-    glove = state[:, [names.index(k) for k in keys.glove_keys()]].astype(np.float64)
+def bad_glove_rows(action: np.ndarray, names: list[str]) -> np.ndarray:
+    """Rows (N,) whose glove fingertips (recorded after the command in `action`) are non-finite or beyond a
+    hand's reach."""
+    glove = action[:, [names.index(k) for k in keys.glove_keys()]].astype(np.float64)
     with np.errstate(invalid="ignore"):
         return ~np.all(np.isfinite(glove) & (np.abs(glove) <= MAX_GLOVE_M), axis=1)
 
 
 def check_values(
-    root: object, columns: dict[str, np.ndarray], state_names: list[str], repair_glove: bool
+    root: object, columns: dict[str, np.ndarray], action_names: list[str], repair_glove: bool
 ) -> tuple[dict[str, np.ndarray], int]:
     """`columns` with bad glove rows held at the episode's previous good row (when `repair_glove`), and how
     many rows that repaired; any other non-finite value, or bad glove rows without the flag, is refused."""
-    state = np.array(columns["observation.state"], dtype=np.float64)
-    action = np.asarray(columns["action"], dtype=np.float64)
-    glove = [state_names.index(k) for k in keys.glove_keys()]
-    others = [i for i in range(state.shape[1]) if i not in set(glove)]
-    for name, values in (("action", action), ("observation.state", state[:, others])):
+    action = np.array(columns["action"], dtype=np.float64)
+    state = np.asarray(columns["observation.state"], dtype=np.float64)
+    glove = [action_names.index(k) for k in keys.glove_keys()]
+    others = [i for i in range(action.shape[1]) if i not in set(glove)]
+    for name, values in (("action", action[:, others]), ("observation.state", state)):
         bad = ~np.isfinite(values)
         if bad.any():
             row = int(np.flatnonzero(bad.any(axis=1))[0])
@@ -43,7 +44,7 @@ def check_values(
                 f"{root} holds {int(bad.sum())} non-finite {name} values (first at frame {row}, episode "
                 f"{int(columns['episode_index'][row])}); robot data is never guessed, re-record or drop that episode."
             )
-    bad = bad_glove_rows(state, state_names)
+    bad = bad_glove_rows(action, action_names)
     if not bad.any():
         return columns, 0
     first = int(np.flatnonzero(bad)[0])
@@ -61,5 +62,5 @@ def check_values(
             raise DatasetError(f"In {root}, episode {int(e)} has no valid glove sample; drop that episode.")
         for i in rows[bad[rows]]:  # the previous good row, else the first good one of the episode
             before = good[good < i]
-            state[i, glove] = state[before[-1] if before.size else good[0], glove]
-    return {**columns, "observation.state": state.astype(np.float32)}, int(bad.sum())
+            action[i, glove] = action[before[-1] if before.size else good[0], glove]
+    return {**columns, "action": action.astype(np.float32)}, int(bad.sum())

@@ -9,7 +9,7 @@ from lerobot_anydexrt.cli import main
 from lerobot_anydexrt.datasets import copying
 from lerobot_anydexrt.datasets.local import DatasetError
 from lerobot_anydexrt.datasets.reretarget import reretarget_dataset
-from lerobot_anydexrt.datasets.training_copy import training_copy
+from lerobot_anydexrt.fault_injection import plain_copy
 from lerobot_anydexrt.fault_injection import synthetic_recording as make_recording
 
 N_EPISODES, N_FRAMES = 2, 40  # what `synthetic_recording` writes
@@ -18,34 +18,34 @@ N_EPISODES, N_FRAMES = 2, 40  # what `synthetic_recording` writes
 @pytest.mark.parametrize("value", [np.nan, np.inf, 1e6])
 def test_bad_glove_values_are_refused_with_one_sentence_and_nothing_is_written(tmp_path, capsys, value):
     src = make_recording(tmp_path / "src", glove_fault=value)
-    for argv in (
-        ["training-copy", "--dataset", str(src), "--out", str(tmp_path / "copy")],
-        ["reretarget", "--dataset", str(src), "--hand", "wuji", "--out", str(tmp_path / "copy")],
-    ):
-        assert main(argv) == 2
-        err = _error(capsys)
-        assert "30 frames of glove fingertips" in err and "--repair-glove" in err
-        assert not (tmp_path / "copy").exists()
+    argv = ["reretarget", "--dataset", str(src), "--hand", "wuji", "--out", str(tmp_path / "copy")]
+    assert main(argv) == 2
+    err = _error(capsys)
+    assert "30 frames of glove fingertips" in err and "--repair-glove" in err
+    assert not (tmp_path / "copy").exists()
 
 
 def test_repair_holds_the_last_good_glove_sample_and_the_copy_is_finite(tmp_path):
     src = make_recording(tmp_path / "src", glove_fault=np.nan)
-    result = training_copy(src, tmp_path / "copy", progress=False, repair_glove=True)
+    out = tmp_path / "copy"
+    assert plain_copy(src, out, repair_glove=True) == N_EPISODES * N_FRAMES
     from lerobot_anydexrt.datasets.local import open_local
+    from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
 
-    ds = open_local(result.root)
-    operator = np.asarray(ds.hf_dataset.with_format("numpy")["observation.operator"])
-    assert np.all(np.isfinite(operator)) and result.frames == N_EPISODES * N_FRAMES
-    glove = operator[N_FRAMES : 2 * N_FRAMES, :15]
+    ds = open_local(out)
+    action = np.asarray(ds.hf_dataset.with_format("numpy")["action"])
+    assert np.all(np.isfinite(action))
+    names = ds.meta.features["action"]["names"]
+    glove = action[N_FRAMES : 2 * N_FRAMES, [names.index(k) for k in features.glove_keys()]]
     assert np.all(glove[5:35] == glove[4])  # held at frame 4 of episode 1
-    stats = json.loads((result.root / "meta" / "stats.json").read_text())
+    stats = json.loads((out / "meta" / "stats.json").read_text())
     assert all(np.all(np.isfinite(v)) for f in stats.values() for v in f.values() if isinstance(v, list))
 
 
 def test_non_finite_robot_data_is_never_repaired(tmp_path):
     src = make_recording(tmp_path / "src", state_fault=np.nan)
     with pytest.raises(DatasetError, match="non-finite observation.state values .* robot data is never guessed"):
-        training_copy(src, tmp_path / "copy", progress=False, repair_glove=True)
+        plain_copy(src, tmp_path / "copy", repair_glove=True)
 
 
 @pytest.mark.parametrize(
@@ -60,7 +60,7 @@ def test_non_finite_robot_data_is_never_repaired(tmp_path):
 def test_damaged_files_give_one_sentence(tmp_path, capsys, damage, words):
     src = make_recording(tmp_path / "src")
     damage(src)
-    assert main(["training-copy", "--dataset", str(src), "--out", str(tmp_path / "copy")]) == 2
+    assert main(["reretarget", "--dataset", str(src), "--hand", "wuji", "--out", str(tmp_path / "copy")]) == 2
     assert words in _error(capsys)
 
 
@@ -92,11 +92,11 @@ def test_an_interrupted_copy_leaves_nothing_behind_and_its_retry_succeeds(tmp_pa
     real = LeRobotDataset.save_episode
     monkeypatch.setattr(LeRobotDataset, "save_episode", dies_in_episode_2)
     with pytest.raises(KeyboardInterrupt):
-        training_copy(src, out, progress=False)
+        plain_copy(src, out)
     monkeypatch.undo()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["src"]
     copying.partial_path(out).mkdir()  # what a SIGKILLed copy leaves: the retry is not blocked by it
-    assert training_copy(src, out, progress=False).frames == N_EPISODES * N_FRAMES
+    assert plain_copy(src, out) == N_EPISODES * N_FRAMES
     assert sorted(p.name for p in tmp_path.iterdir()) == ["copy", "src"]
 
 

@@ -31,7 +31,7 @@ def test_the_plugins_tools_say_recover_and_never_reach_for_the_hub(killed, capsy
     root, _ = killed
     with pytest.raises(DatasetError, match="anydexrt recover"):
         open_local(root)
-    assert main(["training-copy", "--dataset", str(root), "--out", str(root.parent / "copy")]) == 2
+    assert main(["reretarget", "--dataset", str(root), "--hand", "wuji", "--out", str(root.parent / "copy")]) == 2
     assert "anydexrt recover" in capsys.readouterr().err and not (root.parent / "copy").exists()
 
 

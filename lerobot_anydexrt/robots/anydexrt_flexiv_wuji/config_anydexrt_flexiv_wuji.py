@@ -7,6 +7,7 @@ disconnect.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 
 from lerobot.cameras import CameraConfig
@@ -16,8 +17,18 @@ from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.sim_camera import SIM_CAMERA_KEY
 
 ARM_BACKENDS = ("mock", "flexiv")
-HAND_BACKENDS = ("mock", "wuji", "can")
+HAND_BACKENDS = ("mock", "wuji", "can", "can_sim")
 CAN_MAX_NODE_ID = 127
+# The robot config built last in this process (while it lives): the teleoperator's config checks its hand
+# against it, so a mismatch is found while LeRobot parses the command line (the robot's config comes first),
+# before any dataset folder or retargeter exists.
+_latest_config: weakref.ref[AnyDexRTFlexivWujiConfig] | None = None
+
+
+def configured_hand_kind() -> str | None:
+    """The `hand_kind` of the `anydexrt_flexiv_wuji` robot config built last, None when none is alive."""
+    config = _latest_config() if _latest_config is not None else None
+    return config.hand_kind if config is not None else None
 
 
 def _check_positive(**values: float) -> None:
@@ -30,7 +41,8 @@ def _check_positive(**values: float) -> None:
 @dataclass
 class AnyDexRTFlexivWujiConfig(RobotConfig):
     # Backends: `mock` simulates in-process; `flexiv` needs the `flexiv` extra, `wuji` the `wuji` extra,
-    # `can` drives the hand's CANopen-style joint registers over python-can (see docs/can-protocol.md).
+    # `can` drives the hand's CANopen-style joint registers over python-can (see docs/can-protocol.md);
+    # `can_sim` drives a simulated CAN hand started in the same process over the same protocol.
     arm: str = "mock"
     hand: str = "mock"
     # Which hand model (and so which joint keys): one of the built-in hands or a hand spec path.
@@ -97,6 +109,9 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             raise AnyDexRTError(
                 f"Unknown hand backend {self.hand!r}; set --robot.hand to one of {', '.join(HAND_BACKENDS)}."
             )
+        from lerobot_anydexrt.hands import check_hand_choice
+
+        check_hand_choice(self.hand_kind, "--robot.hand_kind")
         if self.arm == "flexiv" and not self.robot_sn:
             raise AnyDexRTError("The flexiv arm needs its serial number; set --robot.robot_sn (e.g. Rizon4-123456).")
         if self.hand == "wuji" and self.hand_kind != "wuji":
@@ -143,3 +158,5 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             wuji_filter_cutoff_hz=self.wuji_filter_cutoff_hz,
             mock_hand_time_constant_s=self.mock_hand_time_constant_s,
         )
+        global _latest_config
+        _latest_config = weakref.ref(self)

@@ -2,8 +2,8 @@
 
 Retargeting runs inside `get_action()` because LeRobot's stock record / teleoperate loops have no
 processor hook (see `docs/teleop-recording.md`). The action holds every `anydexrt_flexiv_wuji` action
-key plus the raw operator data (`glove.*` fingertips and palm length, `tracker.*` pose), which the robot echoes into
-its observation so every recorded episode keeps the glove stream for later re-retargeting.
+key plus the raw operator data (`glove.*` fingertips and palm length, `tracker.*` pose), which the robot lists in its
+action features, so every recorded action keeps the glove frame it came from for later re-retargeting.
 
 The retargeter artifact is this teleoperator's calibration; it is a directory, not LeRobot's
 `{id}.json` of `MotorCalibration`s, so the JSON load / save hooks of the base class are overridden.
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import time
+from contextlib import AbstractContextManager, nullcontext
 from functools import cached_property
 from itertools import chain
 from pathlib import Path
@@ -26,6 +27,7 @@ from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.faults import FaultLog
 from lerobot_anydexrt.human.hand_size import palm_length
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.pose import Hemisphere
 
 from . import poses
 from .artifact import load_retargeter
@@ -62,6 +64,8 @@ class AnyDexRTManus(Teleoperator):
         self._raw_tips = np.zeros((5, 3))
         self._raw_tracker = poses.IDENTITY_POSE.copy()
         self._palm_m: float | None = None  # the palm the size match used
+        self._tcp_sign = Hemisphere()
+        self._thread_cap: Any = None  # threadpoolctl controller, made once the retargeter's libraries are loaded
         self._measure_palm = False
         self._stream: int | None = None  # the glove stream's owner (`GloveFrame.stream`)
 
@@ -80,7 +84,7 @@ class AnyDexRTManus(Teleoperator):
 
     @cached_property
     def action_features(self) -> dict[str, type]:
-        return dict.fromkeys(features.action_keys(self.hand) + features.echo_keys(), float)
+        return features.action_features(self.hand)
 
     @property
     def feedback_features(self) -> dict[str, type]:
@@ -104,6 +108,10 @@ class AnyDexRTManus(Teleoperator):
     def load_retargeter(self) -> None:
         """Load this id's retargeter (building the simulated-operator default when there is none)."""
         self.retargeter = load_retargeter(self.config, self.calibration_dir, self.id, self.hand)
+        if self.config.inference_threads:
+            from threadpoolctl import ThreadpoolController
+
+            self._thread_cap = ThreadpoolController()
         self._match_operator(self.config.operator_palm_m if self.config.size_match else None)
         self._measure_palm = self._palm_from_glove
 
@@ -145,6 +153,7 @@ class AnyDexRTManus(Teleoperator):
             raise
         self.glove, self.tracker = glove, tracker
         self._stream = None
+        self._tcp_sign.reset()
         if self.retargeter is not None:
             self.retargeter.reset()
             self._measure_palm = self._palm_from_glove  # perhaps another operator
@@ -175,7 +184,7 @@ class AnyDexRTManus(Teleoperator):
             self.faults.report(f"teleop.error.{type(exc).__name__}", f"{exc}; holding the last command")
             cmd = self.safety.command
         values = chain(
-            cmd.tcp.tolist(),
+            self._tcp_sign.keep(cmd.tcp).tolist(),
             cmd.hand_q.tolist(),
             self._raw_tips.ravel().tolist(),
             self._raw_tracker.tolist(),
@@ -217,7 +226,8 @@ class AnyDexRTManus(Teleoperator):
             self._measure_palm = False  # once per session: a scale that changed mid-stream would jump the hand
             self._palm_from(frame.keypoints)
         try:
-            q = np.asarray(self.retargeter.retarget(frame.fingertips), dtype=np.float64)
+            with self._inference_threads():
+                q = np.asarray(self.retargeter.retarget(frame.fingertips), dtype=np.float64)
         except AnyDexRTError as exc:
             self.faults.report("retarget.error", str(exc))
             q = None
@@ -236,6 +246,12 @@ class AnyDexRTManus(Teleoperator):
     def _reference_palm(self) -> float | None:
         """The palm fingertip-only frames are checked against: the operator's, else the training hand's."""
         return self._palm_m or getattr(self.retargeter, "palm_length_m", None)
+
+    def _inference_threads(self) -> AbstractContextManager:
+        """BLAS / OpenMP threads capped at `inference_threads` for one retargeting call."""
+        if self._thread_cap is None:
+            return nullcontext()
+        return self._thread_cap.limit(limits=self.config.inference_threads)
 
     def _new_stream(self, stream: int) -> None:
         """Another sender owns the glove stream: stop, re-engage under the gate, measure the new operator."""

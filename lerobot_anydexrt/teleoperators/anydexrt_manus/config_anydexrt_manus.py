@@ -23,8 +23,9 @@ LIVE_FORMATS = ("anydexrt", "geort", "bidex")
 LIVE_TRANSPORTS = ("udp", "zmq")
 
 
-class TeleopConfigError(AnyDexRTError, ValueError):
-    """A teleoperator setting is out of range (also a ValueError, as LeRobot's own configs raise)."""
+class TeleopConfigError(AnyDexRTError):
+    """A teleoperator setting is out of range. Not a ValueError: draccus replaces a ValueError or TypeError from
+    a config's constructor by "Couldn't instantiate class ...", and passes any other exception's message on."""
 
 
 @dataclass
@@ -73,8 +74,10 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
     tracker: str = "sim"
     # Robot hand to retarget to: a built-in hand name or a hand spec path.
     hand: str = "wuji"
-    # Trained retargeter directory; default: this id's calibration, else one built from the simulated operator.
+    # Trained retargeter directory; default: this id's calibration (`lerobot-calibrate`). Without an id, or
+    # with `default_retargeter=true` for an id that has no calibration, one built from the simulated operator.
     artifact: Path | None = None
+    default_retargeter: bool = False
     # replay: a human-data file (.npz / .npy) or a LeRobotDataset root, with the episode to replay.
     replay_path: Path | None = None
     replay_episode: int = 0
@@ -107,6 +110,10 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
     # trusted glove frame with keypoints unless `operator_palm_m` gives it; `size_match=false` never scales.
     size_match: bool = True
     operator_palm_m: float | None = None
+    # BLAS / OpenMP threads of the per-frame retargeting (0: the libraries' defaults). One thread is the
+    # fastest for a single frame; more spin on shared cores and slow a 100 Hz loop (docs/bench-teleop.md).
+    # Only the retargeting call is capped: a policy or training in the same process keeps its threads.
+    inference_threads: int = 1
 
     def __post_init__(self) -> None:
         for name, value, allowed in (
@@ -130,6 +137,33 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
             raise TeleopConfigError(
                 "--teleop.glove=replay needs --teleop.replay_path (a human-data file or a dataset root)"
             )
+        if self.glove == "replay" and not Path(self.replay_path).expanduser().exists():
+            raise TeleopConfigError(
+                f"--teleop.replay_path={str(self.replay_path)!r} does not exist; "
+                "give a human-data file or a dataset root"
+            )
+        if not self.glove_rate > 0:
+            raise TeleopConfigError(f"--teleop.glove_rate={self.glove_rate} must be a positive frame rate in Hz")
+        if self.replay_episode < 0:
+            raise TeleopConfigError(
+                f"--teleop.replay_episode={self.replay_episode} must be an episode index (0, 1, ...)"
+            )
+        if self.inference_threads < 0:
+            raise TeleopConfigError(
+                f"--teleop.inference_threads={self.inference_threads} must be 0 (library defaults) or a thread count"
+            )
+        if not 0 < self.live_port < 65536:
+            raise TeleopConfigError(f"--teleop.live_port={self.live_port} must be a UDP / TCP port in 1-65535")
+        from lerobot_anydexrt.hands import check_hand_choice
+        from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.config_anydexrt_flexiv_wuji import configured_hand_kind
+
+        check_hand_choice(self.hand, "--teleop.hand")
+        robot_hand = configured_hand_kind()
+        if robot_hand is not None and self.hand != robot_hand:
+            raise TeleopConfigError(
+                f"--teleop.hand={self.hand!r} retargets to another hand than the robot's "
+                f"--robot.hand_kind={robot_hand!r}; give both the same hand"
+            )
         ws_min, ws_max = self.safety.workspace_min, self.safety.workspace_max
         if len(ws_min) != 3 or len(ws_max) != 3 or any(lo >= hi for lo, hi in zip(ws_min, ws_max)):
             raise TeleopConfigError("--teleop.safety.workspace_min/max need 3 values each, min below max on every axis")
@@ -139,3 +173,6 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
             raise TeleopConfigError("--teleop.safety.smoothing_alpha must be in (0, 1]")
         if not 0 < self.safety.hold_after_s <= self.safety.stop_after_s:
             raise TeleopConfigError("--teleop.safety.hold_after_s must be positive and at most stop_after_s")
+        from .artifact import check_retargeter_source  # lazy: keeps plugin discovery light
+
+        check_retargeter_source(self)

@@ -47,6 +47,7 @@ def record_command(
         "--robot.sim_camera=true",
         "--teleop.type=anydexrt_manus",
         "--teleop.id=demo_glove",
+        "--teleop.default_retargeter=true",  # no calibration of this id: the simulated operator's
         f"--dataset.repo_id={repo_id}",
         f"--dataset.root={root}",
         f"--dataset.num_episodes={episodes}",
@@ -104,9 +105,8 @@ def summarize(root: Path, repo_id: str) -> dict[str, Any]:
 
     ds = LeRobotDataset(repo_id, root=root)
     table = numeric_columns(ds)
-    state_names = ds.meta.features["observation.state"]["names"]
     action_names = ds.meta.features["action"]["names"]
-    glove = table["observation.state"][:, [state_names.index(k) for k in features.glove_keys()]]
+    glove = table["action"][:, [action_names.index(k) for k in features.glove_keys()]]
     hand = table["action"][:, [i for i, k in enumerate(action_names) if k.startswith("hand.")]]
     episode = table["episode_index"]
     same_episode = episode[1:] == episode[:-1]
