@@ -386,14 +386,14 @@ def synthetic_recording(root: Any, glove_fault: float | None = None, state_fault
     from lerobot_anydexrt.hands import load_hand
 
     hand = load_hand("wuji")
-    action_names, state_names = features.action_keys(hand), list(features.observation_features(hand))
+    action_names = features.action_keys(hand) + features.operator_keys()
+    state_names = list(features.observation_features(hand))
     feats = {
         "action": {"dtype": "float32", "shape": (len(action_names),), "names": action_names},
         "observation.state": {"dtype": "float32", "shape": (len(state_names),), "names": state_names},
     }
     ds = LeRobotDataset.create("local/tools", 30, feats, root=root, robot_type="anydexrt_flexiv_wuji", use_videos=False)
     rng = np.random.default_rng(0)
-    action_names += features.operator_keys()
     glove = [action_names.index(k) for k in features.glove_keys()]
     palm = action_names.index(features.PALM_KEY)
     for episode in range(2):
