@@ -341,8 +341,11 @@ def robot_campaign(steps: int = 300, seed: int = 0, fps: float = 30.0) -> Campai
     return result
 
 
-def can_campaign(steps: int = 300, loss: float = 0.05, seed: int = 0, channel: str = "faults-can") -> CampaignResult:
-    """A CAN hand session with `loss` of its replies lost at random: sessions ended, retries, joints left on."""
+def can_campaign(
+    steps: int = 300, loss: float = 0.05, seed: int = 0, channel: str = "faults-can", timeout_s: float = 0.05
+) -> CampaignResult:
+    """A CAN hand session with `loss` of its replies lost at random: sessions ended, retries, joints left on
+    (`timeout_s`: the driver's deadline, default the robot's `can_timeout_s`)."""
     import can
 
     from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.hand.can_driver import CanHand
@@ -353,8 +356,8 @@ def can_campaign(steps: int = 300, loss: float = 0.05, seed: int = 0, channel: s
     result = CampaignResult("CAN", f"{steps} send+read rounds of a 20-joint hand, {100 * loss:.0f} % replies lost")
     device = SimulatedCanHand(channel, nodes, lower, upper, np.zeros(20), time_constant_s=0.01)
     device.start()
-    # The robot's default deadline (can_timeout_s) and retries: on loaded cores a slow answer is a lost one too.
-    hand = CanHand(lambda: can.Bus(interface="virtual", channel=channel), names, nodes, timeout_s=0.05)
+    # The robot's default retries; on loaded cores a slow answer is a lost one too.
+    hand = CanHand(lambda: can.Bus(interface="virtual", channel=channel), names, nodes, timeout_s=timeout_s)
     try:
         hand.connect()
         device.set_reply_loss(loss, seed)

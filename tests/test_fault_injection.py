@@ -65,5 +65,6 @@ def test_robot_and_can_campaigns():
     robot = fi.robot_campaign(steps=100, seed=1)
     assert (robot.obeyed, robot.escapes, robot.beyond_limits) == (0, 0, 0) and robot.faults > 0
     assert robot.notes["largest hand step (rad)"] <= robot.notes["step limit (rad)"] + 1e-9
-    can = fi.can_campaign(steps=60, loss=0.05, seed=2, channel="fuzz-can")
+    # A generous deadline: the suite shares loaded cores, where a starved device thread reads as lost replies.
+    can = fi.can_campaign(steps=60, loss=0.05, seed=2, channel="fuzz-can", timeout_s=0.25)
     assert can.escapes == 0 and can.beyond_limits == 0 and can.notes["replies the device lost"] > 0

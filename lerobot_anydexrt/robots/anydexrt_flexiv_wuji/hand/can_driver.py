@@ -24,6 +24,9 @@ import numpy as np
 from lerobot_anydexrt.errors import HardwareError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.hand import can_codec as codec
 
+# Disabling a joint is what makes the hand safe: on close it is asked for this many times before giving up.
+DISABLE_RETRIES = 10
+
 
 class CanHand:
     """CAN hand backend; see the module docstring."""
@@ -128,7 +131,7 @@ class CanHand:
                 pass
             for node in self._nodes if disable_joints else ():
                 try:
-                    self._write(node, codec.CONTROLWORD, codec.CONTROL_DISABLE)
+                    self._write(node, codec.CONTROLWORD, codec.CONTROL_DISABLE, retries=DISABLE_RETRIES)
                 except HardwareError as exc:
                     failures.append(str(exc))
         finally:
@@ -144,17 +147,18 @@ class CanHand:
     def _read(self, node: int, register: codec.Register) -> int:
         return self._request(node, register, codec.sdo_read(node, register))
 
-    def _write(self, node: int, register: codec.Register, value: int) -> None:
-        self._request(node, register, codec.sdo_write(node, register, value))
+    def _write(self, node: int, register: codec.Register, value: int, retries: int | None = None) -> None:
+        self._request(node, register, codec.sdo_write(node, register, value), retries)
 
-    def _request(self, node: int, register: codec.Register, request: can.Message) -> int:
+    def _request(self, node: int, register: codec.Register, request: can.Message, retries: int | None = None) -> int:
+        retries = self._retries if retries is None else max(retries, self._retries)
         self._drain()  # a late answer to an earlier attempt must not answer this request
         self._send(request)
         deadline, attempts = self._clock() + self._timeout_s, 1
         while True:
             msg = self._recv(deadline)
             if msg is None:
-                if attempts <= self._retries:  # reads and writes are idempotent: ask again
+                if attempts <= retries:  # reads and writes are idempotent: ask again
                     self.lost_replies += 1
                     self._send(request)
                     deadline, attempts = self._clock() + self._timeout_s, attempts + 1
