@@ -40,7 +40,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--repair-glove",
         action="store_true",
-        help="hold non-finite or out-of-range glove samples at the episode's last good one (default: refuse the dataset)",
+        help="hold non-finite or out-of-range glove samples at the episode's last good one "
+        "(default: refuse the dataset)",
     )
     p.set_defaults(func=run)
 
