@@ -23,3 +23,7 @@ class ArtifactError(AnyDexRTError):
 
 class HardwareError(AnyDexRTError):
     """A device, SDK or bus is missing or misbehaves."""
+
+
+class SideError(AnyDexRTError):
+    """Devices, hand model, retargeter or glove stream disagree on which hand (left or right) they serve."""

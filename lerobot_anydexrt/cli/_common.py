@@ -63,10 +63,12 @@ def load_artifact_for(args: argparse.Namespace) -> tuple[Retargeter, HumanData]:
 
 
 def load_human_rotated(path: str, rotate_y_deg: float) -> HumanData:
-    """Human data from `path`, rotated about y by `rotate_y_deg` degrees (as a misaligned glove gives)."""
+    """Human data from `path` in the shared convention (a left glove's mirrored), rotated about y by
+    `rotate_y_deg` degrees (as a misaligned glove gives)."""
     from lerobot_anydexrt.human.data import load_human, rotate_y
+    from lerobot_anydexrt.sides import to_shared_convention
 
-    human = load_human(path)
+    human = to_shared_convention(load_human(path))
     return rotate_y(human, rotate_y_deg) if rotate_y_deg else human
 
 

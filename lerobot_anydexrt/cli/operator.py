@@ -71,6 +71,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="FILE.npz",
         help="also write this operator's anchors (lateral and bending, K0 = 5 per digit), measured by the same glove",
     )
+    parser.add_argument(
+        "--side",
+        default="right",
+        choices=("right", "left"),
+        help="which hand the operator wears the glove on; a left hand's data are its mirror image in y, thumb "
+        "toward -y, and `anydexrt train` mirrors them into the right-hand convention (default %(default)s)",
+    )
     parser.set_defaults(func=run)
 
 
@@ -84,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
     from lerobot_anydexrt.human.glove import SimulatedGlove
     from lerobot_anydexrt.human.operator import SimulatedOperator
     from lerobot_anydexrt.human.recording import record
+    from lerobot_anydexrt.sides import mirrored, mirrored_anchors
 
     if args.operator < 0:
         raise AnyDexRTError(f"--operator must be 0 or more, got {args.operator}.")
@@ -101,10 +109,11 @@ def run(args: argparse.Namespace) -> int:
         rotate_y_deg=args.rotate_y,
         progress=None,
     )
-    path = save_human(args.out, reading.measured)
+    measured = reading.measured if args.side == "right" else mirrored(reading.measured)
+    path = save_human(args.out, measured)
     print(
         f"wrote {len(reading.measured)} samples of operator {op.index} (hand scale {op.scale:.3f}, "
-        f"glove {args.glove}, sampler {args.sampler}) to {path}"
+        f"glove {args.glove}, sampler {args.sampler}, {args.side} hand) to {path}"
     )
     if args.anchors:
         glove = SimulatedGlove(op, args.glove, seed=args.seed)
@@ -113,5 +122,6 @@ def run(args: argparse.Namespace) -> int:
         )
         if args.rotate_y:
             anchors = anchors.rotated(Rotation.from_euler("y", args.rotate_y, degrees=True))
+        anchors = anchors if args.side == "right" else mirrored_anchors(anchors)
         print(f"wrote anchors to {save_anchors(args.anchors, anchors)}")
     return 0

@@ -103,11 +103,12 @@ def run(args: argparse.Namespace) -> int:
     from lerobot_anydexrt.retarget import Retargeter
     from lerobot_anydexrt.retarget.simulated_guidance import approximate_human_anchors
     from lerobot_anydexrt.retarget.training import train
+    from lerobot_anydexrt.sides import anchors_to_shared_convention
 
     config = _config(args)
     hand, human = load_inputs(args.hand, args.human, args.rotate_y)
     if args.anchors:
-        anchors = load_anchors(args.anchors)
+        anchors = anchors_to_shared_convention(load_anchors(args.anchors))
         if args.rotate_y:  # recorded through the same misaligned glove as the human data
             anchors = anchors.rotated(Rotation.from_euler("y", args.rotate_y, degrees=True))
     elif "anchor" in config.ablate:

@@ -1,7 +1,9 @@
 """Robot hand models: a YAML spec plus a URDF give batched fingertip kinematics, joint roles and samples.
 
 `load_hand("wuji")` loads a built-in hand (specs in `specs/`, URDFs under the hand-asset directory);
-`load_hand("path/to/myhand.yaml")` loads a user's own hand from its spec.
+`load_hand("path/to/myhand.yaml")` loads a user's own hand from its spec. `<hand>_left` is a built-in
+left spec when one ships (`wuji_left`), else the mirror image of the right hand `<hand>`
+(`hand_for_side` picks the hand of a side).
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ from lerobot_anydexrt.hands.spec import FingerSpec, HandSpec
 
 SPEC_DIR = Path(__file__).parent / "specs"
 
-__all__ = ["FingerSpec", "HandModel", "HandSpec", "builtin_hands", "load_hand", "load_spec"]
+__all__ = ["FingerSpec", "HandModel", "HandSpec", "builtin_hands", "hand_for_side", "load_hand", "load_spec"]
+LEFT_SUFFIX = "_left"
 
 
 def builtin_hands() -> tuple[str, ...]:
@@ -26,6 +29,9 @@ def load_spec(name_or_spec_path: str | Path) -> HandSpec:
     """The spec of a built-in hand name or of a spec YAML file."""
     if isinstance(name_or_spec_path, str) and name_or_spec_path in builtin_hands():
         return HandSpec.from_yaml(SPEC_DIR / f"{name_or_spec_path}.yaml")
+    if isinstance(name_or_spec_path, str) and name_or_spec_path.removesuffix(LEFT_SUFFIX) in builtin_hands():
+        right = HandSpec.from_yaml(SPEC_DIR / f"{name_or_spec_path.removesuffix(LEFT_SUFFIX)}.yaml")
+        return right.mirrored(name_or_spec_path)
     path = Path(name_or_spec_path).expanduser()
     if path.is_file() or path.suffix in (".yaml", ".yml") or len(path.parts) > 1:
         return HandSpec.from_yaml(path)
@@ -38,3 +44,17 @@ def load_hand(name_or_spec_path: str | Path | HandSpec) -> HandModel:
     """The hand model of a built-in hand name, a spec YAML file or a `HandSpec`."""
     spec = name_or_spec_path if isinstance(name_or_spec_path, HandSpec) else load_spec(name_or_spec_path)
     return HandModel(spec)
+
+
+def hand_for_side(name_or_spec_path: str | Path, side: str, where: str) -> HandSpec:
+    """The spec of `name_or_spec_path` for a `side` hand: a built-in right name with side left gives
+    `<name>_left`; a spec of the other side is a `SideError` naming the setting `where`."""
+    from lerobot_anydexrt.sides import check_same_side, check_side
+
+    check_side(side, where)
+    spec = load_spec(name_or_spec_path)
+    if side == "left" and spec.side == "right" and isinstance(name_or_spec_path, str) and spec.source is not None:
+        if spec.source.parent == SPEC_DIR:
+            spec = load_spec(spec.name + LEFT_SUFFIX)
+    check_same_side({where: side, f"hand {spec.name}": spec.side})
+    return spec

@@ -22,6 +22,7 @@ from lerobot_anydexrt.frames import local_frames_torch
 from lerobot_anydexrt.hands.joint_roles import FingerRoles, finger_roles
 from lerobot_anydexrt.hands.spec import HandSpec
 from lerobot_anydexrt.hands.urdf import UrdfJoint, UrdfTree, read_urdf
+from lerobot_anydexrt.sides import MIRROR_Y
 
 # Two joint origins closer than this are one point for the local-frame rule (2-DoF knuckles).
 MIN_SEGMENT_M = 1e-3
@@ -48,7 +49,7 @@ class _Compiled:
     point_frames: torch.Tensor  # (4F,) chain frame indices: tips, last joints, previous joints, base joints
     joint_axes: torch.Tensor  # (3F, 3) axes of the last, previous and base joints in their frames (0: use the origin)
     tip_offset: torch.Tensor  # (F, 3) in the tip link frame
-    base_rotation: torch.Tensor  # (3, 3) URDF root axes -> shared convention
+    base_rotation: torch.Tensor  # (3, 3) URDF root axes -> shared convention (a reflection for a left URDF)
     palm_normal: torch.Tensor  # (3,)
 
 
@@ -209,6 +210,8 @@ class HandModel:
     def _compile(self, chain: pk.Chain) -> _Compiled:
         as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=chain.dtype, device=chain.device)  # noqa: E731
         rotation = Rotation.from_euler("xyz", self.spec.base_rotation).as_matrix()  # URDF rpy: extrinsic x, y, z
+        if self.spec.urdf_side == "left":  # a left URDF's geometry, reflected into the right-hand convention
+            rotation = MIRROR_Y @ rotation
         return _Compiled(
             chain=chain,
             mimic_matrix=as_t(self._mimic_matrix),

@@ -8,6 +8,8 @@ the human-like sampler abducts a finger.
 
 ```yaml
 name: myhand
+side: right                         # optional: right (default) or left
+urdf_side: right                    # optional: the side the URDF models (default: `side`); the other side mirrors it
 urdf: $ANYDEXRT_HAND_DIR/myhand/myhand_right_kinematics.urdf   # or relative to this file, or absolute
 urdf_source: where to get the URDF when it is missing   # optional, shown in the error
 root_link: palm
@@ -28,7 +30,7 @@ import json
 import math
 import os
 import re
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +39,7 @@ import yaml
 from lerobot_anydexrt import settings
 from lerobot_anydexrt.errors import HandSpecError
 from lerobot_anydexrt.frames import FINGERS
+from lerobot_anydexrt.sides import SIDES
 
 # Human DIP flexion is about 2/3 of PIP flexion; the human-like sampler couples robot DIP joints so.
 DEFAULT_DIP_PIP_RATIO = 2.0 / 3.0
@@ -47,7 +50,17 @@ DEFAULT_DIP_PIP_RATIO = 2.0 / 3.0
 DEFAULT_ABDUCTION_LIMIT_DEG = 30.0
 REQUIRED_FINGERS = FINGERS[:4]
 
-_TOP_KEYS = {"name", "urdf", "urdf_source", "root_link", "fingers", "base_rotation", "fixed_joints"}
+_TOP_KEYS = {
+    "name",
+    "side",
+    "urdf_side",
+    "urdf",
+    "urdf_source",
+    "root_link",
+    "fingers",
+    "base_rotation",
+    "fixed_joints",
+}
 _FINGER_KEYS = {"tip_link", "tip_offset", "flexion_joints", "abduction_joints", "coupling", "abduction_limit_deg"}
 _HAND_DIR_VAR = re.compile(r"\$\{?" + settings.HAND_DIR_ENV + r"\}?")
 _HAND_DIR_PREFIX = re.compile(_HAND_DIR_VAR.pattern + r"[/\\](?P<relative>.+)")
@@ -78,6 +91,16 @@ class HandSpec:
     source: Path | None = None
     # Where to get a URDF the package does not ship (its licence does not allow it).
     urdf_source: str | None = None
+    # Which hand this is, and which hand the URDF models: a left hand without a left URDF is the mirror
+    # image of the right one (`urdf_side: right`). `HandModel` reflects a left URDF into the shared
+    # right-hand convention (`lerobot_anydexrt.sides`).
+    side: str = "right"
+    urdf_side: str = "right"
+
+    @property
+    def mirrors_urdf(self) -> bool:
+        """Whether the hand is the mirror image of the hand its URDF models."""
+        return self.side != self.urdf_side
 
     @property
     def finger_names(self) -> tuple[str, ...]:
@@ -101,6 +124,11 @@ class HandSpec:
             f"the {self.name} URDF is not shipped with the package (its licence does not allow it): get it from "
             f"{self.urdf_source} and set {settings.HAND_DIR_ENV} (or --hand-dir) to the folder holding {relative}."
         )
+
+    def mirrored(self, name: str) -> HandSpec:
+        """The other hand, named `name`: the mirror image of this one, from the same URDF."""
+        other = "left" if self.side == "right" else "right"
+        return replace(self, name=name, side=other, source=None)
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> HandSpec:
@@ -141,6 +169,7 @@ class _SpecReader:
         for key in ("name", "urdf", "root_link", "fingers"):
             if key not in data:
                 raise self.fail(f"missing required entry `{key}`; add it.")
+        side = self._side(data.get("side", "right"), "side")
         return HandSpec(
             name=self._string(data["name"], "name"),
             urdf=self._urdf_path(self._string(data["urdf"], "urdf")),
@@ -150,6 +179,8 @@ class _SpecReader:
             fixed_joints=self._fixed_joints(data.get("fixed_joints") or {}),
             source=self.path,
             urdf_source=self._string(data["urdf_source"], "urdf_source") if "urdf_source" in data else None,
+            side=side,
+            urdf_side=self._side(data.get("urdf_side", side), "urdf_side"),
         )
 
     def _no_unknown(self, data: dict, allowed: set[str], where: str) -> None:
@@ -161,6 +192,11 @@ class _SpecReader:
         if not isinstance(value, (str, int)) or isinstance(value, bool) or str(value) == "":
             raise self.fail(f"`{key}` must be a non-empty string, got {value!r}.")
         return str(value)
+
+    def _side(self, value: Any, key: str) -> str:
+        if value not in SIDES:
+            raise self.fail(f"`{key}` must be right or left, got {value!r}.")
+        return value
 
     def _number(self, value: Any, key: str) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):

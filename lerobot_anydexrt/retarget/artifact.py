@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from lerobot_anydexrt.errors import ArtifactError
+from lerobot_anydexrt.errors import ArtifactError, SideError
 from lerobot_anydexrt.versioned_json import read_versioned_json
 
 FORMAT = "anydexrt-retargeter"
@@ -92,6 +92,20 @@ def check_hand(manifest: dict[str, Any], name: str, urdf_hash: str, directory: s
             f"The artifact {directory} was trained for hand {want.get('name')!r} (URDF hash "
             f"{str(want.get('urdf_hash'))[:12]}), not for {name!r} (URDF hash {urdf_hash[:12]}); "
             "train one for this hand."
+        )
+
+
+def manifest_side(manifest: dict[str, Any]) -> str:
+    """The hand side an artifact was trained for (artifacts from before sides were recorded are right-handed)."""
+    return str(manifest["hand"].get("side", "right"))
+
+
+def check_side(manifest: dict[str, Any], side: str, directory: str | Path) -> None:
+    """Refuse an artifact trained for the other hand (a left retargeter on a right hand, or back)."""
+    if manifest_side(manifest) != side:
+        raise SideError(
+            f"The artifact {directory} was trained for a {manifest_side(manifest)} hand, not a {side} one; "
+            f"train one for the {side} hand or set the side to {manifest_side(manifest)}."
         )
 
 

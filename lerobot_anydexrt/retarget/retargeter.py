@@ -206,6 +206,7 @@ class Retargeter:
 
         tensors, manifest = artifact.load_artifact(directory)
         hand = hand or load_hand(manifest["hand"]["spec"])
+        artifact.check_side(manifest, hand.spec.side, directory)
         artifact.check_hand(manifest, hand.name, hand.urdf_hash, directory)
         try:
             human_norm = Normalizer.from_dict(manifest["normalization"]["human"])
@@ -240,6 +241,7 @@ class Retargeter:
         manifest = {
             "hand": {
                 "name": self.hand.name,
+                "side": self.hand.spec.side,
                 "spec": _hand_reference(self.hand),
                 "urdf_hash": self.hand.urdf_hash,
                 "fingers": list(self.hand.fingers),
