@@ -18,6 +18,8 @@ SPEC_DIR = Path(__file__).parent / "specs"
 
 __all__ = ["FingerSpec", "HandModel", "HandSpec", "builtin_hands", "hand_for_side", "load_hand", "load_spec"]
 LEFT_SUFFIX = "_left"
+# `<hand>_left_mirror`: the right hand mirrored even where a left spec ships (to compare the two).
+MIRROR_SUFFIX = "_left_mirror"
 
 
 def builtin_hands() -> tuple[str, ...]:
@@ -29,9 +31,11 @@ def load_spec(name_or_spec_path: str | Path) -> HandSpec:
     """The spec of a built-in hand name or of a spec YAML file."""
     if isinstance(name_or_spec_path, str) and name_or_spec_path in builtin_hands():
         return HandSpec.from_yaml(SPEC_DIR / f"{name_or_spec_path}.yaml")
-    if isinstance(name_or_spec_path, str) and name_or_spec_path.removesuffix(LEFT_SUFFIX) in builtin_hands():
-        right = HandSpec.from_yaml(SPEC_DIR / f"{name_or_spec_path.removesuffix(LEFT_SUFFIX)}.yaml")
-        return right.mirrored(name_or_spec_path)
+    for suffix in (MIRROR_SUFFIX, LEFT_SUFFIX):
+        if isinstance(name_or_spec_path, str) and name_or_spec_path.removesuffix(suffix) in builtin_hands():
+            right = HandSpec.from_yaml(SPEC_DIR / f"{name_or_spec_path.removesuffix(suffix)}.yaml")
+            if right.side == "right":
+                return right.mirrored(name_or_spec_path)
     path = Path(name_or_spec_path).expanduser()
     if path.is_file() or path.suffix in (".yaml", ".yml") or len(path.parts) > 1:
         return HandSpec.from_yaml(path)
