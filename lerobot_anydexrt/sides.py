@@ -11,7 +11,10 @@ points into M R M (e1 and e3 reflect, e2 = e3 x e1 flips), still a rotation.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import weakref
+from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -89,3 +92,49 @@ def mirrored_anchors(anchors: AnchorSet) -> AnchorSet:
 def anchors_to_shared_convention(anchors: AnchorSet) -> AnchorSet:
     """A left hand's anchors mirrored into the right-hand convention."""
     return mirrored_anchors(anchors) if anchors.meta.get("side", "right") == "left" else anchors
+
+
+# The side of the newest teleoperator and robot built in this process (weakly held): LeRobot's scripts
+# build the robot and then the teleoperator before they create a dataset, so a mismatch between the two
+# is refused before any folder is written.
+_devices: dict[str, tuple[weakref.ref, str, str]] = {}
+_ROLES = ("teleop", "robot")
+_composing = 0  # > 0 while a two-handed device builds its one-handed parts: they claim nothing
+
+
+@contextlib.contextmanager
+def composing() -> Iterator[None]:
+    """Build the one-handed parts of a two-handed device, which claims `both` itself."""
+    global _composing
+    _composing += 1
+    try:
+        yield
+    finally:
+        _composing -= 1
+
+
+def claim(role: str, side: str, device: object, setting: str) -> None:
+    """Record that the `role` device just built serves `side` (`setting`: the flag that set it, `both` for
+    a two-handed device); a `SideError` when the newest live device of the other role serves another side."""
+    if _composing:
+        return
+    other = _ROLES[1 - _ROLES.index(role)]
+    _devices[role] = (weakref.ref(device), side, setting)
+    if other in _devices:
+        ref, other_side, other_setting = _devices[other]
+        if ref() is not None and other_side != side:
+            raise SideError(
+                f"the {role} serves {describe(side)} ({setting}) but the {other} {describe(other_side)} "
+                f"({other_setting}); set both to the same side."
+            )
+
+
+def release(device: object) -> None:
+    """Forget `device` (disconnected or gone)."""
+    for role, (ref, _, _) in list(_devices.items()):
+        if ref() is device:
+            del _devices[role]
+
+
+def describe(side: str) -> str:
+    return "both hands" if side == "both" else f"the {side} hand"

@@ -18,3 +18,15 @@ os.environ.setdefault("HF_LEROBOT_CALIBRATION", str(_TMP / "lerobot" / "calibrat
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 # torch/OpenMP spin-waiting makes small calls 3-10x slower on shared cores.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def _fresh_device_sides():
+    """Each test starts with no teleoperator or robot side claimed (`sides.claim`)."""
+    from lerobot_anydexrt import sides
+
+    sides._devices.clear()
+    yield

@@ -62,7 +62,7 @@ def calibrate_teleoperator(teleop: Any) -> Path:
             "hand_scale": round(glove.operator.scale, 4),
         }
         return run_calibration(
-            glove, prompter, teleop.hand, config.hand, folder, settings, clock, clock.sleep, meta, render_targets=False
+            glove, prompter, teleop.hand, config.hand_name, folder, settings, clock, clock.sleep, meta, render_targets=False
         )
     if config.glove == "replay":
         raise store.CalibrationError(
@@ -79,7 +79,7 @@ def calibrate_teleoperator(teleop: Any) -> Path:
         glove.start()
     try:
         return run_calibration(
-            glove, TerminalPrompter(), teleop.hand, config.hand, folder, settings, time.monotonic, time.sleep, meta
+            glove, TerminalPrompter(), teleop.hand, config.hand_name, folder, settings, time.monotonic, time.sleep, meta
         )
     finally:
         if own:

@@ -50,15 +50,16 @@ def load_hand(name_or_spec_path: str | Path | HandSpec) -> HandModel:
     return HandModel(spec)
 
 
-def hand_for_side(name_or_spec_path: str | Path, side: str, where: str) -> HandSpec:
-    """The spec of `name_or_spec_path` for a `side` hand: a built-in right name with side left gives
-    `<name>_left`; a spec of the other side is a `SideError` naming the setting `where`."""
+def hand_for_side(name_or_spec_path: str, side: str, where: str) -> str:
+    """What to load for a `side` hand: a built-in right hand's name with side left gives `<name>_left`;
+    a spec of the other side is a `SideError` naming the setting `where`."""
     from lerobot_anydexrt.sides import check_same_side, check_side
 
     check_side(side, where)
     spec = load_spec(name_or_spec_path)
-    if side == "left" and spec.side == "right" and isinstance(name_or_spec_path, str) and spec.source is not None:
-        if spec.source.parent == SPEC_DIR:
-            spec = load_spec(spec.name + LEFT_SUFFIX)
+    builtin = isinstance(name_or_spec_path, str) and spec.source is not None and spec.source.parent == SPEC_DIR
+    if side == "left" and spec.side == "right" and builtin:
+        name_or_spec_path = spec.name + LEFT_SUFFIX
+        spec = load_spec(name_or_spec_path)
     check_same_side({where: side, f"hand {spec.name}": spec.side})
-    return spec
+    return name_or_spec_path

@@ -38,6 +38,7 @@ from lerobot.lerobot_types import RobotAction, RobotObservation
 from lerobot.robots.robot import Robot
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
 
+from lerobot_anydexrt import sides
 from lerobot_anydexrt.errors import AnyDexRTError, HardwareError
 from lerobot_anydexrt.faults import FaultLog
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
@@ -68,7 +69,7 @@ class AnyDexRTFlexivWuji(Robot):
         from lerobot_anydexrt.hands import load_hand  # torch-backed; only needed once a robot is built
 
         self.config = config
-        self.hand_model = load_hand(config.hand_kind)
+        self.hand_model = load_hand(config.hand_model_name)
         self._arm_keys = features.arm_action_keys()
         self._hand_keys = features.hand_action_keys(self.hand_model)
         # Key lists built once: the 100 Hz loop only zips values into them.
@@ -102,6 +103,7 @@ class AnyDexRTFlexivWuji(Robot):
             np.asarray(config.mock_home_tcp, dtype=float),
             self.hand_model.neutral_q(),
         )
+        sides.claim("robot", config.side, self, "--robot.side")
 
     # --- calibration: none needed; never parse a stray {id}.json as motor calibration ---------------
 

@@ -36,6 +36,8 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
     hand: str = "mock"
     # Which hand model (and so which joint keys): one of the built-in hands or a hand spec path.
     hand_kind: str = "wuji"
+    # Which hand this is: right or left (a built-in hand's left model, e.g. `wuji_left`).
+    side: str = "right"
 
     # Flexiv Rizon (RDK 1.9.x): serial number such as "Rizon4-123456".
     robot_sn: str = ""
@@ -95,7 +97,7 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             )
         if self.arm == "flexiv" and not self.robot_sn:
             raise AnyDexRTError("The flexiv arm needs its serial number; set --robot.robot_sn (e.g. Rizon4-123456).")
-        if self.hand == "wuji" and self.hand_kind != "wuji":
+        if self.hand == "wuji" and self.hand_model_name not in ("wuji", "wuji_left"):
             raise AnyDexRTError(
                 f"The wuji hand backend drives only the Wuji hand, not {self.hand_kind!r}; "
                 "set --robot.hand_kind=wuji or use --robot.hand=mock|can."
@@ -135,3 +137,10 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             wuji_filter_cutoff_hz=self.wuji_filter_cutoff_hz,
             mock_hand_time_constant_s=self.mock_hand_time_constant_s,
         )
+
+    @property
+    def hand_model_name(self) -> str:
+        """The hand model to load: `hand_kind` for this `side` (a built-in right hand's left model on the left)."""
+        from lerobot_anydexrt.hands import hand_for_side
+
+        return hand_for_side(self.hand_kind, self.side, "--robot.side")

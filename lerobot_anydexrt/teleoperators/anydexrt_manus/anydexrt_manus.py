@@ -22,6 +22,7 @@ import numpy as np
 from lerobot.teleoperators.teleoperator import Teleoperator
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
 
+from lerobot_anydexrt import sides
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.faults import FaultLog
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
@@ -63,6 +64,12 @@ class AnyDexRTManus(Teleoperator):
         self._palm_m: float | None = None  # the palm the size match used
         self._tcp_sign = Hemisphere()
         self._measure_palm = False
+        sides.claim("teleop", self.side, self, "--teleop.side")
+
+    @property
+    def side(self) -> str:
+        """The hand this teleoperator serves (right / left)."""
+        return self.config.side
 
     # The calibration is the artifact directory (resolved in `connect`), never `{id}.json`.
     def _load_calibration(self, fpath: Path | None = None) -> None:
@@ -75,7 +82,7 @@ class AnyDexRTManus(Teleoperator):
     def hand(self) -> Any:
         from lerobot_anydexrt.hands import load_hand
 
-        return load_hand(self.config.hand)
+        return load_hand(self.config.hand_name)
 
     @cached_property
     def action_features(self) -> dict[str, type]:
@@ -240,3 +247,4 @@ class AnyDexRTManus(Teleoperator):
         if counts:
             logger.info("%s faults this session: %s", self, counts)
         self.glove = self.tracker = self.safety = None
+        sides.release(self)

@@ -47,7 +47,7 @@ def default_artifact_dir(hand: str, glove_preset: str, seed: int) -> Path:
 
 def calibrated_artifact_dir(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None) -> Path:
     """Where `lerobot-calibrate` stores this teleop id's retargeter for the configured hand."""
-    return store.artifact_dir(store.calibration_folder(calibration_dir, teleop_id), config.hand)
+    return store.artifact_dir(store.calibration_folder(calibration_dir, teleop_id), config.hand_name)
 
 
 def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_id: str | None) -> Path:
@@ -64,16 +64,16 @@ def resolve_artifact(config: AnyDexRTManusConfig, calibration_dir: Path, teleop_
     calibrated = calibrated_artifact_dir(config, calibration_dir, teleop_id)
     if (calibrated / MANIFEST_FILE).is_file():
         return calibrated
-    default = default_artifact_dir(config.hand, config.glove_preset, config.seed)
+    default = default_artifact_dir(config.hand_name, config.glove_preset, config.seed)
     if not (default / MANIFEST_FILE).is_file():
         logger.warning(
             "No calibration for teleop id %r: training a retargeter for %s from the simulated operator (once, cached in %s). "
             "Run lerobot-calibrate for your own hand.",
             teleop_id,
-            config.hand,
+            config.hand_name,
             default,
         )
-        build_default_artifact(config.hand, config.glove_preset, config.seed, default)
+        build_default_artifact(config.hand_name, config.glove_preset, config.seed, default)
     return default
 
 
@@ -95,9 +95,9 @@ def load_retargeter(
         if config.artifact is None and path == calibrated_artifact_dir(config, calibration_dir, teleop_id):
             raise ArtifactError(
                 f"{exc} It belongs to the calibration of {teleop_id!r}: `anydexrt train --from-calibration {teleop_id} "
-                f"--hand {config.hand}` re-trains it from the stored captures (no glove needed)."
+                f"--hand {config.hand_name}` re-trains it from the stored captures (no glove needed)."
             ) from None
-        if path != default_artifact_dir(config.hand, config.glove_preset, config.seed):
+        if path != default_artifact_dir(config.hand_name, config.glove_preset, config.seed):
             raise
         logger.warning("The cached default retargeter in %s no longer loads (%s); rebuilding it.", path, exc)
         shutil.rmtree(path, ignore_errors=True)

@@ -72,6 +72,9 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
     tracker: str = "sim"
     # Robot hand to retarget to: a built-in hand name or a hand spec path.
     hand: str = "wuji"
+    # Which hand wears the glove and which robot hand it drives: right or left (a built-in hand's left
+    # model, e.g. `wuji_left`; the left glove's data are mirrored into the right-hand convention).
+    side: str = "right"
     # Trained retargeter directory; default: this id's calibration, else one built from the simulated operator.
     artifact: Path | None = None
     # replay: a human-data file (.npz / .npy) or a LeRobotDataset root, with the episode to replay.
@@ -123,6 +126,7 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
             raise TeleopConfigError(
                 f"--teleop.operator_palm_m={self.operator_palm_m} is not a palm length in metres ({PLAUSIBLE_PALM_M[0]}-{PLAUSIBLE_PALM_M[1]})"
             )
+        self._check_side()
         if self.glove == "replay" and self.replay_path is None:
             raise TeleopConfigError(
                 "--teleop.glove=replay needs --teleop.replay_path (a human-data file or a dataset root)"
@@ -136,3 +140,24 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
             raise TeleopConfigError("--teleop.safety.smoothing_alpha must be in (0, 1]")
         if not 0 < self.safety.hold_after_s <= self.safety.stop_after_s:
             raise TeleopConfigError("--teleop.safety.hold_after_s must be positive and at most stop_after_s")
+
+    @property
+    def hand_name(self) -> str:
+        """The hand model to load: `hand` for this `side` (a built-in right hand's left model on the left)."""
+        from lerobot_anydexrt.hands import hand_for_side
+
+        return hand_for_side(self.hand, self.side, "--teleop.side")
+
+    def _check_side(self) -> None:
+        """The side, the hand's side and a given artifact's side agree (read from files, before any folder)."""
+        from lerobot_anydexrt.errors import ArtifactError
+        from lerobot_anydexrt.retarget.artifact import manifest_side, read_manifest
+        from lerobot_anydexrt.sides import check_same_side
+
+        self.hand_name  # noqa: B018 - raises a SideError for a hand of the other side
+        if self.artifact is not None:
+            try:
+                trained_for = manifest_side(read_manifest(self.artifact))
+            except (ArtifactError, KeyError, TypeError, AttributeError):
+                return  # a missing or damaged artifact is reported when it is loaded
+            check_same_side({"--teleop.side": self.side, f"the artifact {self.artifact}": trained_for})

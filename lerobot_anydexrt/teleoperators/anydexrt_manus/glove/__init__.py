@@ -16,11 +16,17 @@ __all__ = ["Clock", "GloveFrame", "GloveSource", "frame_fault", "make_glove"]
 
 
 def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> GloveSource:
-    """The glove backend `config.glove` names, not yet started."""
+    """The glove backend `config.glove` names, not yet started, its frames in the shared convention: a glove
+    worn on the hand `config.side` (`sided.SidedGlove`), or a replay, which is already in the convention."""
+    from .sided import SidedGlove
+
     if config.glove == "sim":
         from .sim import SimGlove
 
-        return SimGlove(rate=config.glove_rate, seed=config.seed, clock=clock, preset=config.glove_preset)
+        sim = SimGlove(
+            rate=config.glove_rate, seed=config.seed, clock=clock, preset=config.glove_preset, side=config.side
+        )
+        return SidedGlove(sim, config.side, faults)
     if config.glove == "replay":
         from .replay import open_replay
 
@@ -28,7 +34,7 @@ def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> G
         return open_replay(config.replay_path, config.replay_episode, config.glove_rate, config.replay_loop, clock)
     from .live import LiveGlove
 
-    return LiveGlove(
+    live = LiveGlove(
         config.live_port,
         host=config.live_host,
         fmt=config.live_format,
@@ -36,3 +42,4 @@ def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> G
         faults=faults,
         clock=clock,
     )
+    return SidedGlove(live, config.side, faults)

@@ -27,6 +27,7 @@ class GloveFrame:
     seq: int
     points: np.ndarray
     wrist_pose: np.ndarray | None = None  # (7,) x, y, z, qw, qx, qy, qz in the glove's world frame
+    side: str | None = None  # the hand the sender says it measured (right / left); None: not stated
 
     @property
     def fingertips(self) -> np.ndarray:

@@ -153,6 +153,7 @@ class LiveGlove(GloveSource):
             return
         self._last_seq = seq
         source_time = payload.source_time if payload.source_time is not None else host_time
-        frame = GloveFrame(host_time, source_time, seq, payload.points, payload.wrist_pose)
+        side = None if payload.left_hand is None else "left" if payload.left_hand else "right"
+        frame = GloveFrame(host_time, source_time, seq, payload.points, payload.wrist_pose, side)
         with self._lock:
             self._latest = frame

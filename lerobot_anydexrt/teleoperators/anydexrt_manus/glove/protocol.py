@@ -47,14 +47,14 @@ class DatagramError(AnyDexRTError):
 
 @dataclass(frozen=True)
 class Payload:
-    """What a datagram carries; `session`/`seq` are None for formats without them."""
+    """What a datagram carries; `session`/`seq` (and `left_hand`) are None for formats without them."""
 
     points: np.ndarray
     source_time: float | None = None
     session: int | None = None
     seq: int | None = None
     wrist_pose: np.ndarray | None = None
-    left_hand: bool = False
+    left_hand: bool | None = None
 
 
 def encode(

@@ -42,14 +42,16 @@ class ReplayGlove(TickedGlove):
 
 
 def open_replay(path: Path, episode: int, rate: float, loop: bool, clock: Clock = time.monotonic) -> ReplayGlove:
-    """A replay source for a human-data file (at its timestamps' rate, else `rate`) or a dataset root (at its fps)."""
+    """A replay source for a human-data file (at its timestamps' rate, else `rate`; a left glove's data mirrored
+    into the shared convention) or a dataset root (at its fps; recorded in that convention)."""
     path = Path(path).expanduser()
     if (path / "meta" / "info.json").is_file():
         points, fps = dataset_glove_stream(path, episode)
         return ReplayGlove(points, fps, loop, clock)
     from lerobot_anydexrt.human.data import load_human
+    from lerobot_anydexrt.sides import to_shared_convention
 
-    data = load_human(path)
+    data = to_shared_convention(load_human(path))
     if data.timestamps is not None and len(data) > 1 and np.median(np.diff(data.timestamps)) > 0:
         rate = 1.0 / float(np.median(np.diff(data.timestamps)))
     return ReplayGlove(data.keypoints if data.keypoints is not None else data.fingertips, rate, loop, clock)

@@ -18,6 +18,7 @@ import numpy as np
 
 from lerobot_anydexrt.human.glove import DEFAULT_PRESET, SimulatedGlove
 from lerobot_anydexrt.human.operator import SimulatedOperator
+from lerobot_anydexrt.sides import mirror_points
 
 from .base import Clock
 from .tasks import TaskStream
@@ -46,7 +47,7 @@ def session_model(glove: SimulatedGlove) -> GloveModel:
 
 class SimGlove(TickedGlove):
     """The `sim` backend: `rate` Hz frames of the task stream, measured by `glove_model` (default: the
-    `preset` glove session of `seed`)."""
+    `preset` glove session of `seed`), worn on the `side` hand (a left hand's frames: the mirror image)."""
 
     def __init__(
         self,
@@ -55,9 +56,11 @@ class SimGlove(TickedGlove):
         glove_model: GloveModel | None = None,
         clock: Clock = time.monotonic,
         preset: str = DEFAULT_PRESET,
+        side: str = "right",
     ) -> None:
         super().__init__(rate, clock)
         self.seed = seed
+        self.side = side
         session = sim_glove_session(preset, seed)
         self.operator = session.operator
         self.skeleton = self.operator.skeleton
@@ -66,4 +69,5 @@ class SimGlove(TickedGlove):
 
     def points_at(self, tick: int) -> np.ndarray | None:
         rng = np.random.default_rng((self.seed, tick))
-        return self.glove_model(self.stream.q_at(tick / self.rate), rng)
+        points = self.glove_model(self.stream.q_at(tick / self.rate), rng)
+        return mirror_points(points) if self.side == "left" and points is not None else points
