@@ -35,6 +35,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="M",
         help="the operator's palm length in metres (default: the one recorded with the dataset, glove.palm_m)",
     )
+    p.add_argument(
+        "--side",
+        choices=("left", "right"),
+        help="in a two-handed recording (anydexrt_bi_manus), the side to rewrite; HAND is then taken for that side",
+    )
     p.add_argument("--repo-id", help="repo id of the new dataset (default: the source's, suffixed with the hand)")
     p.add_argument("--out", required=True, metavar="ROOT2", help="root folder of the new dataset (must not exist)")
     p.set_defaults(func=run)
@@ -51,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
         args.teleop_id,
         args.repo_id,
         operator_palm_m=args.operator_palm_m,
+        side=args.side,
     )
     print(f"re-retargeted {result.episodes} episodes ({result.frames} frames) to {result.hand}: {result.root}")
     return 0

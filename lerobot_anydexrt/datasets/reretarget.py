@@ -53,19 +53,20 @@ class ReretargetResult:
 
 
 def glove_inputs(
-    action: np.ndarray, names: list[str], episode_index: np.ndarray, episodes: list[int]
+    action: np.ndarray, names: list[str], episode_index: np.ndarray, episodes: list[int], prefix: str = ""
 ) -> list[np.ndarray]:
-    """Per episode, the fingertips (N_e, 5, 3) that produced each action (recorded in the same row)."""
-    columns = [names.index(k) for k in keys.glove_keys()]
+    """Per episode, the fingertips (N_e, 5, 3) that produced each action (recorded in the same row);
+    `prefix`: the side's key prefix in a two-handed recording (`left_`, `right_`)."""
+    columns = [names.index(prefix + k) for k in keys.glove_keys()]
     return [action[episode_index == e][:, columns].astype(np.float64).reshape(-1, 5, 3) for e in episodes]
 
 
-def recorded_palm(action: np.ndarray, names: list[str]) -> float | None:
+def recorded_palm(action: np.ndarray, names: list[str], prefix: str = "") -> float | None:
     """The operator's palm length the recording's size match used (`glove.palm_m`), None when it used none
     (or the dataset predates the key); one value for the whole dataset, which is replayed as one session."""
-    if keys.PALM_KEY not in names:
+    if prefix + keys.PALM_KEY not in names:
         return None
-    values = action[:, names.index(keys.PALM_KEY)].astype(np.float64)
+    values = action[:, names.index(prefix + keys.PALM_KEY)].astype(np.float64)
     measured = values[values > 0]
     if measured.size == 0:
         return None
@@ -90,12 +91,19 @@ def replay_hand_actions(
     """Hand joint commands (N, D) of the teleoperator's pipeline fed `inputs` (N, 5, 3) at `fps`
     (`operator_palm_m`: the recording operator's palm, `--teleop.operator_palm_m`)."""
     from lerobot_anydexrt.calibration.sim import VirtualClock
+    from lerobot_anydexrt.hands import load_spec
     from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
     from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.replay import ReplayGlove
 
     clock = VirtualClock()
     config = AnyDexRTManusConfig(
-        id=teleop_id, hand=hand, artifact=artifact, glove="sim", tracker="sim", operator_palm_m=operator_palm_m
+        id=teleop_id,
+        hand=hand,
+        side=load_spec(hand).side,
+        artifact=artifact,
+        glove="sim",
+        tracker="sim",
+        operator_palm_m=operator_palm_m,
     )
     config.safety = safety or config.safety
     teleop = AnyDexRTManus(config)
@@ -150,23 +158,29 @@ def reretarget_dataset(
     safety: SafetyConfig | None = None,
     progress: bool = True,
     operator_palm_m: float | None = None,
+    side: str | None = None,
 ) -> ReretargetResult:
     """Write the dataset `root` with hand actions re-retargeted for `hand` as a new dataset at `out`.
+
+    `side`: in a two-handed recording (`anydexrt_bi_*`), the side whose `left_` / `right_` keys to rewrite,
+    with `hand`'s model of that side.
 
     `safety`: the teleoperator safety settings of the recording session (default: the teleoperator's);
     `operator_palm_m`: the recording operator's palm length, to match their hand to the retargeter's
     training hand (default: the one the recording's size match used, `glove.palm_m`).
     """
-    from lerobot_anydexrt.hands import load_hand
+    from lerobot_anydexrt.hands import hand_for_side, load_hand, load_spec
 
+    prefix = f"{side}_" if side else ""
+    hand = hand_for_side(hand, side or load_spec(hand).side, "--side")
     require_new_output(out)  # before the replay, which takes a while
     rec = read_recording(root)
     columns, episodes = rec.columns, rec.episodes
     action_names, state_names = rec.names(ACTION), rec.names(STATE)
-    inputs = glove_inputs(columns[ACTION], action_names, columns["episode_index"], episodes)
+    inputs = glove_inputs(columns[ACTION], action_names, columns["episode_index"], episodes, prefix)
     new_hand = load_hand(hand)
-    new_keys = keys.hand_action_keys(new_hand)
-    palm = operator_palm_m if operator_palm_m is not None else recorded_palm(columns[ACTION], action_names)
+    new_keys = [prefix + k for k in keys.hand_action_keys(new_hand)]
+    palm = operator_palm_m if operator_palm_m is not None else recorded_palm(columns[ACTION], action_names, prefix)
     q = replay_hand_actions(
         np.concatenate(inputs),
         float(rec.dataset.fps),
@@ -184,7 +198,7 @@ def reretarget_dataset(
     command, previous = np.empty_like(q), np.empty_like(q)
     command[order] = q
     previous[order] = np.concatenate([new_hand.neutral_q()[None], q[:-1]])
-    old_keys = [n for n in action_names if n.startswith("hand.")]
+    old_keys = [n for n in action_names if n.startswith(prefix + "hand.")]
     same_hand = old_keys == new_keys
 
     def rewrite(i: int) -> dict[str, np.ndarray]:

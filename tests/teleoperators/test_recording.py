@@ -94,16 +94,14 @@ def test_lerobot_replay_drives_the_mock_robot(recorded):
     )
 
 
-@pytest.fixture(scope="module")
-def checkpoint(recorded, tmp_path_factory):
+def train_act(root, out):
     """ACT trained by `lerobot-train` on the recording as written: a random backbone (no download), a tiny
-    transformer, 2 CPU steps."""
-    out = tmp_path_factory.mktemp("train") / "act"
+    transformer, 2 CPU steps; returns the checkpoint."""
     run_script(
         [
             lerobot_script("lerobot-train"),
             f"--dataset.repo_id={DEMO_REPO_ID}",
-            f"--dataset.root={recorded['root']}",
+            f"--dataset.root={root}",
             "--policy.type=act",
             "--policy.device=cpu",
             "--policy.push_to_hub=false",
@@ -125,6 +123,11 @@ def checkpoint(recorded, tmp_path_factory):
         ]
     )
     return out / "checkpoints" / "last" / "pretrained_model"
+
+
+@pytest.fixture(scope="module")
+def checkpoint(recorded, tmp_path_factory):
+    return train_act(recorded["root"], tmp_path_factory.mktemp("train") / "act")
 
 
 def test_lerobot_train_writes_an_act_checkpoint_of_the_robot_state(checkpoint):
@@ -172,3 +175,90 @@ def test_anydexrt_reretarget_reads_the_recording_as_lerobot_wrote_it(recorded, t
     a, b = numeric_columns(src)["action"], numeric_columns(dst)["action"]
     assert a.shape == b.shape
     np.testing.assert_allclose(b, a, atol=1e-4)
+
+
+# The left hand and both hands through the same scripts: (lerobot-record devices, lerobot-rollout robot).
+SIDED_DEVICES = {
+    "left": (
+        ("--robot.type=anydexrt_flexiv_wuji", "--robot.side=left", "--robot.sim_camera=true")
+        + ("--teleop.type=anydexrt_manus", "--teleop.side=left"),
+        ("--robot.type=anydexrt_flexiv_wuji", "--robot.side=left", "--robot.sim_camera=true"),
+    ),
+    "both": (
+        ("--robot.type=anydexrt_bi_flexiv_wuji", "--robot.left.sim_camera=true", "--teleop.type=anydexrt_bi_manus"),
+        ("--robot.type=anydexrt_bi_flexiv_wuji", "--robot.left.sim_camera=true"),
+    ),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(SIDED_DEVICES))
+def sided(request, tmp_path_factory):
+    """One 2-second episode recorded with the left hand or both hands, and ACT trained on it."""
+    record_devices, _ = SIDED_DEVICES[request.param]
+    rec = record_demo(
+        tmp_path_factory.mktemp(f"rec_{request.param}") / "run", episodes=1, episode_s=2.0, devices=record_devices
+    )
+    return request.param, rec, train_act(rec["root"], tmp_path_factory.mktemp(f"train_{request.param}") / "act")
+
+
+def test_left_and_two_handed_recordings_train_and_roll_out_like_the_right_hand(sided):
+    import json
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from lerobot_anydexrt.hands import load_hand
+
+    which, recorded, checkpoint = sided
+    ds = LeRobotDataset(DEMO_REPO_ID, root=recorded["root"])
+    sides = {"left": [("", "wuji_left")], "both": [("left_", "wuji_left"), ("right_", "wuji")]}[which]
+    state, action = [], []
+    for prefix, hand in sides:
+        state += [prefix + k for k in features.observation_keys(load_hand(hand))]
+        action += [prefix + k for k in features.action_keys(load_hand(hand)) + features.operator_keys()]
+    assert ds.meta.features["observation.state"]["names"] == state
+    assert ds.meta.features["action"]["names"] == action
+    table = numeric_columns(ds)
+    for prefix, hand in sides:  # every hand was driven by its own glove
+        cols = [action.index(prefix + k) for k in features.hand_action_keys(load_hand(hand))]
+        assert np.ptp(table["action"][:, cols], axis=0).max() > 0.05, f"{prefix or which} hand did not move"
+    assert recorded["retargeted_hz"] > 20 and recorded["hand_moving_fraction"] > 0.2
+    config = json.loads((checkpoint / "config.json").read_text())
+    assert config["input_features"]["observation.state"]["shape"] == [len(state)]
+    out = run_script(
+        [
+            lerobot_script("lerobot-rollout"),
+            "--strategy.type=base",
+            *SIDED_DEVICES[which][1],
+            f"--policy.path={checkpoint}",
+            "--policy.device=cpu",
+            "--duration=1",
+            "--fps=30",
+            "--task=grasp cube",
+            "--play_sounds=false",
+        ]
+    )
+    log = out.stdout + out.stderr
+    assert "Rollout finished" in log and "Traceback" not in log and "must match the size" not in log
+
+
+def test_two_handed_recording_re_retargets_each_side(sided, tmp_path):
+    """`anydexrt reretarget --side` rewrites one side of a two-handed recording from its raw glove stream."""
+    import sys
+    from pathlib import Path
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    which, recorded, _ = sided
+    if which != "both":
+        pytest.skip("a one-handed recording has no side to pick")
+    anydexrt = str(Path(sys.executable).parent / "anydexrt")
+    out = tmp_path / "left_again"
+    run_script(
+        [anydexrt, "reretarget", "--dataset", recorded["root"], "--hand", "wuji", "--side", "left", "--out", str(out)]
+    )
+    src, dst = (
+        LeRobotDataset(DEMO_REPO_ID, root=recorded["root"]),
+        LeRobotDataset(DEMO_REPO_ID + "_wuji_left", root=out),
+    )
+    assert dst.meta.features["action"]["names"] == src.meta.features["action"]["names"]
+    np.testing.assert_allclose(numeric_columns(dst)["action"], numeric_columns(src)["action"], atol=1e-4)

@@ -18,7 +18,7 @@ from lerobot.utils.bimanual import BimanualMixin
 from lerobot.utils.decorators import check_if_not_connected
 
 from lerobot_anydexrt import sides
-from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import AnyDexRTFlexivWuji
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import AnyDexRTFlexivWuji, AnyDexRTFlexivWujiConfig
 
 from .config_anydexrt_bi_flexiv_wuji import AnyDexRTBiFlexivWujiConfig
 
@@ -61,7 +61,10 @@ class AnyDexRTBiFlexivWuji(BimanualMixin, Robot):
 
     @cached_property
     def action_features(self) -> dict[str, type]:
-        return {**prefixed("left_", self.left_arm.action_features), **prefixed("right_", self.right_arm.action_features)}
+        return {
+            **prefixed("left_", self.left_arm.action_features),
+            **prefixed("right_", self.right_arm.action_features),
+        }
 
     @check_if_not_connected
     def get_observation(self) -> RobotObservation:

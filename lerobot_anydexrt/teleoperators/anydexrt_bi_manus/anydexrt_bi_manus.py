@@ -59,7 +59,11 @@ class AnyDexRTBiManus(BimanualMixin, Teleoperator):
 
     @cached_property
     def action_features(self) -> dict[str, type]:
-        return {f"{p}{k}": v for p, arm in zip(SIDE_PREFIXES, (self.left, self.right)) for k, v in arm.action_features.items()}
+        return {
+            f"{p}{k}": v
+            for p, arm in zip(SIDE_PREFIXES, (self.left, self.right))
+            for k, v in arm.action_features.items()
+        }
 
     @property
     def feedback_features(self) -> dict[str, type]:

@@ -34,7 +34,10 @@ class AnyDexRTBiManusConfig(TeleoperatorConfig):
                 part.side = side
                 part.__post_init__()
         left, right = self.left, self.right
-        if "live" == left.glove == right.glove and (left.live_host, left.live_port) == (right.live_host, right.live_port):
+        if "live" == left.glove == right.glove and (left.live_host, left.live_port) == (
+            right.live_host,
+            right.live_port,
+        ):
             raise TeleopConfigError(
                 f"both gloves listen on {left.live_host}:{left.live_port}; give --teleop.left.live_port another port"
             )

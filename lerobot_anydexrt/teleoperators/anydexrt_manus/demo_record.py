@@ -36,16 +36,29 @@ def lerobot_script(name: str) -> str:
     return found
 
 
+# The devices of the demo: the right hand. `record_command(devices=...)` takes others, e.g. the left hand
+# (`--teleop.side=left --robot.side=left`) or the two-handed types.
+RIGHT_HAND_DEVICES: tuple[str, ...] = (
+    "--robot.type=anydexrt_flexiv_wuji",
+    "--robot.sim_camera=true",
+    "--teleop.type=anydexrt_manus",
+)
+
+
 def record_command(
-    root: Path, episodes: int, episode_s: float, fps: int, repo_id: str = DEMO_REPO_ID, reset_s: float = 0.5
+    root: Path,
+    episodes: int,
+    episode_s: float,
+    fps: int,
+    repo_id: str = DEMO_REPO_ID,
+    reset_s: float = 0.5,
+    devices: tuple[str, ...] = RIGHT_HAND_DEVICES,
 ) -> list[str]:
     """The `lerobot-record` command line of the demo (no Hub push, no display, no video encoding)."""
     return [
         lerobot_script("lerobot-record"),
-        "--robot.type=anydexrt_flexiv_wuji",
+        *devices,
         "--robot.id=demo_robot",
-        "--robot.sim_camera=true",
-        "--teleop.type=anydexrt_manus",
         "--teleop.id=demo_glove",
         f"--dataset.repo_id={repo_id}",
         f"--dataset.root={root}",
@@ -75,7 +88,13 @@ def run_script(args: list[str], timeout_s: float = 900.0) -> subprocess.Complete
     return out
 
 
-def record_demo(root: Path, episodes: int = 2, episode_s: float = 3.0, fps: int = 30) -> dict[str, Any]:
+def record_demo(
+    root: Path,
+    episodes: int = 2,
+    episode_s: float = 3.0,
+    fps: int = 30,
+    devices: tuple[str, ...] = RIGHT_HAND_DEVICES,
+) -> dict[str, Any]:
     """Record `episodes` episodes of `episode_s` seconds into `root` (must not exist) and summarise them.
 
     Returns `root`, `repo_id`, `episodes`, `frames`, `fps`, `features` (name -> shape), and the
@@ -86,7 +105,7 @@ def record_demo(root: Path, episodes: int = 2, episode_s: float = 3.0, fps: int 
     root = Path(root)
     if root.exists():
         raise AnyDexRTError(f"{root} already exists; lerobot-record writes a new dataset folder, so pick another path.")
-    run_script(record_command(root, episodes, episode_s, fps))
+    run_script(record_command(root, episodes, episode_s, fps, devices=devices))
     return summarize(root, DEMO_REPO_ID)
 
 
@@ -105,8 +124,10 @@ def summarize(root: Path, repo_id: str) -> dict[str, Any]:
     ds = LeRobotDataset(repo_id, root=root)
     table = numeric_columns(ds)
     action_names = ds.meta.features["action"]["names"]
-    glove = table["action"][:, [action_names.index(k) for k in features.glove_keys()]]
-    hand = table["action"][:, [i for i, k in enumerate(action_names) if k.startswith("hand.")]]
+    # One hand's keys, or both with their `left_` / `right_` prefixes.
+    unprefixed = [k.removeprefix("left_").removeprefix("right_") for k in action_names]
+    glove = table["action"][:, [i for i, k in enumerate(unprefixed) if k in features.glove_keys()]]
+    hand = table["action"][:, [i for i, k in enumerate(unprefixed) if k.startswith("hand.")]]
     episode = table["episode_index"]
     same_episode = episode[1:] == episode[:-1]
     new_glove = (np.abs(np.diff(glove, axis=0)).max(axis=1) > 0) & same_episode
