@@ -5,8 +5,12 @@ The loop is LeRobot's record loop without the dataset: robot observation, `teleo
 to the 10 ms period. Embedded defaults: sim glove (100 Hz, `manus` error model), sim tracker, mock
 arm, mock Wuji hand, the cached default retargeter (built first if missing, outside the timing). The
 1-minute load average is written before and after: on shared cores it explains the tail.
+`--hands both` times the two-handed devices (`anydexrt_bi_manus` -> `anydexrt_bi_flexiv_wuji`: two gloves,
+two retargeters, two safety pipelines, two arms and hands), `--hands left` the left hand; several values
+are timed one after the other in the same run, so their figures compare under the same load.
 
     .venv/bin/python benchmarks/bench_teleop_loop.py --seconds 30 --out docs/bench-teleop.md
+    .venv/bin/python benchmarks/bench_teleop_loop.py --hands right both --out docs/bench-teleop-two-hands.md
 """
 
 from __future__ import annotations
@@ -21,18 +25,41 @@ from pathlib import Path
 
 import numpy as np
 
+HANDS = ("right", "left", "both")
 
-def run(seconds: float, fps: float) -> dict[str, np.ndarray]:
-    from lerobot.utils.robot_utils import precise_sleep
 
+def devices(hands: str):
+    """The teleoperator and robot of `hands` (right, left or both), with their default settings."""
+    if hands == "both":
+        from lerobot_anydexrt.robots.anydexrt_bi_flexiv_wuji import AnyDexRTBiFlexivWuji, AnyDexRTBiFlexivWujiConfig
+        from lerobot_anydexrt.teleoperators.anydexrt_bi_manus import AnyDexRTBiManus, AnyDexRTBiManusConfig
+
+        return AnyDexRTBiManus(AnyDexRTBiManusConfig(id="bench")), AnyDexRTBiFlexivWuji(
+            AnyDexRTBiFlexivWujiConfig(id="bench")
+        )
     from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import AnyDexRTFlexivWuji, AnyDexRTFlexivWujiConfig
     from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
 
-    teleop = AnyDexRTManus(AnyDexRTManusConfig(id="bench"))
-    robot = AnyDexRTFlexivWuji(AnyDexRTFlexivWujiConfig(id="bench"))
+    return AnyDexRTManus(AnyDexRTManusConfig(id="bench", side=hands)), AnyDexRTFlexivWuji(
+        AnyDexRTFlexivWujiConfig(id="bench", side=hands)
+    )
+
+
+def engaged(teleop) -> bool:
+    """Every hand of the teleoperator engaged."""
+    parts = (teleop.left_arm, teleop.right_arm) if hasattr(teleop, "left_arm") else (teleop,)
+    return all(part.state.value == "engaged" for part in parts)
+
+
+def run(seconds: float, fps: float, hands: str = "right") -> dict[str, np.ndarray]:
+    from lerobot.utils.robot_utils import precise_sleep
+
+    from lerobot_anydexrt import sides
+
+    teleop, robot = devices(hands)
     teleop.connect()  # loads (or first builds) the default retargeter, before any timing
     robot.connect()
-    period, compute, obs_t, action_t, send_t, engaged = [], [], [], [], [], []
+    period, compute, obs_t, action_t, send_t, engaged_steps = [], [], [], [], [], []
     try:
         interval = 1.0 / fps
         last = None
@@ -51,23 +78,31 @@ def run(seconds: float, fps: float) -> dict[str, np.ndarray]:
             obs_t.append(t0 - start)
             action_t.append(t1 - t0)
             send_t.append(t2 - t1)
-            engaged.append(teleop.state.value == "engaged")
+            engaged_steps.append(engaged(teleop))
             compute.append(time.perf_counter() - start)
             precise_sleep(max(interval - (time.perf_counter() - start), 0.0))
     finally:
         robot.disconnect()
         teleop.disconnect()
+        sides.release(robot)
     return {
         "period": np.array(period),
         "compute": np.array(compute),
         "get_observation": np.array(obs_t),
         "get_action": np.array(action_t),
         "send_action": np.array(send_t),
-        "engaged": np.array(engaged),
+        "engaged": np.array(engaged_steps),
     }
 
 
-def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str, load: tuple[float, float]) -> str:
+DEVICES = {
+    "right": "`anydexrt_manus` -> `anydexrt_flexiv_wuji` (right Wuji hand)",
+    "left": "`anydexrt_manus` -> `anydexrt_flexiv_wuji` with `side=left` (left Wuji hand, mirrored glove)",
+    "both": "`anydexrt_bi_manus` -> `anydexrt_bi_flexiv_wuji` (two gloves, retargeters, safety pipelines, arms, hands)",
+}
+
+
+def section(hands: str, r: dict[str, np.ndarray], seconds: float, fps: float) -> list[str]:
     ms = lambda a, q: f"{np.percentile(a, q) * 1e3:.2f}"  # noqa: E731
     # What the sleep added beyond the target period (or beyond an overrunning step's work): OS wake-up latency.
     overshoot = r["period"] - np.maximum(1.0 / fps, r["compute"][: len(r["period"])])
@@ -79,19 +114,12 @@ def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str, l
         ("robot send_action (limits + mock arm + hand)", r["send_action"]),
         ("sleep overshoot (period - max(target, work))", overshoot),
     ]
-    lines = [
-        "# Teleop loop timing (100 Hz, retargeting in the loop)",
+    return [
+        f"## {hands}: {DEVICES[hands]}",
         "",
-        f"Command: `{command}`",
-        "",
-        f"Machine: {platform.machine()}, {os.cpu_count()} CPU cores visible, {platform.platform()}, Python {platform.python_version()}.",
-        f"Date: {datetime.date.today().isoformat()}. Duration {seconds:.0f} s at a target of {fps:.0f} Hz "
-        f"({1e3 / fps:.1f} ms); {len(r['period'])} periods ({len(r['period']) / seconds:.1f} Hz achieved); "
-        f"engaged {100 * r['engaged'].mean():.0f} % of steps.",
-        f"1-minute load average: {load[0]:.2f} before, {load[1]:.2f} after (other jobs shared the cores).",
-        "",
-        "Loop: mock robot observation, `AnyDexRTManus.get_action()` (sim glove, sim tracker, AnyDexRT retargeting "
-        "to the Wuji hand, safety pipeline), mock robot `send_action`, `precise_sleep` to the period.",
+        f"Duration {seconds:.0f} s at a target of {fps:.0f} Hz ({1e3 / fps:.1f} ms); {len(r['period'])} periods "
+        f"({len(r['period']) / seconds:.1f} Hz achieved); every hand engaged "
+        f"{100 * r['engaged'].mean():.0f} % of steps.",
         "",
         "| quantity | median (ms) | p99 (ms) | max (ms) |",
         "|---|---|---|---|",
@@ -100,6 +128,30 @@ def report(r: dict[str, np.ndarray], seconds: float, fps: float, command: str, l
         f"Periods over {1.1e3 / fps:.1f} ms (a 10 % overrun): {100 * np.mean(r['period'] > 1.1 / fps):.2f} %.",
         "",
     ]
+
+
+def report(
+    results: dict[str, dict[str, np.ndarray]], seconds: float, fps: float, command: str, load: tuple[float, float]
+) -> str:
+    lines = [
+        "# Teleop loop timing (100 Hz, retargeting in the loop)",
+        "",
+        f"Command: `{command}`",
+        "",
+        f"Machine: {platform.machine()}, {os.cpu_count()} CPU cores visible, {platform.platform()}, "
+        f"Python {platform.python_version()}. Date: {datetime.date.today().isoformat()}.",
+        f"1-minute load average: {load[0]:.2f} before, {load[1]:.2f} after (other jobs shared the cores).",
+        "",
+        "Loop: mock robot observation, the teleoperator's `get_action()` (sim glove, sim tracker, AnyDexRT "
+        "retargeting to the Wuji hand, safety pipeline; per hand), mock robot `send_action`, `precise_sleep` to "
+        "the period. Configurations run one after the other in this run.",
+        "",
+    ]
+    for hands, r in results.items():
+        lines += section(hands, r, seconds, fps)
+    if "both" in results and "right" in results:
+        ratio = np.median(results["both"]["compute"]) / np.median(results["right"]["compute"])
+        lines += [f"Median loop work, both hands / right hand: {ratio:.2f}.", ""]
     return "\n".join(lines)
 
 
@@ -107,12 +159,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=30.0)
     parser.add_argument("--fps", type=float, default=100.0)
+    parser.add_argument("--hands", nargs="+", choices=HANDS, default=["right"], help="configurations to time")
     parser.add_argument("--out", type=Path, default=None, help="write the Markdown report here")
     args = parser.parse_args()
     before = os.getloadavg()[0]
-    result = run(args.seconds, args.fps)
+    results = {hands: run(args.seconds, args.fps, hands) for hands in args.hands}
     text = report(
-        result, args.seconds, args.fps, " ".join([".venv/bin/python", *sys.argv]), (before, os.getloadavg()[0])
+        results, args.seconds, args.fps, " ".join([".venv/bin/python", *sys.argv]), (before, os.getloadavg()[0])
     )
     print(text)
     if args.out:
