@@ -5,10 +5,11 @@ import time
 import numpy as np
 import pytest
 
+from lerobot_anydexrt import sides
 from lerobot_anydexrt.errors import SideError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features
 from lerobot_anydexrt.teleoperators.anydexrt_bi_manus import AnyDexRTBiManus, AnyDexRTBiManusConfig
-from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManusConfig
+from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManus, AnyDexRTManusConfig
 from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import SafetyConfig, TeleopConfigError
 from lerobot_anydexrt.teleoperators.anydexrt_manus.safety import State
 
@@ -78,3 +79,24 @@ def test_a_two_handed_teleop_with_a_one_handed_robot_is_refused(tmp_path):
     with pytest.raises(SideError, match="teleop serves both hands .* but the robot the right hand"):
         AnyDexRTBiManus(AnyDexRTBiManusConfig(id="pair", calibration_dir=tmp_path))
     del robot
+
+
+def test_lerobot_calibrate_calibrates_each_hand_under_its_own_id(tmp_path, monkeypatch):
+    """`lerobot-calibrate` connects without calibrating, then calls `calibrate()`: one guided calibration per
+    hand, stored where the one-handed teleoperator of `<id>_<side>` finds it."""
+    import lerobot_anydexrt.calibration.session as session
+
+    calibrated = []
+    monkeypatch.setattr(session, "calibrate_from_lerobot", lambda teleop: calibrated.append((teleop.id, teleop.side)))
+    teleop = AnyDexRTBiManus(AnyDexRTBiManusConfig(id="alice"))
+    for hand in (teleop.left, teleop.right):
+        hand.hand, hand.load_retargeter = StubHand(), lambda: None
+    teleop.connect(calibrate=False)
+    try:
+        teleop.calibrate()
+    finally:
+        teleop.disconnect()
+    assert calibrated == [("alice_left", "left"), ("alice_right", "right")]
+    sides.release(teleop)
+    single = AnyDexRTManus(AnyDexRTManusConfig(id="alice_left", side="left"))
+    assert single.calibration_dir == teleop.left.calibration_dir

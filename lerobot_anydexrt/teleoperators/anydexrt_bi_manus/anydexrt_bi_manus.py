@@ -2,7 +2,8 @@
 
 Composes the one-handed device (LeRobot's `bi_so_leader` pattern, `BimanualMixin` for connect /
 calibrate / disconnect): each hand keeps its own glove, tracker, retargeter, calibration (`<id>_left`,
-`<id>_right`) and safety pipeline, so a stale or faulty glove holds its own hand only.
+`<id>_right`, the same a one-handed `anydexrt_manus` of that id uses) and safety pipeline, so a stale or
+faulty glove holds its own hand only.
 """
 
 from __future__ import annotations
@@ -39,8 +40,12 @@ class AnyDexRTBiManus(BimanualMixin, Teleoperator):
         sides.claim("teleop", "both", self, f"--teleop.type={self.name}")
 
     def _side_config(self, side_config: Any, side: str) -> Any:
+        """The hand's settings named `<id>_<side>`; its calibration lives where the one-handed teleoperator
+        keeps it (unless `--teleop.calibration_dir` is given), so one calibration per side serves both."""
         return replace(
-            side_config, id=f"{self.config.id}_{side}" if self.config.id else None, calibration_dir=self.calibration_dir
+            side_config,
+            id=f"{self.config.id}_{side}" if self.config.id else None,
+            calibration_dir=self.config.calibration_dir,
         )
 
     @property
