@@ -173,7 +173,7 @@ def markdown(
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--hands", nargs="+", default=sorted(builtin_hands(), key=lambda h: h != "wuji"))
+    parser.add_argument("--hands", nargs="+", default=sorted(builtin_hands("right"), key=lambda h: h != "wuji"))
     parser.add_argument("--frames", type=int, default=5000, help="glove frames of the training recording")
     parser.add_argument("--no-ablation", action="store_true")
     parser.add_argument(

@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         if args.seeds < 1:
             raise AnyDexRTError(f"--seeds must be at least 1, got {args.seeds}.")
         size = size.with_seeds(args.seeds)
-    hands = list(args.hands or builtin_hands())
+    hands = list(args.hands or builtin_hands("right"))
     unknown = [h for h in hands if h not in builtin_hands()]
     if unknown:
         raise AnyDexRTError(f"Unknown hand(s) {', '.join(unknown)}; choose from {', '.join(builtin_hands())}.")

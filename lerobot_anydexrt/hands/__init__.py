@@ -22,9 +22,10 @@ LEFT_SUFFIX = "_left"
 MIRROR_SUFFIX = "_left_mirror"
 
 
-def builtin_hands() -> tuple[str, ...]:
-    """Names of the hands with a spec shipped in this package."""
-    return tuple(sorted(p.stem for p in SPEC_DIR.glob("*.yaml")))
+def builtin_hands(side: str | None = None) -> tuple[str, ...]:
+    """Names of the hands with a spec shipped in this package (of one `side` when given)."""
+    names = sorted(p.stem for p in SPEC_DIR.glob("*.yaml"))
+    return tuple(n for n in names if side is None or HandSpec.from_yaml(SPEC_DIR / f"{n}.yaml").side == side)
 
 
 def load_spec(name_or_spec_path: str | Path) -> HandSpec:

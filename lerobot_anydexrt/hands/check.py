@@ -41,7 +41,7 @@ class HandReport:
         hand = self.hand
         names = lambda idx: ", ".join(hand.joint_names[i] for i in idx) or "-"  # noqa: E731
         lines = [
-            f"hand {hand.name} ({hand.spec.side}): {hand.dof} actuated joints, fingers {', '.join(hand.fingers)}",
+            f"hand {hand.name}: {hand.dof} actuated joints, fingers {', '.join(hand.fingers)}, {hand.spec.side} hand",
             f"  spec {hand.spec.source}" if hand.spec.source else f"  spec (in memory) {hand.name}",
             f"  urdf {hand.spec.urdf} (sha256 {hand.urdf_hash[:12]}, a {hand.spec.urdf_side} hand"
             + (", mirrored)" if hand.spec.mirrors_urdf else ")"),

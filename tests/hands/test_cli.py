@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import re
 
 import pytest
 
@@ -15,9 +16,10 @@ from .conftest import SHARED_HANDS, TOY_SPEC, TOY_URDF
 def test_list_shows_every_builtin_hand_with_dof_and_fingers(capsys):
     assert main(["hands"]) == 0
     out = capsys.readouterr().out
-    assert "wuji      20  thumb, index, middle, ring, pinky" in out
-    assert "allegro   16  thumb, index, middle, ring" in out
-    assert len(out.strip().splitlines()) == 8  # header + seven hands
+    assert re.search(r"^wuji +20  thumb, index, middle, ring, pinky$", out, re.M)
+    assert re.search(r"^wuji_left +20  thumb, index, middle, ring, pinky$", out, re.M)
+    assert re.search(r"^allegro +16  thumb, index, middle, ring$", out, re.M)
+    assert len(out.strip().splitlines()) == 9  # header + seven hands + Wuji's left hand
 
 
 def test_check_builtin_hands_passes(capsys):
@@ -50,7 +52,7 @@ def test_hand_dir_option_overrides_the_environment(monkeypatch, capsys, tmp_path
         assert main(["hands", "check", "--hand-dir", str(SHARED_HANDS), "xhand"]) == 0
         assert main(["hands", "--hand-dir", str(tmp_path)]) == 0
         out = capsys.readouterr().out
-        assert "xhand      ?" in out and "note: xhand:" in out and "wuji      20" in out
+        assert re.search(r"^xhand +\?", out, re.M) and "note: xhand:" in out and re.search(r"^wuji +20", out, re.M)
     finally:
         settings.set_hand_asset_dir(None)
 

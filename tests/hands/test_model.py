@@ -27,7 +27,16 @@ def _yourdfpy_tips(urdf_path, hand: HandModel, q: np.ndarray) -> np.ndarray:
 
 
 def test_all_builtin_hands_load_with_the_paper_dof(hands):
-    dof = {"inspire": 6, "ability": 6, "xhand": 12, "wuji": 20, "allegro": 16, "leap": 16, "shadow": 24}
+    dof = {
+        "inspire": 6,
+        "ability": 6,
+        "xhand": 12,
+        "wuji": 20,
+        "wuji_left": 20,
+        "allegro": 16,
+        "leap": 16,
+        "shadow": 24,
+    }
     assert set(builtin_hands()) == set(dof)
     for name, hand in hands.items():
         assert hand.dof == dof[name] == len(hand.lower) == len(hand.upper)

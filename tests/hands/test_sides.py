@@ -52,4 +52,15 @@ def test_hands_check_shows_the_side():
     from lerobot_anydexrt.hands.check import check_hand
 
     text = check_hand(load_hand("leap_left")).format()
-    assert "hand leap_left (left)" in text and "a right hand, mirrored" in text
+    assert (
+        text.startswith("hand leap_left: 16 actuated joints")
+        and "ring, left hand" in text
+        and "a right hand, mirrored" in text
+    )
+
+
+def test_builtin_hands_of_one_side():
+    from lerobot_anydexrt.hands import builtin_hands
+
+    assert "wuji_left" in builtin_hands() and "wuji_left" not in builtin_hands("right")
+    assert builtin_hands("left") == ("wuji_left",)
