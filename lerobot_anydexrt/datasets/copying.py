@@ -62,9 +62,10 @@ def require_new_output(out: str | Path) -> Path:
     return path
 
 
-def read_recording(root: str | Path) -> Recording:
+def read_recording(root: str | Path, prefix: str = "") -> Recording:
     """The dataset at `root`, after checking its actions are this plugin's: the robot command, then the raw
-    operator data (`features.operator_keys`, with the glove stream)."""
+    operator data (`features.operator_keys`, with the glove stream); `prefix`: the side's keys (`left_`,
+    `right_`) of a two-handed recording."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     root = Path(root).expanduser()
@@ -73,13 +74,14 @@ def read_recording(root: str | Path) -> Recording:
         raise AnyDexRTError(f"{root} is not a LeRobotDataset (no meta/info.json); pass the dataset's root folder.")
     info = json.loads(path.read_text())
     action = _names(info, ACTION, root)
-    missing = [k for k in keys.glove_keys() if k not in action]
+    missing = [prefix + k for k in keys.glove_keys() if prefix + k not in action]
     if missing:
         raise AnyDexRTError(
             f"Dataset {root} has no raw glove stream ({missing[0]} is not in {ACTION}); only datasets recorded with "
-            "--teleop.type=anydexrt_manus hold it."
+            "--teleop.type=anydexrt_manus (or anydexrt_bi_manus, with --side) hold it."
         )
-    if [k for k in action if not k.startswith("hand.")] != keys.arm_action_keys() + keys.operator_keys():
+    side = [k.removeprefix(prefix) for k in action if k.startswith(prefix)]
+    if [k for k in side if not k.startswith("hand.")] != keys.arm_action_keys() + keys.operator_keys():
         raise AnyDexRTError(
             f"The actions of {root} are not arm TCP + hand joints + operator data of the anydexrt_flexiv_wuji robot; "
             "this tool handles only those."

@@ -174,7 +174,7 @@ def reretarget_dataset(
     prefix = f"{side}_" if side else ""
     hand = hand_for_side(hand, side or load_spec(hand).side, "--side")
     require_new_output(out)  # before the replay, which takes a while
-    rec = read_recording(root)
+    rec = read_recording(root, prefix)
     columns, episodes = rec.columns, rec.episodes
     action_names, state_names = rec.names(ACTION), rec.names(STATE)
     inputs = glove_inputs(columns[ACTION], action_names, columns["episode_index"], episodes, prefix)
