@@ -138,15 +138,13 @@ def test_lerobot_train_writes_an_act_checkpoint_of_the_robot_state(checkpoint):
     assert config["input_features"]["observation.state"]["shape"] == [34]  # 7 arm joints, 7 TCP, 20 hand joints
 
 
-@pytest.mark.parametrize("hand", ["mock", "can_sim"])
-def test_lerobot_rollout_runs_the_checkpoint_on_the_robot(checkpoint, hand):
+def roll_out(checkpoint, robot_args):
+    """`lerobot-rollout` of `checkpoint` for 1 s on the robot `robot_args` name; checks it ran to the end."""
     out = run_script(
         [
             lerobot_script("lerobot-rollout"),
             "--strategy.type=base",
-            "--robot.type=anydexrt_flexiv_wuji",
-            f"--robot.hand={hand}",
-            "--robot.sim_camera=true",
+            *robot_args,
             f"--policy.path={checkpoint}",
             "--policy.device=cpu",
             "--duration=1",
@@ -158,6 +156,11 @@ def test_lerobot_rollout_runs_the_checkpoint_on_the_robot(checkpoint, hand):
     log = out.stdout + out.stderr
     assert "Base strategy control loop started" in log and "Rollout finished" in log
     assert "Traceback" not in log and "must match the size" not in log
+
+
+@pytest.mark.parametrize("hand", ["mock", "can_sim"])
+def test_lerobot_rollout_runs_the_checkpoint_on_the_robot(checkpoint, hand):
+    roll_out(checkpoint, ["--robot.type=anydexrt_flexiv_wuji", f"--robot.hand={hand}", "--robot.sim_camera=true"])
 
 
 def test_anydexrt_reretarget_reads_the_recording_as_lerobot_wrote_it(recorded, tmp_path):
@@ -224,21 +227,7 @@ def test_left_and_two_handed_recordings_train_and_roll_out_like_the_right_hand(s
     assert recorded["retargeted_hz"] > 20 and recorded["hand_moving_fraction"] > 0.2
     config = json.loads((checkpoint / "config.json").read_text())
     assert config["input_features"]["observation.state"]["shape"] == [len(state)]
-    out = run_script(
-        [
-            lerobot_script("lerobot-rollout"),
-            "--strategy.type=base",
-            *SIDED_DEVICES[which][1],
-            f"--policy.path={checkpoint}",
-            "--policy.device=cpu",
-            "--duration=1",
-            "--fps=30",
-            "--task=grasp cube",
-            "--play_sounds=false",
-        ]
-    )
-    log = out.stdout + out.stderr
-    assert "Rollout finished" in log and "Traceback" not in log and "must match the size" not in log
+    roll_out(checkpoint, SIDED_DEVICES[which][1])
 
 
 def test_two_handed_recording_re_retargets_each_side(sided, tmp_path):

@@ -10,39 +10,34 @@ import pytest
 from lerobot_anydexrt.errors import SideError
 from lerobot_anydexrt.faults import FaultLog
 from lerobot_anydexrt.teleoperators.anydexrt_manus import AnyDexRTManusConfig
-from lerobot_anydexrt.teleoperators.anydexrt_manus.glove import GloveFrame, GloveSource
+from lerobot_anydexrt.teleoperators.anydexrt_manus.glove import GloveFrame
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sided import SidedGlove
 from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import SimGlove
+
+from .test_teleop import ScriptedGlove
 
 LOG = logging.getLogger("test")
 TIPS = np.array([[0.02, 0.06, 0.1], [0.0, 0.03, 0.17], [0.0, 0.0, 0.18], [0.0, -0.02, 0.17], [0.0, -0.04, 0.15]])
 
 
-class OneFrame(GloveSource):
-    def __init__(self, frame):
-        super().__init__()
-        self.frame = frame
-
-    def start(self):
-        pass
-
-    def stop(self):
-        pass
-
-    def latest(self):
-        return self.frame
+def one_frame(frame):
+    source = ScriptedGlove()
+    source.frame = frame
+    return source
 
 
 def test_a_left_glove_is_mirrored_into_the_right_hand_convention():
-    glove = SidedGlove(OneFrame(GloveFrame(0.0, 0.0, 1, TIPS * [1, -1, 1], side="left")), "left", FaultLog(LOG, "test"))
+    glove = SidedGlove(
+        one_frame(GloveFrame(0.0, 0.0, 1, TIPS * [1, -1, 1], side="left")), "left", FaultLog(LOG, "test")
+    )
     np.testing.assert_allclose(glove.latest().fingertips, TIPS)
-    right = SidedGlove(OneFrame(GloveFrame(0.0, 0.0, 1, TIPS, side="right")), "right", FaultLog(LOG, "test"))
+    right = SidedGlove(one_frame(GloveFrame(0.0, 0.0, 1, TIPS, side="right")), "right", FaultLog(LOG, "test"))
     np.testing.assert_allclose(right.latest().fingertips, TIPS)
 
 
 def test_frames_of_the_other_hand_are_refused_and_counted():
     faults = FaultLog(LOG, "test")
-    glove = SidedGlove(OneFrame(GloveFrame(0.0, 0.0, 1, TIPS, side="right")), "left", faults)
+    glove = SidedGlove(one_frame(GloveFrame(0.0, 0.0, 1, TIPS, side="right")), "left", faults)
     assert glove.latest() is None and glove.latest() is None
     assert faults.count("glove.side") == 1  # once per frame, not per poll
 
