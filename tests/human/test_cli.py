@@ -38,3 +38,21 @@ def test_bad_input_is_one_line_without_traceback(tmp_path, capsys):
     assert main(["operator", "--out", str(tmp_path / "op.csv"), "--n", "10"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: --out") and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_a_left_handed_operator_is_the_mirror_image_and_train_takes_it_back(tmp_path):
+    from lerobot_anydexrt.cli._common import load_human_rotated
+    from lerobot_anydexrt.sides import data_side
+
+    files = {}
+    for side in ("right", "left"):
+        files[side] = tmp_path / f"{side}.npz", tmp_path / f"{side}_anchors.npz"
+        argv = ["operator", "--out", str(files[side][0]), "--n", "60", "--side", side, "--anchors", str(files[side][1])]
+        assert main(argv) == 0
+    right, left = load_human(files["right"][0]), load_human(files["left"][0])
+    assert data_side(left) == "left" and data_side(right) == "right"
+    np.testing.assert_allclose(left.fingertips, right.fingertips * [1, -1, 1], atol=1e-7)
+    assert load_anchors(files["left"][1]).meta["side"] == "left"
+    back = load_human_rotated(str(files["left"][0]), 0.0)  # what train / eval / retarget read
+    np.testing.assert_allclose(back.fingertips, right.fingertips, atol=1e-7)
+    np.testing.assert_allclose(back.frames, right.frames, atol=1e-4)
