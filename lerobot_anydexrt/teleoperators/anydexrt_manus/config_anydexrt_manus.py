@@ -151,10 +151,11 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
     def _check_side(self) -> None:
         """The side, the hand's side and a given artifact's side agree (read from files, before any folder)."""
         from lerobot_anydexrt.errors import ArtifactError
+        from lerobot_anydexrt.hands import hand_for_side
         from lerobot_anydexrt.retarget.artifact import manifest_side, read_manifest
         from lerobot_anydexrt.sides import check_same_side
 
-        self.hand_name  # noqa: B018 - raises a SideError for a hand of the other side
+        hand_for_side(self.hand, self.side, "--teleop.side")  # a hand of the other side is a SideError
         if self.artifact is not None:
             try:
                 trained_for = manifest_side(read_manifest(self.artifact))
