@@ -18,7 +18,7 @@ class SidedGlove(GloveSource):
     def __init__(self, source: GloveSource, side: str, faults: FaultLog) -> None:
         super().__init__(source.clock)
         self.source, self.side, self.faults = source, side, faults
-        self._seen: tuple[int, GloveFrame | None] | None = None
+        self._seen: tuple[GloveFrame, GloveFrame | None] | None = None  # (source frame, what it gave)
 
     def start(self) -> None:
         self.source.start()
@@ -30,7 +30,7 @@ class SidedGlove(GloveSource):
         frame = self.source.latest()
         if frame is None:
             return None
-        if self._seen is not None and self._seen[0] == frame.seq:
+        if self._seen is not None and self._seen[0] is frame:
             return self._seen[1]
         out: GloveFrame | None = frame
         if frame.side is not None and frame.side != self.side:
@@ -42,7 +42,7 @@ class SidedGlove(GloveSource):
             out = None
         elif self.side == "left":
             out = dataclasses.replace(frame, points=mirror_points(frame.points), side=None)
-        self._seen = (frame.seq, out)
+        self._seen = (frame, out)
         return out
 
     def age(self) -> float:
