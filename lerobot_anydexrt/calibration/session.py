@@ -62,7 +62,16 @@ def calibrate_teleoperator(teleop: Any) -> Path:
             "hand_scale": round(glove.operator.scale, 4),
         }
         return run_calibration(
-            glove, prompter, teleop.hand, config.hand_name, folder, settings, clock, clock.sleep, meta, render_targets=False
+            glove,
+            prompter,
+            teleop.hand,
+            config.hand_name,
+            folder,
+            settings,
+            clock,
+            clock.sleep,
+            meta,
+            render_targets=False,
         )
     if config.glove == "replay":
         raise store.CalibrationError(
