@@ -3,8 +3,8 @@
 LeRobot's pair pattern (`bi_so_leader`): one `anydexrt_manus` configuration per hand, set with
 `--teleop.left.<field>` / `--teleop.right.<field>` (their `side` is their place); `--teleop.id` names both,
 as `<id>_left` / `<id>_right`.
-The defaults run with no hardware: two simulated gloves (the left one worn by another simulated operator)
-and trackers; live gloves default to two ports.
+The defaults run with no hardware: two simulated gloves (the same simulated operator, the left glove
+mirrored) and trackers; the default live ports differ (9871 left, 9870 right).
 """
 
 from __future__ import annotations
