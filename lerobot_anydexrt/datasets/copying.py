@@ -67,19 +67,21 @@ def require_new_output(out: str | Path) -> Path:
     return path
 
 
-def read_recording(root: str | Path, repair_glove: bool = False) -> Recording:
+def read_recording(root: str | Path, prefix: str = "", repair_glove: bool = False) -> Recording:
     """The dataset at `root`, after checking its actions are this plugin's (the robot command, then the raw
-    operator data, `features.operator_keys`, with the glove stream) and its values (`validation.check_values`)."""
+    operator data, `features.operator_keys`, with the glove stream) and its values (`validation.check_values`);
+    `prefix`: the side's keys (`left_`, `right_`) of a two-handed recording."""
     root = Path(root).expanduser()
     info = read_info(root)  # what it holds first; whether it is complete when it is opened
     action = _names(info, ACTION, root)
-    missing = [k for k in keys.glove_keys() if k not in action]
+    missing = [prefix + k for k in keys.glove_keys() if prefix + k not in action]
     if missing:
         raise AnyDexRTError(
             f"Dataset {root} has no raw glove stream ({missing[0]} is not in {ACTION}); only datasets recorded with "
-            "--teleop.type=anydexrt_manus hold it."
+            "--teleop.type=anydexrt_manus (or anydexrt_bi_manus, with --side) hold it."
         )
-    if [k for k in action if not k.startswith("hand.")] != keys.arm_action_keys() + keys.operator_keys():
+    side = [k.removeprefix(prefix) for k in action if k.startswith(prefix)]
+    if [k for k in side if not k.startswith("hand.")] != keys.arm_action_keys() + keys.operator_keys():
         raise AnyDexRTError(
             f"The actions of {root} are not arm TCP + hand joints + operator data of the anydexrt_flexiv_wuji robot; "
             "this tool handles only those."
@@ -87,7 +89,7 @@ def read_recording(root: str | Path, repair_glove: bool = False) -> Recording:
     dataset = open_local(root)
     table = dataset.hf_dataset.with_format("numpy")
     columns = {k: np.asarray(table[k]) for k in _COLUMNS}
-    columns, repaired = check_values(root, columns, action, repair_glove)
+    columns, repaired = check_values(root, columns, action, repair_glove, prefix)
     episodes = sorted(int(e) for e in np.unique(columns["episode_index"]))
     return Recording(root, dataset, columns, episodes, repaired)
 

@@ -19,22 +19,22 @@ from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.frame import MAX_REACH_
 MAX_GLOVE_M = MAX_REACH_M + 0.1
 
 
-def bad_glove_rows(action: np.ndarray, names: list[str]) -> np.ndarray:
-    """Rows (N,) whose glove fingertips (recorded after the command in `action`) are non-finite or beyond a
-    hand's reach."""
-    glove = action[:, [names.index(k) for k in keys.glove_keys()]].astype(np.float64)
+def bad_glove_rows(action: np.ndarray, names: list[str], prefix: str = "") -> np.ndarray:
+    """Rows (N,) whose glove fingertips (recorded after the command in `action`; `prefix`: a side's keys) are
+    non-finite or beyond a hand's reach."""
+    glove = action[:, [names.index(prefix + k) for k in keys.glove_keys()]].astype(np.float64)
     with np.errstate(invalid="ignore"):
         return ~np.all(np.isfinite(glove) & (np.abs(glove) <= MAX_GLOVE_M), axis=1)
 
 
 def check_values(
-    root: object, columns: dict[str, np.ndarray], action_names: list[str], repair_glove: bool
+    root: object, columns: dict[str, np.ndarray], action_names: list[str], repair_glove: bool, prefix: str = ""
 ) -> tuple[dict[str, np.ndarray], int]:
     """`columns` with bad glove rows held at the episode's previous good row (when `repair_glove`), and how
     many rows that repaired; any other non-finite value, or bad glove rows without the flag, is refused."""
     action = np.array(columns["action"], dtype=np.float64)
     state = np.asarray(columns["observation.state"], dtype=np.float64)
-    glove = [action_names.index(k) for k in keys.glove_keys()]
+    glove = [action_names.index(prefix + k) for k in keys.glove_keys()]
     others = [i for i in range(action.shape[1]) if i not in set(glove)]
     for name, values in (("action", action[:, others]), ("observation.state", state)):
         bad = ~np.isfinite(values)
@@ -44,7 +44,7 @@ def check_values(
                 f"{root} holds {int(bad.sum())} non-finite {name} values (first at frame {row}, episode "
                 f"{int(columns['episode_index'][row])}); robot data is never guessed, re-record or drop that episode."
             )
-    bad = bad_glove_rows(action, action_names)
+    bad = bad_glove_rows(action, action_names, prefix)
     if not bad.any():
         return columns, 0
     first = int(np.flatnonzero(bad)[0])

@@ -94,16 +94,14 @@ def test_lerobot_replay_drives_the_mock_robot(recorded):
     )
 
 
-@pytest.fixture(scope="module")
-def checkpoint(recorded, tmp_path_factory):
+def train_act(root, out):
     """ACT trained by `lerobot-train` on the recording as written: a random backbone (no download), a tiny
-    transformer, 2 CPU steps."""
-    out = tmp_path_factory.mktemp("train") / "act"
+    transformer, 2 CPU steps; returns the checkpoint."""
     run_script(
         [
             lerobot_script("lerobot-train"),
             f"--dataset.repo_id={DEMO_REPO_ID}",
-            f"--dataset.root={recorded['root']}",
+            f"--dataset.root={root}",
             "--policy.type=act",
             "--policy.device=cpu",
             "--policy.push_to_hub=false",
@@ -127,6 +125,11 @@ def checkpoint(recorded, tmp_path_factory):
     return out / "checkpoints" / "last" / "pretrained_model"
 
 
+@pytest.fixture(scope="module")
+def checkpoint(recorded, tmp_path_factory):
+    return train_act(recorded["root"], tmp_path_factory.mktemp("train") / "act")
+
+
 def test_lerobot_train_writes_an_act_checkpoint_of_the_robot_state(checkpoint):
     import json
 
@@ -135,15 +138,13 @@ def test_lerobot_train_writes_an_act_checkpoint_of_the_robot_state(checkpoint):
     assert config["input_features"]["observation.state"]["shape"] == [34]  # 7 arm joints, 7 TCP, 20 hand joints
 
 
-@pytest.mark.parametrize("hand", ["mock", "can_sim"])
-def test_lerobot_rollout_runs_the_checkpoint_on_the_robot(checkpoint, hand):
+def roll_out(checkpoint, robot_args):
+    """`lerobot-rollout` of `checkpoint` for 1 s on the robot `robot_args` name; checks it ran to the end."""
     out = run_script(
         [
             lerobot_script("lerobot-rollout"),
             "--strategy.type=base",
-            "--robot.type=anydexrt_flexiv_wuji",
-            f"--robot.hand={hand}",
-            "--robot.sim_camera=true",
+            *robot_args,
             f"--policy.path={checkpoint}",
             "--policy.device=cpu",
             "--duration=1",
@@ -155,6 +156,11 @@ def test_lerobot_rollout_runs_the_checkpoint_on_the_robot(checkpoint, hand):
     log = out.stdout + out.stderr
     assert "Base strategy control loop started" in log and "Rollout finished" in log
     assert "Traceback" not in log and "must match the size" not in log
+
+
+@pytest.mark.parametrize("hand", ["mock", "can_sim"])
+def test_lerobot_rollout_runs_the_checkpoint_on_the_robot(checkpoint, hand):
+    roll_out(checkpoint, ["--robot.type=anydexrt_flexiv_wuji", f"--robot.hand={hand}", "--robot.sim_camera=true"])
 
 
 def test_anydexrt_reretarget_reads_the_recording_as_lerobot_wrote_it(recorded, tmp_path):
@@ -180,3 +186,80 @@ def test_anydexrt_reretarget_reads_the_recording_as_lerobot_wrote_it(recorded, t
     recorded_q, replayed_q = a[:, hand], b[:, hand]
     motion = np.abs(recorded_q - recorded_q.mean(axis=0)).mean()
     assert motion > 0.01 and np.abs(replayed_q - recorded_q).mean() < 0.2 * motion  # it follows the recording
+
+
+# The left hand and both hands through the same scripts: (lerobot-record devices, lerobot-rollout robot).
+SIDED_DEVICES = {
+    "left": (
+        ("--robot.type=anydexrt_flexiv_wuji", "--robot.side=left", "--robot.sim_camera=true")
+        + ("--teleop.type=anydexrt_manus", "--teleop.side=left"),
+        ("--robot.type=anydexrt_flexiv_wuji", "--robot.side=left", "--robot.sim_camera=true"),
+    ),
+    "both": (
+        ("--robot.type=anydexrt_bi_flexiv_wuji", "--robot.left.sim_camera=true", "--teleop.type=anydexrt_bi_manus"),
+        ("--robot.type=anydexrt_bi_flexiv_wuji", "--robot.left.sim_camera=true"),
+    ),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(SIDED_DEVICES))
+def sided(request, tmp_path_factory):
+    """One 2-second episode recorded with the left hand or both hands, and ACT trained on it."""
+    record_devices, _ = SIDED_DEVICES[request.param]
+    rec = record_demo(
+        tmp_path_factory.mktemp(f"rec_{request.param}") / "run", episodes=1, episode_s=2.0, devices=record_devices
+    )
+    return request.param, rec, train_act(rec["root"], tmp_path_factory.mktemp(f"train_{request.param}") / "act")
+
+
+def test_left_and_two_handed_recordings_train_and_roll_out_like_the_right_hand(sided):
+    import json
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from lerobot_anydexrt.hands import load_hand
+
+    which, recorded, checkpoint = sided
+    ds = LeRobotDataset(DEMO_REPO_ID, root=recorded["root"])
+    sides = {"left": [("", "wuji_left")], "both": [("left_", "wuji_left"), ("right_", "wuji")]}[which]
+    state, action = [], []
+    for prefix, hand in sides:
+        state += [prefix + k for k in features.observation_keys(load_hand(hand))]
+        action += [prefix + k for k in features.action_keys(load_hand(hand)) + features.operator_keys()]
+    assert ds.meta.features["observation.state"]["names"] == state
+    assert ds.meta.features["action"]["names"] == action
+    table = numeric_columns(ds)
+    for prefix, hand in sides:  # every hand was driven by its own glove
+        cols = [action.index(prefix + k) for k in features.hand_action_keys(load_hand(hand))]
+        assert np.ptp(table["action"][:, cols], axis=0).max() > 0.05, f"{prefix or which} hand did not move"
+    assert recorded["retargeted_hz"] > 20 and recorded["hand_moving_fraction"] > 0.2
+    config = json.loads((checkpoint / "config.json").read_text())
+    assert config["input_features"]["observation.state"]["shape"] == [len(state)]
+    roll_out(checkpoint, SIDED_DEVICES[which][1])
+
+
+def test_two_handed_recording_re_retargets_each_side(sided, tmp_path):
+    """`anydexrt reretarget --side left` rewrites the left hand of a two-handed recording from its raw glove
+    stream and keeps everything else. The replay steps the safety pipeline at the nominal frame period, so
+    its commands match the recorded ones wherever the loaded two-handed loop kept that period (most frames)."""
+    import sys
+    from pathlib import Path
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    which, recorded, _ = sided
+    if which != "both":
+        pytest.skip("a one-handed recording has no side to pick")
+    anydexrt = str(Path(sys.executable).parent / "anydexrt")
+    out = tmp_path / "left_again"
+    args = [anydexrt, "reretarget", "--dataset", recorded["root"], "--hand", "wuji", "--side", "left"]
+    run_script([*args, "--out", str(out)])
+    src = LeRobotDataset(DEMO_REPO_ID, root=recorded["root"])
+    dst = LeRobotDataset(DEMO_REPO_ID + "_wuji_left", root=out)
+    names = src.meta.features["action"]["names"]
+    assert dst.meta.features["action"]["names"] == names
+    a, b = numeric_columns(src)["action"], numeric_columns(dst)["action"]
+    left_hand = np.array([k.startswith("left_hand.") for k in names])
+    np.testing.assert_array_equal(b[:, ~left_hand], a[:, ~left_hand])
+    error = np.abs(b[:, left_hand] - a[:, left_hand]).max(axis=1)
+    assert np.mean(error < 1e-4) > 0.5 and error.max() < 0.2, error

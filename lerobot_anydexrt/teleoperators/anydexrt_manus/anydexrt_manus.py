@@ -23,6 +23,7 @@ import numpy as np
 from lerobot.teleoperators.teleoperator import Teleoperator
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
 
+from lerobot_anydexrt import sides
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.faults import FaultLog
 from lerobot_anydexrt.human.hand_size import palm_length
@@ -68,6 +69,12 @@ class AnyDexRTManus(Teleoperator):
         self._thread_cap: Any = None  # threadpoolctl controller, made once the retargeter's libraries are loaded
         self._measure_palm = False
         self._stream: int | None = None  # the glove stream's owner (`GloveFrame.stream`)
+        sides.claim("teleop", self.side, self, "--teleop.side")
+
+    @property
+    def side(self) -> str:
+        """The hand this teleoperator serves (right / left)."""
+        return self.config.side
 
     # The calibration is the artifact directory (resolved in `connect`), never `{id}.json`.
     def _load_calibration(self, fpath: Path | None = None) -> None:
@@ -80,7 +87,7 @@ class AnyDexRTManus(Teleoperator):
     def hand(self) -> Any:
         from lerobot_anydexrt.hands import load_hand  # start-up: pytorch-kinematics only once a hand is needed
 
-        return load_hand(self.config.hand)
+        return load_hand(self.config.hand_name)
 
     @cached_property
     def action_features(self) -> dict[str, type]:
@@ -280,3 +287,4 @@ class AnyDexRTManus(Teleoperator):
         if counts:
             logger.info("%s faults this session: %s", self, counts)
         self.glove = self.tracker = self.safety = None
+        sides.release(self)

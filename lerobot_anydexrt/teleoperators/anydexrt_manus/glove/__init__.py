@@ -16,12 +16,18 @@ __all__ = ["Clock", "GloveFrame", "GloveSource", "frame_fault", "make_glove"]
 
 
 def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> GloveSource:
-    """The glove backend `config.glove` names, not yet started."""
+    """The glove backend `config.glove` names, not yet started, its frames in the shared convention: a glove
+    worn on the hand `config.side` (`sided.SidedGlove`), or a replay, which is already in the convention."""
     # Only the chosen backend is imported (start-up time: replay reads LeRobot datasets, sim the operator model).
+    from .sided import SidedGlove
+
     if config.glove == "sim":
         from .sim import SimGlove
 
-        return SimGlove(rate=config.glove_rate, seed=config.seed, clock=clock, preset=config.glove_preset)
+        sim = SimGlove(
+            rate=config.glove_rate, seed=config.seed, clock=clock, preset=config.glove_preset, side=config.side
+        )
+        return SidedGlove(sim, config.side, faults)
     if config.glove == "replay":
         from .replay import open_replay
 
@@ -30,7 +36,7 @@ def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> G
     from .live import TAKEOVER_AFTER_S, LiveGlove
     from .protocol import load_key
 
-    return LiveGlove(
+    live = LiveGlove(
         config.live_port,
         host=config.live_host,
         fmt=config.live_format,
@@ -40,3 +46,4 @@ def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> G
         key=load_key(config.live_key_file) if config.live_format == "anydexrt" else None,
         takeover_after_s=max(TAKEOVER_AFTER_S, 2 * config.safety.stop_after_s),
     )
+    return SidedGlove(live, config.side, faults)

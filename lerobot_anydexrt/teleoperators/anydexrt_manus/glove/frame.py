@@ -28,6 +28,7 @@ class GloveFrame:
     points: np.ndarray
     wrist_pose: np.ndarray | None = None  # (7,) x, y, z, qw, qx, qy, qz in the glove's world frame
     stream: int = 0  # which sender owned the stream (live: +1 per takeover); a change needs re-engaging
+    side: str | None = None  # the hand the sender says it measured (right / left); None: not stated
 
     @property
     def fingertips(self) -> np.ndarray:

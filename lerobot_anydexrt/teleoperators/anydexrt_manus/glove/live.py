@@ -175,6 +175,7 @@ class LiveGlove(GloveSource):
         if not self.owner.admit((address, payload.session), seq, host_time):
             return
         source_time = payload.source_time if payload.source_time is not None else host_time
-        frame = GloveFrame(host_time, source_time, seq, payload.points, payload.wrist_pose, self.owner.epoch)
+        side = None if payload.left_hand is None else "left" if payload.left_hand else "right"
+        frame = GloveFrame(host_time, source_time, seq, payload.points, payload.wrist_pose, self.owner.epoch, side)
         with self._lock:
             self._latest = frame
