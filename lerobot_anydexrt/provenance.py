@@ -25,6 +25,7 @@ _PRESENTATION = (
     "bench/study.py",
     "bench/cache.py",
     "bench/geort_page.py",
+    "bench/retargeter_page.py",
 )
 
 

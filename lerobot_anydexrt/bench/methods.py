@@ -110,19 +110,26 @@ def _anydexrt_runtime(trained: Any, hand: HandModel, context: FitContext) -> Ret
     return Retargeter.from_trained(trained, hand, templates=first.templates)
 
 
-def fit_anydexrt(
+def train_anydexrt(
     hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, context: FitContext, **train_options: Any
-) -> Fitted:
-    """Train AnyDexRT with its default settings for `size.anydexrt_steps` steps; `train_options` go to
-    `TrainConfig` (the ablation's `ablate` / `full_chamfer`)."""
+) -> tuple[Retargeter, dict[str, Any]]:
+    """AnyDexRT trained with its default settings for `size.anydexrt_steps` steps, as a runtime `Retargeter`,
+    and its training info; `train_options` go to `TrainConfig` (the ablation's `ablate` / `full_chamfer`)."""
     base = TrainConfig()
     points = math.ceil(size.anydexrt_steps / base.epochs) * base.batch_size
     config = TrainConfig(seed=seed, points_per_epoch=points, progress=False, device=context.device, **train_options)
     trained = train(
         hand, data.human, None if "anchor" in config.ablate else data.anchors, config, contact_data=data.contact
     )
-    runtime = _anydexrt_runtime(trained, hand, context)
     info = {"train_seconds": trained.train_seconds, "steps": config.total_steps, "final_losses": trained.history[-1]}
+    return _anydexrt_runtime(trained, hand, context), info
+
+
+def fit_anydexrt(
+    hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, context: FitContext, **train_options: Any
+) -> Fitted:
+    """`train_anydexrt` behind the `Fitted` interface."""
+    runtime, info = train_anydexrt(hand, data, seed, size, context, **train_options)
     return Fitted(runtime.retarget_batch, runtime.retarget, runtime.reset, runtime.map_fingertips, info)
 
 
