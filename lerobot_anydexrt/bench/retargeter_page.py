@@ -149,20 +149,30 @@ def _verdicts(res: _Results) -> list[str]:
         "Bars (seed 0 unless stated):",
         "",
         line("mapper-level LMC ≥ 90", {h: r["mapper"]["lmc"] >= 90 for h, r in base.items()}),
-        line("end-to-end LMC above dex-retargeting's on the same frames",
-             {h: r["e2e"]["lmc"] > r["peer"]["lmc"] for h, r in base.items()}),  # fmt: skip
-        line("the same with the pinch snap off (dex-retargeting has no such step)",
-             {h: r["e2e_no_snap"]["lmc"] > r["peer"]["lmc"] for h, r in base.items()}),  # fmt: skip
+        line(
+            "end-to-end LMC above dex-retargeting's on the same frames",
+            {h: r["e2e"]["lmc"] > r["peer"]["lmc"] for h, r in base.items()},
+        ),  # fmt: skip
+        line(
+            "the same with the pinch snap off (dex-retargeting has no such step)",
+            {h: r["e2e_no_snap"]["lmc"] > r["peer"]["lmc"] for h, r in base.items()},
+        ),  # fmt: skip
         line(f"end-to-end LMC std ≤ {LMC_STD_BAR} over {res.seeds} seeds", stable("e2e")),
         line(f"mapper-level LMC std ≤ {LMC_STD_BAR} over {res.seeds} seeds", stable("mapper")),
-        line(f"mapped-tip spread ≤ {SPREAD_BAR_MM:g} mm over {res.seeds} seeds",
-             {h: _spread(runs) <= SPREAD_BAR_MM for h, runs in full.items()}),  # fmt: skip
+        line(
+            f"mapped-tip spread ≤ {SPREAD_BAR_MM:g} mm over {res.seeds} seeds",
+            {h: _spread(runs) <= SPREAD_BAR_MM for h, runs in full.items()},
+        ),  # fmt: skip
         line(f"end-to-end LMC within {ROTATION_BAR:g} points under every rotation ({angles})", rot("e2e")),
         line("mapper-level LMC within 2 points under every rotation", rot("mapper")),
-        line("pinch success ≥ 90 % with the classifier",
-             {h: r["pinch"]["with"]["success"] >= PINCH_BAR for h, r in base.items()}),  # fmt: skip
-        line("the same on the pairs the robot can close",
-             {h: r["pinch"]["with"]["reachable_success"] >= PINCH_BAR for h, r in base.items()}),  # fmt: skip
+        line(
+            "pinch success ≥ 90 % with the classifier",
+            {h: r["pinch"]["with"]["success"] >= PINCH_BAR for h, r in base.items()},
+        ),  # fmt: skip
+        line(
+            "the same on the pairs the robot can close",
+            {h: r["pinch"]["with"]["reachable_success"] >= PINCH_BAR for h, r in base.items()},
+        ),  # fmt: skip
     ]
 
 
@@ -190,8 +200,7 @@ def _stability(res: _Results) -> list[str]:
 
 def _rotations(res: _Results) -> list[str]:
     lines = [
-        f"## Rotation about y of training and test data (bar: LMC within {ROTATION_BAR:g} points of the unrotated "
-        "one)",
+        f"## Rotation about y of training and test data (bar: LMC within {ROTATION_BAR:g} points of the unrotated one)",
         "",
     ]
     if not res.rotations:

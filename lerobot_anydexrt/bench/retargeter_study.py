@@ -364,6 +364,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=None, help="training seeds (default: the size's)")
     parser.add_argument("--rotations", type=float, nargs="*", default=None, help="degrees about y")
     parser.add_argument("--train-frames", type=int, default=None)
+    parser.add_argument("--contact-poses", type=int, default=None, help="labelled contact poses of the training set")
     parser.add_argument("--held-out", type=int, default=None, help="held-out operators")
     parser.add_argument("--eval-frames", type=int, default=None, help="scored frames per held-out operator")
     parser.add_argument("--pinch-frames", type=int, default=None, help="pinch-set poses per held-out operator")
@@ -385,6 +386,7 @@ def main(argv: list[str] | None = None) -> int:
             "seeds": args.seeds,
             "rotations": None if args.rotations is None else tuple(args.rotations),
             "train_frames": args.train_frames,
+            "contact_poses": args.contact_poses,
             "held_out": args.held_out,
             "eval_frames": args.eval_frames,
             "pinch_frames": args.pinch_frames,
