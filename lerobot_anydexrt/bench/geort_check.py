@@ -12,13 +12,10 @@ rendered from the JSON alone (`geort_page.render`), so `--render-only` rewrites 
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import os
-import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -130,8 +127,7 @@ def _check_hands(names: list[str], steps: int, size: BenchSize, seed: int, jobs:
 def main(argv: list[str] | None = None) -> int:
     import torch
 
-    from lerobot_anydexrt.bench.report import machine
-    from lerobot_anydexrt.provenance import code_fingerprint
+    from lerobot_anydexrt.bench.report import page_arguments, page_run, write_page
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--hands", nargs="+", default=["allegro"])
@@ -140,34 +136,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--eval-frames", type=int, default=FULL.eval_frames)
     parser.add_argument("--threads", type=int, default=1, help="torch threads per hand")
     parser.add_argument("--jobs", type=int, default=1, help="hands checked at once (one process each)")
-    parser.add_argument("--out", type=Path, default=Path("docs"))
-    parser.add_argument("--render-only", action="store_true", help="rewrite the page from its JSON")
+    page_arguments(parser)
     args = parser.parse_args(argv)
-    page, blob = args.out / PAGE, (args.out / PAGE).with_suffix(".json")
-    args.out.mkdir(parents=True, exist_ok=True)
+    data = None
     if not args.render_only:
         torch.set_num_threads(args.threads)
         size = replace(FULL, eval_frames=args.eval_frames)
         load_start = os.getloadavg()[0]
         hands = _check_hands(args.hands, args.steps, size, args.seed, args.jobs, args.threads)
-        m = machine()
-        run = {
-            "command": "python -m lerobot_anydexrt.bench.geort_check "
-            + " ".join(sys.argv[1:] if argv is None else argv),
-            "date": datetime.datetime.now().isoformat(timespec="minutes"),
-            "code_fingerprint": code_fingerprint(),
-            "machine": f"{m['processor']}, {m['cpu_count']} logical CPUs",
-            "threads": torch.get_num_threads(),
-            "load_start": load_start,
-            "load_end": os.getloadavg()[0],
-            "seed": args.seed,
-        }
+        run = {**page_run("lerobot_anydexrt.bench.geort_check", argv, load_start), "seed": args.seed}
         size_fields = ("train_frames", "held_out", "eval_frames", "pinch_frames", "n_dirs", "geort_batch")
         size_fields += ("geort_fk_epochs", "geort_fk_samples")
         data = {"run": run, "size": {k: getattr(size, k) for k in size_fields}, "hands": hands}
-        blob.write_text(json.dumps(data, indent=1))
-    page.write_text(render(json.loads(blob.read_text())))
-    print(f"wrote {page}")
+    write_page(args.out, PAGE, render, data)
     return 0
 
 

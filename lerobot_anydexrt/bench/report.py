@@ -7,10 +7,13 @@ machine, the versions and the date, and restates the paper's ordering claims as 
 
 from __future__ import annotations
 
+import argparse
 import datetime
 import json
 import os
 import platform
+import sys
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from importlib import metadata
 from pathlib import Path
@@ -665,3 +668,38 @@ def run_info(
         "load": [os.getloadavg()[0]],
         "code_fingerprint": code_fingerprint(),
     }
+
+
+def page_run(module: str, argv: list[str] | None, load_start: float) -> dict[str, Any]:
+    """The provenance a study page's header names: its command, date, code fingerprint, machine, torch threads
+    and the load at its start and end (`argv` None: this process's own arguments)."""
+    import torch
+
+    m = machine()
+    return {
+        "command": f"python -m {module} " + " ".join(sys.argv[1:] if argv is None else argv),
+        "date": datetime.datetime.now().isoformat(timespec="minutes"),
+        "code_fingerprint": code_fingerprint(),
+        "machine": f"{m['processor']}, {m['cpu_count']} logical CPUs",
+        "threads": torch.get_num_threads(),
+        "load_start": load_start,
+        "load_end": os.getloadavg()[0],
+    }
+
+
+def page_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options every study page shares: where it goes, and re-rendering it from its JSON alone."""
+    parser.add_argument("--out", type=Path, default=Path("docs"))
+    parser.add_argument("--render-only", action="store_true", help="rewrite the page from its JSON")
+
+
+def write_page(out: Path, name: str, render: Callable[[dict[str, Any]], str], data: dict[str, Any] | None) -> Path:
+    """`data` written as the JSON beside page `name` under `out` (None: keep the JSON there), then the page
+    rendered from that file alone; returns the page."""
+    page = out / name
+    out.mkdir(parents=True, exist_ok=True)
+    if data is not None:
+        page.with_suffix(".json").write_text(json.dumps(data, indent=1, default=_json_default), encoding="utf-8")
+    page.write_text(render(json.loads(page.with_suffix(".json").read_text(encoding="utf-8"))), encoding="utf-8")
+    print(f"wrote {page}")
+    return page

@@ -22,11 +22,9 @@ interrupted run resumes. The page is rendered from the JSON alone (`retargeter_p
 from __future__ import annotations
 
 import argparse
-import datetime
 import hashlib
 import json
 import os
-import sys
 import time
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -353,7 +351,7 @@ def _training_settings(size: BenchSize) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     import torch
 
-    from lerobot_anydexrt.bench.report import machine, versions
+    from lerobot_anydexrt.bench.report import page_arguments, page_run, versions, write_page
     from lerobot_anydexrt.frames import FRAME_RULE_VERSION
     from lerobot_anydexrt.provenance import code_fingerprint
     from lerobot_anydexrt.settings import cache_dir
@@ -373,11 +371,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ik-latency-frames", type=int, default=100, help="frames timed for the optional IK")
     parser.add_argument("--spread-points", type=int, default=200, help="frames whose mapped tips spread over seeds")
     parser.add_argument("--cache", type=Path, default=None)
-    parser.add_argument("--out", type=Path, default=Path("docs"))
-    parser.add_argument("--render-only", action="store_true", help="rewrite the page from its JSON")
+    page_arguments(parser)
     args = parser.parse_args(argv)
-    page, blob = args.out / PAGE, (args.out / PAGE).with_suffix(".json")
-    args.out.mkdir(parents=True, exist_ok=True)
+    data = None
     if not args.render_only:
         torch.set_num_threads(1)
         base = QUICK if args.quick else FULL
@@ -401,18 +397,10 @@ def main(argv: list[str] | None = None) -> int:
         results = []
         for hand, seed, degrees in jobs(hands, size.seeds, list(size.rotations)):
             results.append({"hand": hand, "seed": seed, "rotation": degrees, **study.result(hand, seed, degrees)})
-        m = machine()
         run = {
-            "command": "python -m lerobot_anydexrt.bench.retargeter_study "
-            + " ".join(sys.argv[1:] if argv is None else argv),
-            "date": datetime.datetime.now().isoformat(timespec="minutes"),
-            "code_fingerprint": code_fingerprint(),
+            **page_run("lerobot_anydexrt.bench.retargeter_study", argv, load_start),
             "frame_rule": FRAME_RULE_VERSION,
-            "machine": f"{m['processor']}, {m['cpu_count']} logical CPUs",
             "versions": versions(),
-            "threads": torch.get_num_threads(),
-            "load_start": load_start,
-            "load_end": os.getloadavg()[0],
             "minutes": (time.time() - started) / 60,
             "direction_seed": DIRECTION_SEED,
             "cache": str(cache),
@@ -427,9 +415,7 @@ def main(argv: list[str] | None = None) -> int:
             "rules": {h: hand_rules(study.hand(h)) for h in hands},
             "results": results,
         }
-        blob.write_text(json.dumps(data, indent=1), encoding="utf-8")
-    page.write_text(render(json.loads(blob.read_text(encoding="utf-8"))), encoding="utf-8")
-    print(f"wrote {page}")
+    write_page(args.out, PAGE, render, data)
     return 0
 
 
