@@ -52,7 +52,8 @@ def _header(data: dict[str, Any]) -> list[str]:
         f"Date: {run['date']}; code fingerprint {run['code_fingerprint']}; frame rule version {run['frame_rule']}; "
         f"machine: {run['machine']}; torch {v.get('torch')} on {run['threads']} thread(s), numpy {v.get('numpy')}; "
         f"1-minute load average {run['load_start']:.1f} / {run['load_end']:.1f} at the start / end (a shared "
-        f"machine: times are upper bounds); this invocation {run['minutes']:.0f} min (cached results reused).  ",
+        f"machine: times are upper bounds); this invocation {run['minutes']:.0f} min (a resumed run reuses its "
+        "cache).  ",
         f"Data (`bench/protocol.py`): simulated operator 0, {size['train_frames']} training frames, its anchors and "
         f"{size['contact_poses']} contact poses; {size['held_out']} held-out operators x {size['eval_frames']} scored "
         f"frames and {size['pinch_frames']} pinch-set poses each; seeds 0-{size['seeds'] - 1}; perturbation "
