@@ -42,7 +42,7 @@ def devices(hands: str):
         from lerobot_anydexrt.robots.anydexrt_bi_flexiv_wuji import AnyDexRTBiFlexivWuji, AnyDexRTBiFlexivWujiConfig
         from lerobot_anydexrt.teleoperators.anydexrt_bi_manus import AnyDexRTBiManus, AnyDexRTBiManusConfig
 
-        return AnyDexRTBiManus(AnyDexRTBiManusConfig(id="bench")), AnyDexRTBiFlexivWuji(
+        return AnyDexRTBiManus(AnyDexRTBiManusConfig(id="bench", default_retargeter=True)), AnyDexRTBiFlexivWuji(
             AnyDexRTBiFlexivWujiConfig(id="bench")
         )
     from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import AnyDexRTFlexivWuji, AnyDexRTFlexivWujiConfig

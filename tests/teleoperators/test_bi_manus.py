@@ -24,7 +24,11 @@ def side_config(side: str, **overrides) -> AnyDexRTManusConfig:
 @pytest.fixture
 def pair(tmp_path):
     config = AnyDexRTBiManusConfig(
-        id="pair", calibration_dir=tmp_path, left=side_config("left"), right=side_config("right")
+        id="pair",
+        calibration_dir=tmp_path,
+        left=side_config("left"),
+        right=side_config("right"),
+        default_retargeter=True,
     )
     teleop = AnyDexRTBiManus(config)
     for hand in (teleop.left, teleop.right):
@@ -77,7 +81,7 @@ def test_a_two_handed_teleop_with_a_one_handed_robot_is_refused(tmp_path):
 
     robot = AnyDexRTFlexivWuji(AnyDexRTFlexivWujiConfig(id="r", calibration_dir=tmp_path))
     with pytest.raises(SideError, match="teleop serves both hands .* but the robot the right hand"):
-        AnyDexRTBiManus(AnyDexRTBiManusConfig(id="pair", calibration_dir=tmp_path))
+        AnyDexRTBiManus(AnyDexRTBiManusConfig(id="pair", calibration_dir=tmp_path, default_retargeter=True))
     del robot
 
 
@@ -88,7 +92,7 @@ def test_lerobot_calibrate_calibrates_each_hand_under_its_own_id(tmp_path, monke
 
     calibrated = []
     monkeypatch.setattr(session, "calibrate_from_lerobot", lambda teleop: calibrated.append((teleop.id, teleop.side)))
-    teleop = AnyDexRTBiManus(AnyDexRTBiManusConfig(id="alice"))
+    teleop = AnyDexRTBiManus(AnyDexRTBiManusConfig(id="alice", default_retargeter=True))
     for hand in (teleop.left, teleop.right):
         hand.hand, hand.load_retargeter = StubHand(), lambda: None
     teleop.connect(calibrate=False)
@@ -98,5 +102,5 @@ def test_lerobot_calibrate_calibrates_each_hand_under_its_own_id(tmp_path, monke
         teleop.disconnect()
     assert calibrated == [("alice_left", "left"), ("alice_right", "right")]
     sides.release(teleop)
-    single = AnyDexRTManus(AnyDexRTManusConfig(id="alice_left", side="left"))
+    single = AnyDexRTManus(AnyDexRTManusConfig(id="alice_left", side="left", default_retargeter=True))
     assert single.calibration_dir == teleop.left.calibration_dir

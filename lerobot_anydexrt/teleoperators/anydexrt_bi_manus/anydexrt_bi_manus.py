@@ -46,6 +46,7 @@ class AnyDexRTBiManus(BimanualMixin, Teleoperator):
             side_config,
             id=f"{self.config.id}_{side}" if self.config.id else None,
             calibration_dir=self.config.calibration_dir,
+            default_retargeter=side_config.default_retargeter or self.config.default_retargeter,
         )
 
     @property

@@ -26,6 +26,9 @@ class AnyDexRTBiManusConfig(TeleoperatorConfig):
 
     left: AnyDexRTManusConfig = field(default_factory=lambda: AnyDexRTManusConfig(side="left", live_port=9871))
     right: AnyDexRTManusConfig = field(default_factory=lambda: AnyDexRTManusConfig(side="right"))
+    # Both hands use the simulated operator's retargeter when `<id>_<side>` has no calibration (as
+    # `--teleop.default_retargeter` of the one-handed teleoperator).
+    default_retargeter: bool = False
 
     def __post_init__(self) -> None:
         for side in ("left", "right"):  # a hand's side is its place in the pair (draccus builds a part from
