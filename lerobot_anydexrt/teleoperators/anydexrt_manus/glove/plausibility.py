@@ -4,8 +4,8 @@ A datagram can pass every wire check (magic, CRC, even a valid signature from a 
 carry garbage: all zeros, noise of the right magnitude, a skeleton in the wrong frame. Such a frame is
 rejected before retargeting (`glove.implausible`), so it never drives the hand. The bounds are generous
 multiples of the operator's palm (wrist to middle knuckle, `human.hand_size`): every pose of the simulated
-operators through every glove preset and the real video keypoints of `/work/shared` pass (the tests), a
-frame that is not a hand in the wrist frame does not.
+operators through every glove preset and a real recording's video keypoints pass (the tests), a frame that
+is not a hand in the wrist frame does not.
 """
 
 from __future__ import annotations
