@@ -180,6 +180,55 @@ def pinch_poses(
     return _solve_until(op, n, rng, target, accept)
 
 
+# Kinds of motion inside a held pinch, and which digits each perturbs between keyframes (thumb, finger).
+PINCH_MOTIONS: dict[str, tuple[bool, bool]] = {
+    "roll": (True, True),  # both digits turn together: the contact point travels
+    "slide": (True, True),
+    "press": (False, False),  # the pair stays put and the contact tightens and loosens
+    "finger": (False, True),  # one finger moves against a still thumb
+    "thumb": (True, False),
+}
+PINCH_MOTION_GAP_M = (0.0, 0.006)  # true tip gap of a held pinch's keyframes: touching to lightly apart
+_PINCH_MOTION_STEP_RAD = 0.3  # joint noise between keyframes of one held pinch (~1-3 cm of tip travel)
+
+
+def pinch_motion_poses(
+    op: SimulatedOperator, n_holds: int, keyframes_per_hold: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """`n_holds` held pinches of `keyframes_per_hold` keyframes each (n_holds * k, 5, 4), and the motion
+    kind index (into `PINCH_MOTIONS`) of each hold (n_holds,).
+
+    A hold keeps one thumb-finger pair within `PINCH_MOTION_GAP_M` while its digits move: each keyframe
+    perturbs the previous one's joints of the digits its motion kind moves and re-solves the contact from
+    there (the least-squares prior keeps the rest of the pose), so the pinch rolls, slides, presses or
+    has one digit move against the other, as real pinches do (`notes/pinch-motion.md`).
+    """
+    kinds = list(PINCH_MOTIONS)
+    if n_holds == 0:
+        return np.zeros((0, 5, 4)), np.zeros(0, dtype=int)
+    kind = rng.integers(0, len(kinds), n_holds)
+    finger = rng.choice(np.array([1, 2, 3]), n_holds, p=[0.6, 0.28, 0.12])  # real pinch frequencies
+    moves = np.array([PINCH_MOTIONS[kinds[k]] for k in kind], dtype=float)  # (n, 2)
+    q = pinch_poses_of(op, _relaxed_start(op, n_holds, rng), finger, rng)
+    frames = [q]
+    rows = np.arange(n_holds)
+    for _ in range(1, keyframes_per_hold):
+        start = q.copy()
+        noise = rng.normal(0.0, _PINCH_MOTION_STEP_RAD, (n_holds, 2, 4))
+        start[:, 0] += moves[:, :1] * noise[:, 0]
+        start[rows, finger] += moves[:, 1:] * noise[:, 1]
+        q = pinch_poses_of(op, op.skeleton.clip(start), finger, rng)
+        frames.append(q)
+    return np.stack(frames, axis=1).reshape(-1, 5, 4), kind
+
+
+def pinch_poses_of(
+    op: SimulatedOperator, start: np.ndarray, finger: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """Poses near `start` (n, 5, 4) with the thumb tip a random `PINCH_MOTION_GAP_M` gap from `finger`'s tip."""
+    return _reach(op, start, finger, rng.uniform(*PINCH_MOTION_GAP_M, len(start)))
+
+
 def hard_negative_poses(op: SimulatedOperator, n: int, rng: np.random.Generator) -> np.ndarray:
     """`n` poses with one finger tip 1.5-3 cm from the thumb tip and every pair at least 1.5 cm apart."""
     if n == 0:

@@ -6,7 +6,9 @@ consumer sees the same data for the same (operator, seed, sampler, glove).
 Samplers (`SAMPLERS`): `trajectory` (default; a continuous recording at the glove rate through
 keyframes that mix synergy poses, single-digit exploration and held pinches, as in a calibration
 session), `synergy`, `exploration`, `uniform` (independent poses, no timestamps) and `pinch` (the
-labelled contact-classifier set: half pinches, the rest non-pinches with 30 % hard negatives).
+labelled contact-classifier set: half pinches, the rest non-pinches with 30 % hard negatives) and
+`pinch_motion` (a trajectory of held pinches that roll, slide, press or move one digit against the other,
+each hold followed by a free synergy pose: the pinch-heavy evaluation, `bench.pinch_study`).
 """
 
 from __future__ import annotations
@@ -27,12 +29,15 @@ from lerobot_anydexrt.human.operator import (
     synergy_poses,
     uniform_poses,
 )
-from lerobot_anydexrt.human.pinch import pinch_poses, pinch_set
+from lerobot_anydexrt.human.pinch import pinch_motion_poses, pinch_poses, pinch_set
 
-SAMPLERS: tuple[str, ...] = ("trajectory", "synergy", "exploration", "uniform", "pinch")
+SAMPLERS: tuple[str, ...] = ("trajectory", "synergy", "exploration", "uniform", "pinch", "pinch_motion")
+TRAJECTORY_SAMPLERS = ("trajectory", "pinch_motion")
 DEFAULT_SAMPLER = "trajectory"
 # Keyframe mix of a trajectory: synergy poses, single-digit exploration, pinches (held a moment).
 TRAJECTORY_MIX = {"synergy": 0.6, "exploration": 0.25, "pinch": 0.15}
+# Keyframes per held pinch of a `pinch_motion` trajectory (then one free pose).
+PINCH_HOLD_KEYFRAMES = 4
 CHUNK = 4096
 
 
@@ -47,6 +52,17 @@ def trajectory_keyframes(op: SimulatedOperator, k: int, rng: np.random.Generator
         ]
     )
     return frames[rng.permutation(k)]
+
+
+def pinch_motion_keyframes(op: SimulatedOperator, k: int, rng: np.random.Generator) -> np.ndarray:
+    """At least `k` keyframes (K, 5, 4): held moving pinches (`pinch_motion_poses`), each followed by a
+    free synergy pose, so the pair closes, moves while closed and opens again."""
+    block = PINCH_HOLD_KEYFRAMES + 1
+    n_holds = -(-k // block)
+    holds, _ = pinch_motion_poses(op, n_holds, PINCH_HOLD_KEYFRAMES, rng)
+    free = synergy_poses(op, n_holds, rng)
+    holds = holds.reshape(n_holds, PINCH_HOLD_KEYFRAMES, 5, 4)
+    return np.concatenate([holds, free[:, None]], axis=1).reshape(-1, 5, 4)
 
 
 def _independent(op: SimulatedOperator, sampler: str, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -79,8 +95,9 @@ def record(
     rng = np.random.default_rng([seed, op.index, op.population_seed])
     session = SimulatedGlove(op, preset, seed=seed)
     q_all = t_all = None
-    if sampler == "trajectory":
-        keyframes = trajectory_keyframes(op, keyframes_needed(n, rate_hz), rng)
+    if sampler in TRAJECTORY_SAMPLERS:
+        keyframes_of = trajectory_keyframes if sampler == "trajectory" else pinch_motion_keyframes
+        keyframes = keyframes_of(op, keyframes_needed(n, rate_hz), rng)
         q_all, t_all = smooth_trajectory(keyframes, n, rng, rate_hz)
 
     readings = []
@@ -96,7 +113,7 @@ def record(
             bar.update(m)
 
     meta = {**op.describe(), "glove": preset.name, "sampler": sampler, "seed": seed, "rotate_y_deg": rotate_y_deg}
-    if sampler == "trajectory":
+    if sampler in TRAJECTORY_SAMPLERS:
         meta["rate_hz"] = rate_hz
     measured, true = (
         dataclasses.replace(concat([getattr(r, part) for r in readings]), meta=meta) for part in ("measured", "true")

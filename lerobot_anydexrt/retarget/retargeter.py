@@ -1,11 +1,13 @@
 """The runtime `Retargeter`: human fingertips -> robot joints, f_m then f_c then f_s, fast and stateful.
 
 Per frame (`retarget`): map the human tips with the per-finger MLPs and score the thumb-finger pairs with
-the contact classifier in one numpy pass (`numpy_mlp.FrameNet`), search each finger's table (one stacked
-kd-tree query; continuity from the last configuration when the solver is configured for it), and when a
-pair pinches (score > 0.5) snap that pair to its nearest robot pinch template (and a second pinching
-finger onto the snapped thumb). `retarget_batch` is the same
-pipeline over N frames with explicit warm starts, the retargeter protocol the metrics score.
+the contact classifier in one numpy pass (`numpy_mlp.FrameNet`), pull the targets of pinching pairs onto a
+closed robot pinch that moves with them (`contact.ContactRefinement`, graded by the score, its weight
+rate-limited from frame to frame), then search each finger's table (one stacked kd-tree query; continuity
+from the last configuration when the solver is configured for it). `retarget_batch` is the same pipeline
+over N frames with explicit warm starts (weights unlimited: frames are independent), the retargeter
+protocol the metrics score. `contact_mode = "snap"` is the paper's inference instead: the solved joints of
+a pair scoring > 0.5 replaced by its nearest pinch templates' (it closes pinches but freezes the pair).
 
 Another operator's hand is scaled about the wrist to the training hand's size first (`set_operator`, with
 the palm length the glove measures; `human.hand_size`): the mapper reads positions only.
@@ -26,6 +28,7 @@ from lerobot_anydexrt.errors import AnyDexRTError, ArtifactError
 from lerobot_anydexrt.frames import FINGERS
 from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm
 from lerobot_anydexrt.retarget import artifact, numpy_mlp
+from lerobot_anydexrt.retarget.contact import ContactConfig, ContactRefinement, ContactState, contact_weights
 from lerobot_anydexrt.retarget.normalization import Normalizer
 from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
 from lerobot_anydexrt.retarget.solver import FingerSolver, SolverConfig
@@ -33,7 +36,8 @@ from lerobot_anydexrt.retarget.solver import FingerSolver, SolverConfig
 if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
 
-CONTACT_THRESHOLD = 0.5
+CONTACT_THRESHOLD = 0.5  # the snap's score threshold
+CONTACT_MODES = ("refine", "snap")
 
 
 @dataclass(frozen=True)
@@ -88,6 +92,7 @@ class Retargeter:
         table: TableRef,
         info: dict[str, Any],
         palm_length_m: float | None = None,
+        contact_config: ContactConfig | None = None,
     ):
         self.hand = hand
         self.tensors = tensors
@@ -99,9 +104,11 @@ class Retargeter:
         self.info = info
         self.mapper = numpy_mlp.layers_from_state(tensors, "mapper.net.")
         self.classifier = numpy_mlp.layers_from_state(tensors, "classifier.net.")
-        # Pinch snapping on/off (the classifier ablation); impossible without a classifier.
+        # Contact refinement on/off (the classifier ablation); impossible without a classifier.
         self.use_contact = bool(self.classifier)
+        self.contact_mode = "refine"
         self.n_fingers = len(hand.fingers)
+        self.use_contact_config(contact_config or ContactConfig())
         if not self.mapper or self.mapper[0][0].shape[0] != self.n_fingers:
             raise ArtifactError(
                 f"The retargeter's weights do not fit hand {hand.name!r} with {self.n_fingers} fingers; re-train it."
@@ -144,6 +151,14 @@ class Retargeter:
         samples = sample_table(hand, sampler=table.sampler, n=table.n, seed=table.seed)
         return FingerSolver(hand, samples.q, samples.tips, config)
 
+    def use_contact_config(self, config: ContactConfig) -> None:
+        """Refine contacts with other settings (the same templates); resets the state."""
+        self.refinement = ContactRefinement(self.templates, config)
+        self._contact_state = ContactState(self.n_fingers - 1, config)
+        # Below this logit no pair is pulled (the hot path skips the refinement).
+        self._pull_logit = math.log(config.low / (1.0 - config.low)) if config.low > 0 else -math.inf
+        self._last = None
+
     def use_solver(self, config: SolverConfig) -> None:
         """Solve with other settings (blend, continuity, IK) over the same sample table; resets the state.
 
@@ -153,7 +168,7 @@ class Retargeter:
 
     @classmethod
     def _assemble(
-        cls, hand, tensors, human_norm, robot_norm, solver_config, table, templates, info, palm_length_m
+        cls, hand, tensors, human_norm, robot_norm, solver_config, table, templates, info, palm_length_m, contact=None
     ) -> Retargeter:
         from lerobot_anydexrt.hands.tables import table_key
 
@@ -161,7 +176,7 @@ class Retargeter:
         if templates is None:
             templates = PinchTemplates.build(solver)
         info = {**info, "table_key": table_key(hand, table.sampler, table.n, table.seed)}
-        return cls(hand, tensors, human_norm, robot_norm, solver, templates, table, info, palm_length_m)
+        return cls(hand, tensors, human_norm, robot_norm, solver, templates, table, info, palm_length_m, contact)
 
     @classmethod
     def from_trained(
@@ -213,6 +228,7 @@ class Retargeter:
             solver = manifest["solver"]
             table = TableRef(**solver["table"])
             config = SolverConfig.from_dict(solver["config"])
+            contact = ContactConfig.from_dict(manifest["contact"]) if "contact" in manifest else None
             palm = manifest.get("human", {}).get("palm_length_m")
             if palm is not None and not (isinstance(palm, (int, float)) and is_plausible_palm(palm)):
                 raise TypeError(f"human.palm_length_m is {palm!r}")
@@ -223,7 +239,7 @@ class Retargeter:
         templates = PinchTemplates.from_tensors(tensors, len(hand.fingers))
         weights = {k: v for k, v in tensors.items() if not k.startswith("pinch.")}
         info = {k: manifest[k] for k in ("training", "versions") if k in manifest}
-        out = cls._assemble(hand, weights, human_norm, robot_norm, config, table, templates, info, palm)
+        out = cls._assemble(hand, weights, human_norm, robot_norm, config, table, templates, info, palm, contact)
         if out.info["table_key"] != solver["table_key"]:
             raise ArtifactError(
                 f"The solver table of {directory} ({table.sampler}, n={table.n}, seed={table.seed}) no longer matches "
@@ -253,6 +269,7 @@ class Retargeter:
                 "config": self.solver.config.to_dict(),
                 "pinch_templates": self.templates.counts(),
             },
+            "contact": self.refinement.config.to_dict(),
             "versions": {
                 "lerobot_anydexrt": lerobot_anydexrt.__version__,
                 "torch": torch.__version__,
@@ -270,6 +287,7 @@ class Retargeter:
     def reset(self) -> None:
         """Forget the last configuration (the next frame is solved without continuity)."""
         self._last = None
+        self._contact_state.reset()
 
     def _map(self, x: np.ndarray) -> np.ndarray:
         """Checked human tips (B, 5, 3) -> mapped robot tips (B, F, 3)."""
@@ -301,17 +319,24 @@ class Retargeter:
     def retarget(self, fingertips: Any) -> np.ndarray:
         """One frame: human tips (5, 3) -> joints (D,), continuing from the last frame's configuration.
 
-        The hot path (`docs/bench-latency.md`): one `FrameNet` call, one stacked kd-tree query, and the
-        pinch snap only on frames where some pair's logit is positive (score > 0.5).
+        The hot path (`docs/bench-latency.md`): one `FrameNet` call, the contact refinement only while some
+        pair's score is above the refinement's `low` or its weight has not decayed yet, one stacked kd-tree query.
         """
         out = self._frame_net(_check_frame(fingertips))
         mapped = out[: self.n_fingers]
+        logits = out[self.n_fingers :, 0].tolist() if self.use_contact else None  # a list: max() costs < 1 us
+        if (
+            logits
+            and self.contact_mode == "refine"
+            and (max(logits) > self._pull_logit or self._contact_state.weights.any())
+        ):
+            weights = self._contact_state.step(1.0 / (1.0 + np.exp(-np.array(logits))))
+            if weights.any():
+                mapped = self.refinement.refine(mapped[None], weights[None])[0]
         q = self.solver.solve_one(mapped, self._last)
-        if self.use_contact:
-            logits = out[self.n_fingers :, 0].tolist()  # a list: max() over 4 floats costs < 1 us, numpy's ~5
-            if max(logits) > 0.0:
-                scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
-                q = self.templates.snap_one(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
+        if logits and self.contact_mode == "snap" and max(logits) > 0.0:
+            scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
+            q = self.templates.snap_one(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
         self._last = q
         return q.copy()
 
@@ -319,9 +344,12 @@ class Retargeter:
         """N independent frames (N, 5, 3) -> joints (N, D); row i continues from q_init[i] when given."""
         array = _check_fingertips(x, "batch")
         mapped = self._map(array)
+        scores = self._contact(array) if self.use_contact else None
+        if scores is not None and self.contact_mode == "refine":
+            mapped = self.refinement.refine(mapped, contact_weights(scores, self.refinement.config))
         q = self.solver.solve(mapped, q_init)
-        if self.use_contact:
-            q = self.templates.snap(q, mapped, self._contact(array), self.solver, CONTACT_THRESHOLD)
+        if scores is not None and self.contact_mode == "snap":
+            q = self.templates.snap(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
         return q
 
     __call__ = retarget_batch

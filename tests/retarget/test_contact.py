@@ -1,0 +1,121 @@
+"""Contact refinement: graded pull toward a closed robot pinch that moves with the pair, and bounded steps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.retarget.contact import ContactConfig, ContactRefinement, ContactState, contact_weights
+from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
+from lerobot_anydexrt.retarget.solver import FingerSolver
+
+
+@pytest.fixture(scope="module")
+def setup():
+    from lerobot_anydexrt.hands import load_hand
+    from lerobot_anydexrt.hands.tables import sample_table
+
+    hand = load_hand("wuji")
+    table = sample_table(hand, n=20_000, seed=0)
+    solver = FingerSolver(hand, table.q, table.tips)
+    return hand, solver, PinchTemplates.build(solver, n_seeds=32)
+
+
+def _pinch_targets(hand, solver, templates, row: int, apart_m: float) -> np.ndarray:
+    """Targets (1, F, 3): thumb-index template `row`, its tips pushed `apart_m` apart; other fingers at neutral."""
+    pair = templates.pairs[0]
+    thumb, index = pair.tips[row, :3], pair.tips[row, 3:]
+    out = np.asarray(hand.fingertips(solver.neutral), dtype=np.float64)[None].copy()
+    axis = np.array([0.0, 1.0, 0.0])
+    out[0, 0], out[0, 1] = thumb + axis * apart_m / 2, index - axis * apart_m / 2
+    return out
+
+
+def test_weights_are_graded_between_low_and_high():
+    config = ContactConfig(low=0.4, high=0.8)
+    w = contact_weights(np.linspace(0, 1, 101), config)
+    assert w[:41].max() == 0 and w[80:].min() == 1
+    assert (np.diff(w) >= 0).all() and 0 < contact_weights(np.array([0.6]), config)[0] < 1
+
+
+def test_bad_settings_are_one_sentence():
+    with pytest.raises(AnyDexRTError, match="low < high"):
+        ContactConfig(low=0.8, high=0.5)
+
+
+def test_a_pulled_pair_closes_on_the_robot_and_an_unpulled_one_is_untouched(setup):
+    hand, solver, templates = setup
+    refine = ContactRefinement(templates)
+    targets = _pinch_targets(hand, solver, templates, 0, 0.012)
+    weights = np.zeros((1, len(hand.fingers) - 1))
+    np.testing.assert_array_equal(refine.refine(targets, weights), targets)
+    weights[0, 0] = 1.0
+    tips = hand.fingertips(solver.solve(refine.refine(targets, weights)))
+    assert np.linalg.norm(tips[0, 0] - tips[0, 1]) < 0.005
+
+
+def test_a_sliding_pinch_moves_the_same_way_and_stays_closed(setup):
+    hand, solver, templates = setup
+    refine = ContactRefinement(templates, ContactConfig(follow=1.0))
+    start = _pinch_targets(hand, solver, templates, len(templates.pairs[0].tips) // 2, 0.008)
+    slide = np.array([0.0, 0.0, 0.003])  # both tips move together, 3 mm along z per frame
+    weights = np.zeros((1, len(hand.fingers) - 1))
+    weights[0, 0] = 1.0
+    steps = np.arange(4)
+    moved = start + steps[:, None, None] * slide * np.isin(np.arange(len(hand.fingers)), [0, 1])[None, :, None]
+    refined = refine.refine(moved, np.repeat(weights, len(steps), 0))
+    gap = np.linalg.norm(refined[:, 0] - refined[:, 1], axis=-1)
+    assert gap.max() < 0.003  # the targets stay closed
+    contact = refined[:, :2].mean(1)
+    travel = contact[-1] - contact[0]
+    assert travel @ slide / (np.linalg.norm(travel) * np.linalg.norm(slide)) > 0.9  # and move with the pair
+
+
+def test_rolling_one_finger_moves_the_contact_toward_it(setup):
+    hand, solver, templates = setup
+    refine = ContactRefinement(templates, ContactConfig(follow=1.0))
+    start = _pinch_targets(hand, solver, templates, 0, 0.008)
+    weights = np.zeros((2, len(hand.fingers) - 1))
+    weights[:, 0] = 1.0
+    moved = np.repeat(start, 2, 0)
+    moved[1, 1] += np.array([0.004, 0.0, 0.0])  # the index alone moves 4 mm along x
+    refined = refine.refine(moved, weights)
+    shift = refined[1, :2].mean(0) - refined[0, :2].mean(0)
+    assert shift[0] > 0.001 and np.linalg.norm(refined[1, 0] - refined[1, 1]) < 0.003
+
+
+def test_the_stateful_weight_changes_by_a_bounded_step():
+    state = ContactState(3, ContactConfig(max_weight_step=0.1))
+    scores = np.array([1.0, 0.0, 0.0])
+    history = [state.step(scores).copy() for _ in range(15)] + [state.step(0 * scores).copy() for _ in range(15)]
+    steps = np.abs(np.diff(np.array(history), axis=0))
+    assert steps.max() <= 0.1 + 1e-12
+    assert history[14][0] == 1.0 and history[-1][0] == 0.0 and not np.array(history)[:, 1:].any()
+
+
+def _confident(r, logit: float) -> None:
+    """Make the untrained retargeter's classifier say `logit` for thumb-index and -20 for the other pairs."""
+    w, b = r.classifier[-1]
+    r.classifier[-1] = (np.zeros_like(w), np.where(np.arange(len(b)) == 0, logit, -20.0).reshape(b.shape))
+    r._use_human_normaliser(r.human_norm)
+
+
+def test_entering_and_leaving_a_pinch_moves_the_targets_in_bounded_steps():
+    from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+    r, _ = untrained_retargeter()
+    frame = human_frames(1, seed=4)[0]
+    mapped = r.map_fingertips(frame)[None]
+    targets = []
+    r.reset()
+    for logit in [20.0] * 12 + [-20.0] * 12:
+        _confident(r, logit)
+        r.retarget(frame)
+        targets.append(r.refinement.refine(mapped, r._contact_state.weights[None])[0])
+    targets = np.stack(targets)
+    pull = np.abs(targets[11] - mapped[0]).max()
+    assert pull > 0.005  # the refinement does move this frame's targets
+    steps = np.abs(np.diff(np.concatenate([mapped, targets]), axis=0)).max(axis=(1, 2))
+    assert steps.max() <= r.refinement.config.max_weight_step * pull + 1e-9
+    np.testing.assert_allclose(targets[-1], mapped[0], atol=1e-12)  # left: the mapped targets again
