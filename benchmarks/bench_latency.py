@@ -118,8 +118,8 @@ def main() -> None:
     }
     ratio, ratio_cpu = np.median(w_peer) / np.median(w_ours), np.median(c_peer) / np.median(c_ours)
     verdict = "meets" if np.median(w_ours) <= 100 else "misses"
-    # Frames where the classifier fires pay for the pinch snap too: report them apart.
-    fires = np.tile(ours.contact(frames).max(-1) > 0.5, args.repeat)
+    # Frames where some pair scores above the contact refinement's onset pay for the refinement: report them apart.
+    fires = np.tile(ours.contact(frames).max(-1) > ours.refinement.config.low, args.repeat)
     lines = [
         "# Per-frame retargeting latency",
         "",
@@ -143,10 +143,10 @@ def main() -> None:
         f"AnyDexRT is **{ratio:.0f}×** faster than dex-retargeting (ratio of wall medians; {ratio_cpu:.0f}× in thread CPU time), "
         f"same frames, same run. Target: median ≤ 100 µs per frame: this run {verdict} it ({np.median(w_ours):.0f} µs wall).",
         "",
-        f"The pinch snap ran on {100 * fires.mean():.0f} % of the frames: wall median {np.median(w_ours[fires]):.1f} µs on those, "
+        f"The contact refinement ran on {100 * fires.mean():.0f} % of the frames: wall median {np.median(w_ours[fires]):.1f} µs on those, "
         f"{np.median(w_ours[~fires]):.1f} µs on the others."
         if fires.any()
-        else "The pinch snap ran on none of the frames.",
+        else "The contact refinement ran on none of the frames.",
         "",
         "Where AnyDexRT's frame goes (thread CPU median per stage, stages run in pipeline order):",
         "",

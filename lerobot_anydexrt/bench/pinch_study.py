@@ -328,12 +328,42 @@ def provenance(command: str, started: float) -> dict[str, Any]:
     return {
         "command": command,
         "code_fingerprint": code_fingerprint(),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="minutes"),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="minutes"),
         "minutes": round((time.time() - started) / 60, 1),
         "machine": machine(),
         "load_average_end": os.getloadavg()[0],
         "versions": versions(),
     }
+
+
+def compare_variants(hand_name: str, variants: list[dict[str, Any]], size: StudySize, cache: Path) -> list[dict]:
+    """Contact-refinement settings (`ContactConfig` fields, or `{"mode": "snap"}`) on the validation split only:
+    the measurement behind the default settings (docs/decisions.md, "Contact refinement")."""
+    from lerobot_anydexrt.human.hand_size import operator_palm_length
+    from lerobot_anydexrt.retarget.contact import ContactConfig
+
+    train = training_data(size)
+    data = datasets(size, operator_palm_length(train[0].keypoints), shared_real_recording())["validation"]
+    r, _ = artifact(hand_name, cache, size, train)
+    closable = closable_pairs(r.templates)
+    rows = []
+    for variant in variants:
+        settings = {k: v for k, v in variant.items() if k != "mode"}
+        r.contact_mode = variant.get("mode", "refine")
+        r.use_contact_config(ContactConfig(**settings))
+        for rec in data:
+            motion = motion_figures(with_contact(r, True), r.hand, rec, subsets(r.hand, rec, size))
+            rows.append(
+                {
+                    "variant": variant,
+                    "data": rec.name,
+                    "motion": motion,
+                    "pinch": pinch_figures(stream(r), r.hand, rec, closable),
+                }
+            )
+    r.contact_mode = "refine"
+    r.use_contact_config(ContactConfig())
+    return rows
 
 
 # --- the page -----------------------------------------------------------------------------------------
@@ -363,7 +393,8 @@ def verdicts(results: dict[str, Any]) -> list[str]:
                 within = abs(on["gmc"] - off["gmc"]) <= 1 and abs(on["lmc"] - off["lmc"]) <= 1
                 above = on["gmc"] > peer["gmc"] and on["lmc"] > peer["lmc"]
                 checks.append(
-                    f"{name} {subset}: on within 1 of off {'yes' if within else 'no'}, above vector {'yes' if above else 'no'}"
+                    f"{name} {subset}: on within 1 of off {'yes' if within else 'no'}, "
+                    f"above vector {'yes' if above else 'no'}"
                 )
             p = a["on"]["pinch"]
             if p["success"] is not None:
@@ -382,17 +413,19 @@ def render(study: dict[str, Any]) -> str:
         "",
         f"Command: `{prov['command']}`; code fingerprint {prov['code_fingerprint']}; {prov['date']}; "
         f"{prov['minutes']} min on {prov['machine']['processor']} ({prov['machine']['cpu_count']} cores, load "
-        f"{prov['load_average_end']:.1f} at the end); seeds: training {study['size']['seed']}, operator k recorded with seed k.",
+        f"{prov['load_average_end']:.1f} at the end); seeds: training {study['size']['seed']}, "
+        "operator k recorded with seed k.",
         "",
-        "Data (`lerobot_anydexrt/bench/pinch_study.py`): each hand's artifact is trained on simulated operator 0's ordinary "
-        "session; it is scored on simulated operators that hold pinches while rolling, sliding, pressing or moving one digit "
-        'against the other (`record(sampler="pinch_motion")`, manus glove model) and on the shared real recording '
-        f"(`{study['real_recording']}`; no ground truth there: its glove tips serve as truth). **Validation** (settings were "
-        "chosen here) = operators 1-4 and the real recording's first half; **test** (no choice saw it) = operators 5-7 and "
-        "its second half. True pinch frame: true thumb-finger gap < 15 mm; success: robot gap < 10 mm, over the pairs the "
-        "robot can close (a pinch template under 10 mm); false closure: robot pair < 10 mm on pair-frames whose true human "
-        "pair is > 30 mm apart. GMC / LMC: end to end (FK of solved joints), ε = 5 mm, 4 random directions, "
-        f"{study['size']['motion_samples']} sampled frames per subset; pinch figures run the stateful runtime over every frame.",
+        "Data (`lerobot_anydexrt/bench/pinch_study.py`): each hand's artifact is trained on simulated operator 0's "
+        "ordinary session; it is scored on simulated operators that hold pinches while rolling, sliding, pressing or "
+        'moving one digit against the other (`record(sampler="pinch_motion")`, manus glove model) and on the shared '
+        f"real recording (`{study['real_recording']}`; no ground truth there: its glove tips serve as truth). "
+        "**Validation** (settings were chosen here) = operators 1-4 and the real recording's first half; **test** "
+        "(no choice saw it) = operators 5-7 and its second half. True pinch frame: true thumb-finger gap < 15 mm; "
+        "success: robot gap < 10 mm, over the pairs the robot can close (a pinch template under 10 mm); false "
+        "closure: robot pair < 10 mm on pair-frames whose true human pair is > 30 mm apart. GMC / LMC: end to end "
+        f"(FK of solved joints), ε = 5 mm, 4 random directions, {study['size']['motion_samples']} sampled frames per "
+        "subset; pinch figures run the stateful runtime over every frame (the vector optimizer: offline, per frame).",
         "",
         "| data | frames | true pinch frames |",
         "|---|---|---|",
@@ -404,7 +437,8 @@ def render(study: dict[str, Any]) -> str:
             "",
             f"## {split.capitalize()} data",
             "",
-            "| hand | data | refinement on: all | on: pinch frames | off: all | off: pinch | vector: all | vector: pinch | mapper |",
+            "| hand | data | refinement on: all | on: pinch frames | off: all | off: pinch | vector: all "
+            "| vector: pinch | mapper |",
             "|---|---|---|---|---|---|---|---|---|",
         ]
         for hand, res in study["results"].items():
@@ -418,8 +452,8 @@ def render(study: dict[str, Any]) -> str:
                 )
         out += [
             "",
-            "| hand | data | pinch success % on / off / vector | median robot gap mm on / off / vector | glove gap mm | "
-            "false closures % on / off / vector | per pair (on): n, success % |",
+            "| hand | data | pinch success % on / off / vector | median robot gap mm on / off / vector "
+            "| glove gap mm | false closures % on / off / vector | per pair (on): n, success % |",
             "|---|---|---|---|---|---|---|",
         ]
         for hand, res in study["results"].items():
@@ -430,7 +464,8 @@ def render(study: dict[str, Any]) -> str:
                     f"| {hand} | {name} | {_pct(on['success'])} / {_pct(off['success'])} / {_pct(vec['success'])} | "
                     f"{_mm(on['median_gap_mm'])} / {_mm(off['median_gap_mm'])} / {_mm(vec['median_gap_mm'])} | "
                     f"{_mm(on['glove_gap_median_mm'])} | "
-                    f"{_pct(on['false_closure'])} / {_pct(off['false_closure'])} / {_pct(vec['false_closure'])} | {pairs or 'none'} |"
+                    f"{_pct(on['false_closure'])} / {_pct(off['false_closure'])} / {_pct(vec['false_closure'])} | "
+                    f"{pairs or 'none'} |"
                 )
     out += ["", "## The issue's bars on test data", "", *verdicts(study["results"]), ""]
     out += [f"Contact refinement settings: `{study['contact']}`.", ""]
@@ -452,9 +487,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--samples", type=int, default=StudySize.motion_samples, help="frames per perturbation subset")
     parser.add_argument("--cache", default=str(cache_dir() / "pinch_study"))
     parser.add_argument("--out", default="docs/bench-pinch.md")
+    parser.add_argument(
+        "--variants", help="JSON list of contact settings to compare on validation data, e.g. '[{\"follow\": 0.5}]'"
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     size = StudySize.quick() if args.quick else dataclasses.replace(StudySize(), motion_samples=args.samples)
+    if args.variants:
+        for row in compare_variants(args.hands[0], json.loads(args.variants), size, Path(args.cache)):
+            print(json.dumps(row))
+        return
     started = time.time()
     command = "python " + " ".join(sys.argv if argv is None else ["benchmarks/bench_pinch.py", *argv])
     study = run(args.hands, size, Path(args.cache), log=lambda m: print(m, flush=True))

@@ -7,6 +7,8 @@ Written next to the calibration (`report/<hand>/report.md` with PNG figures and 
 - the paired anchors (P2 human, P3 robot) with the mapped human anchors and their residuals;
 - the contact classifier's ROC per thumb-finger pair on the held-out contact captures;
 - GMC / LMC on the held-out exploration samples, mapper level and end to end (`notes/evaluation.md`);
+- pinches on the held-out contact captures: robot thumb-finger gap on captures labelled pinching, with
+  the contact refinement on and off, and false closures on captures whose glove pair is > 3 cm apart;
 - warnings a user can act on: a finger with few samples, anchors far from the mapping, a collapsed map,
   and a glove frame that looks rotated against the wrist-frame convention.
 """
@@ -53,6 +55,7 @@ class ReportData:
     motion: dict[str, Any]
     frame_check_deg: dict[str, float]
     warnings: list[str] = field(default_factory=list)
+    pinch: dict[str, Any] = field(default_factory=dict)
 
 
 def _plt():
@@ -107,6 +110,59 @@ def _motion(
     mapper = motion_consistency(mapper_level(retargeter.map_fingertips, robot_tips, robot_frames), tips, frames)
     e2e = motion_consistency(end_to_end(retargeter.retarget_batch, retargeter.hand), tips, frames)
     return {"samples": len(tips), "mapper": mapper.summary(), "end_to_end": e2e.summary()}
+
+
+def _pinch(retargeter: Retargeter, contact) -> dict[str, Any]:
+    """Per pair and refinement setting: captures labelled pinching, robot success (< 1 cm) and median gap;
+    false closures (robot pair < 1 cm) on captures whose glove pair is more than 3 cm apart."""
+    from lerobot_anydexrt.metrics.pinch import ROBOT_SUCCESS_M
+
+    tips = contact.fingertips.astype(np.float64)
+    n_pairs = len(retargeter.hand.fingers) - 1
+    labels = np.asarray(contact.labels)[:, :n_pairs].astype(bool)
+    far = np.linalg.norm(tips[:, 1 : n_pairs + 1] - tips[:, :1], axis=-1) > 0.03
+    out: dict[str, Any] = {}
+    saved = retargeter.use_contact
+    for setting, use in (("on", True), ("off", False)):
+        retargeter.use_contact = use and saved
+        robot = np.asarray(retargeter.hand.fingertips(retargeter.retarget_batch(tips)))
+        gap = np.linalg.norm(robot[:, 1:] - robot[:, :1], axis=-1)
+        out[setting] = {
+            f"thumb-{retargeter.hand.fingers[p + 1]}": {
+                "n": int(labels[:, p].sum()),
+                "success": float((gap[labels[:, p], p] < ROBOT_SUCCESS_M).mean()) if labels[:, p].any() else None,
+                "median_gap_mm": float(np.median(gap[labels[:, p], p]) * 1000) if labels[:, p].any() else None,
+            }
+            for p in range(n_pairs)
+        }
+        out[setting]["false_closure"] = float((gap[far] < ROBOT_SUCCESS_M).mean()) if far.any() else None
+    retargeter.use_contact = saved
+    return out
+
+
+def _pinch_lines(pinch: dict[str, Any]) -> list[str]:
+    if not pinch:
+        return []
+
+    def cell(p: dict[str, Any]) -> str:
+        return "n/a" if p["success"] is None else f"{100 * p['success']:.0f} % / {p['median_gap_mm']:.1f} mm"
+
+    def false(v: float | None) -> str:
+        return "n/a" if v is None else f"{100 * v:.1f} %"
+
+    pairs = [k for k in pinch["on"] if k != "false_closure"]
+    return [
+        "## Pinches (held-out contact captures)",
+        "",
+        "Robot thumb-finger success (gap < 1 cm) and median gap on captures labelled pinching, contact refinement "
+        "on and off; false closures on captures whose glove pair is more than 3 cm apart.",
+        "",
+        "| pair | captures | refinement on | off |",
+        "|---|---|---|---|",
+        *[f"| {k} | {pinch['on'][k]['n']} | {cell(pinch['on'][k])} | {cell(pinch['off'][k])} |" for k in pairs],
+        f"| false closures | | {false(pinch['on']['false_closure'])} | {false(pinch['off']['false_closure'])} |",
+        "",
+    ]
 
 
 def _clouds_figure(
@@ -239,6 +295,7 @@ def _markdown(data: ReportData, files: dict[str, str]) -> str:
         f"| mapper | {motion['mapper']['gmc']:.1f} | {motion['mapper']['lmc']:.1f} |",
         f"| end to end | {motion['end_to_end']['gmc']:.1f} | {motion['end_to_end']['lmc']:.1f} |",
         "",
+        *_pinch_lines(data.pinch),
         "## Glove frame check",
         "",
         *[f"- {name}: {angle:.1f} degrees" for name, angle in data.frame_check_deg.items()],
@@ -292,6 +349,7 @@ def write_report(
         roc_auc={pair: auc for pair, (_, _, auc) in curves.items()},
         motion=_motion(retargeter, captures, table.tips, table.frames),
         frame_check_deg=frame_check(captures.human.keypoints.astype(np.float64)),
+        pinch=_pinch(retargeter, contact) if retargeter.classifier else {},
     )
     data.warnings = _warnings(data, RECOMMENDED_SAMPLES)
     files = {"clouds": "clouds.png", "anchors": "anchors.png", "roc": "contact_roc.png"}

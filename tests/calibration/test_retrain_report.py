@@ -20,6 +20,7 @@ def test_report_files_and_warnings(calibrated):
         "## Anchors",
         "## Contact classifier",
         "## Motion consistency",
+        "## Pinches",
     ):
         assert section in text
     for figure in ("clouds.png", "anchors.png", "contact_roc.png"):
@@ -29,6 +30,9 @@ def test_report_files_and_warnings(calibrated):
     assert set(data["anchor_residual_mm"]) == {"thumb", "index", "middle", "ring", "pinky"}
     assert set(data["roc_auc"]) == {"thumb-index", "thumb-middle", "thumb-ring", "thumb-pinky"}
     assert -100 <= data["motion"]["end_to_end"]["lmc"] <= 100
+    pinch = data["pinch"]["on"]["thumb-index"]
+    assert pinch["n"] > 0 and 0 <= pinch["success"] <= 1 and pinch["median_gap_mm"] >= 0
+    assert set(data["pinch"]) == {"on", "off"} and "false_closure" in data["pinch"]["off"]
     # The tiny test calibration deserves its warnings: few samples, a collapsed map.
     assert any("exploration samples (recommended 300)" in w for w in data["warnings"])
     assert any("collapsed map" in w for w in data["warnings"])

@@ -65,3 +65,33 @@ def test_batched_least_squares_solves_each_row_within_bounds():
 
     x = batched_least_squares(fun, np.zeros((3, 2)) + 0.1, lower, upper, iterations=80)
     np.testing.assert_allclose(x, np.clip(np.cbrt(targets), lower, upper), atol=2e-3)
+
+
+def test_held_moving_pinches_stay_closed_while_their_digits_move():
+    from lerobot_anydexrt.human.pinch import CONTACT_DISTANCE_M, PINCH_MOTION_GAP_M, PINCH_MOTIONS, pinch_motion_poses
+
+    op = SimulatedOperator.create(2)
+    q, kind = pinch_motion_poses(op, 12, 3, np.random.default_rng(0))
+    keypoints = op.skeleton.forward(q).reshape(12, 3, 21, 3)
+    gap = thumb_finger_distances(keypoints).min(-1)  # (holds, keyframes): the held pair's gap
+    assert gap.max() < CONTACT_DISTANCE_M  # every keyframe of a hold is a labelled pinch
+    assert np.median(gap) <= PINCH_MOTION_GAP_M[1] + TOUCH_TOLERANCE_M
+    tips = keypoints[:, :, [4, 8, 12, 16]]
+    thumb_travel = np.linalg.norm(np.diff(tips[:, :, 0], axis=1), axis=-1).max(-1)
+    kinds = np.array(list(PINCH_MOTIONS))[kind]
+    moving = np.isin(kinds, ["roll", "slide", "thumb"])
+    assert moving.any() and thumb_travel[moving].min() > 0.002  # the contact travels with the thumb
+    still = kinds == "press"
+    if still.any():
+        assert np.median(thumb_travel[still]) < np.median(thumb_travel[moving])
+
+
+def test_a_pinch_motion_recording_is_pinch_heavy_and_labelled_by_the_truth():
+    from lerobot_anydexrt.human.pinch import CONTACT_DISTANCE_M
+    from lerobot_anydexrt.human.recording import record
+
+    reading = record(SimulatedOperator.create(3), 600, sampler="pinch_motion", seed=3)
+    true_gap = np.linalg.norm(reading.true.fingertips[:, 1:] - reading.true.fingertips[:, :1], axis=-1)
+    np.testing.assert_array_equal(reading.measured.labels, true_gap < CONTACT_DISTANCE_M)
+    assert reading.measured.labels.any(-1).mean() > 0.3
+    assert (~reading.measured.labels.any(-1)).mean() > 0.1  # it opens between holds

@@ -6,7 +6,7 @@ import pytest
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.human.data import rotate_y
 from lerobot_anydexrt.human.operator import SimulatedOperator
-from lerobot_anydexrt.human.recording import SAMPLERS, record
+from lerobot_anydexrt.human.recording import SAMPLERS, TRAJECTORY_SAMPLERS, record
 
 OP = SimulatedOperator.create(1)
 
@@ -23,7 +23,7 @@ def test_trajectory_recording_at_the_glove_rate():
     assert not np.allclose(record(OP, 1500, seed=4, rate_hz=90.0).measured.keypoints, data.keypoints)
 
 
-@pytest.mark.parametrize("sampler", [s for s in SAMPLERS if s != "trajectory"])
+@pytest.mark.parametrize("sampler", [s for s in SAMPLERS if s not in TRAJECTORY_SAMPLERS])
 def test_independent_samplers(sampler):
     reading = record(OP, 60, sampler=sampler, glove="ideal")
     assert reading.measured.timestamps is None and len(reading.measured) == 60
