@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import hashlib
 import json
 import os
 import time
@@ -261,14 +262,16 @@ def artifact(hand_name: str, cache: Path, size: StudySize, train):
     from lerobot_anydexrt.retarget.training import train as train_retargeter
 
     hand = load_hand(hand_name)
-    path = cache / "artifacts" / f"{hand_name}_s{size.seed}_f{size.train_frames}"
+    config = TrainConfig(seed=size.seed, progress=False)
+    key = hashlib.sha256(json.dumps(config.to_dict(), sort_keys=True, default=str).encode()).hexdigest()[:8]
+    path = cache / "artifacts" / f"{hand_name}_s{size.seed}_f{size.train_frames}_{key}"
     try:
         return Retargeter.load(path, hand), None
     except ArtifactError:
         pass
     human, anchors = train
     start = time.perf_counter()
-    trained = train_retargeter(hand, human, anchors, TrainConfig(seed=size.seed, progress=False))
+    trained = train_retargeter(hand, human, anchors, config)
     seconds = time.perf_counter() - start
     r = Retargeter.from_trained(trained, hand)
     r.save(path)

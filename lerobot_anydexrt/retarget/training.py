@@ -97,6 +97,9 @@ class TrainConfig:
     # boundary carried the noise of its last batches, and with it the frames the pinch snap fires on moved
     # with the seed; a fixed decay would average in the untrained start of a short run.
     contact_average: float = 0.125
+    # Weight of the mapper's pinch term (GeoRT's L_pinch on the labelled contact data): squared mapped
+    # robot thumb-finger distance, in cm^2, on pairs labelled pinching; 0 switches it off.
+    pinch_weight: float = 0.0
     # Augmentation of the classifier's batches (`contact_augmentation`): shift (metres per axis) and
     # scale (fraction) of each pair; the thumb-finger vector is always turned to a random direction.
     contact_shift_m: float = 0.03
@@ -341,6 +344,7 @@ class _Trainer:
             self.c_y = _as_tensor(data.contact_labels, self.device)
             positives = self.c_y.sum(0)
             self.c_pos_weight = (len(self.c_y) - positives) / positives.clamp(min=1.0)
+            self.pinch_rows = torch.nonzero(self.c_y[:, : self.n_f - 1].sum(-1) > 0)[:, 0]
         self.gen = torch.Generator().manual_seed(config.seed)
 
     def _randint(self, high: int, shape: tuple[int, ...]) -> torch.Tensor:
@@ -385,7 +389,18 @@ class _Trainer:
         if self.use_anchor:
             robot_anchor = torch.stack([a[i] for a, i in zip(self.r_anchor, picks)])
             terms["anchor"] = losses.anchor_alignment(out[:, -cfg.anchor_batch :], robot_anchor)
+        if self.has_contact and cfg.pinch_weight > 0 and len(self.pinch_rows):
+            terms["pinch"] = cfg.pinch_weight * self._pinch_term(mapper)
         return terms
+
+    def _pinch_term(self, mapper: FingertipMapper) -> torch.Tensor:
+        """Mean squared mapped robot thumb-finger distance (cm^2) over contact samples' pinching pairs."""
+        rows = self.pinch_rows[self._randint(len(self.pinch_rows), (self.config.contact_batch,))]
+        x = self.human_norm.normalize(self.c_tips[rows]).to(torch.float32).transpose(0, 1)
+        y = self.robot_norm.denormalize(mapper.forward_fingers(x).transpose(0, 1)).transpose(0, 1)  # (F, B, 3) m
+        gap = ((y[1:] - y[:1]) * 100.0).square().sum(-1)  # (F - 1, B)
+        labels = self.c_y[rows].T[: self.n_f - 1].to(gap.dtype)
+        return (gap * labels).sum() / labels.sum().clamp(min=1.0)
 
     def contact_loss(self, classifier: ContactClassifier) -> torch.Tensor:
         cfg = self.config

@@ -192,3 +192,17 @@ def test_input_jitter_changes_the_mapper_is_checked_and_old_manifests_read_as_of
         _config(input_jitter=-0.1)
     written_before = {k: v for k, v in TrainConfig().to_dict().items() if k != "input_jitter"}
     assert TrainConfig.from_dict(written_before).input_jitter == 0.0
+
+
+def test_the_pinch_term_pulls_mapped_pinching_pairs_together():
+    data = _data()
+    pinching = data.contact_labels[:, 0] > 0
+
+    def gap(result):
+        mapped = result.map_fingertips(data.contact_tips[pinching])
+        return np.linalg.norm(mapped[:, 0] - mapped[:, 1], axis=-1)
+
+    without = fit(data, _config(epochs=8, lr=3e-3))
+    with_term = fit(data, _config(epochs=8, lr=3e-3, pinch_weight=5.0))
+    assert "pinch" in with_term.history[-1] and "pinch" not in without.history[-1]
+    assert np.median(gap(with_term)) < 0.8 * np.median(gap(without))
