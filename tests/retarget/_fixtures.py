@@ -39,3 +39,16 @@ def human_frames(n: int, seed: int = 0) -> np.ndarray:
         [[0.03, 0.06, 0.08], [0.01, 0.03, 0.17], [0.01, 0.0, 0.18], [0.01, -0.02, 0.17], [0.01, -0.04, 0.15]]
     )
     return base + rng.normal(scale=0.01, size=(n, 5, 3))
+
+
+def wuji_pinch_setup():
+    """Wuji, a solver over a 20k sample table and its pinch templates (seconds, for module fixtures)."""
+    from lerobot_anydexrt.hands import load_hand
+    from lerobot_anydexrt.hands.tables import sample_table
+    from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
+    from lerobot_anydexrt.retarget.solver import FingerSolver
+
+    hand = load_hand("wuji")
+    table = sample_table(hand, n=20_000, seed=0)
+    solver = FingerSolver(hand, table.q, table.tips)
+    return hand, solver, PinchTemplates.build(solver, n_seeds=32)

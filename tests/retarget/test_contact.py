@@ -7,19 +7,12 @@ import pytest
 
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.retarget.contact import ContactConfig, ContactRefinement, ContactState, contact_weights
-from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
-from lerobot_anydexrt.retarget.solver import FingerSolver
+from tests.retarget._fixtures import wuji_pinch_setup
 
 
 @pytest.fixture(scope="module")
 def setup():
-    from lerobot_anydexrt.hands import load_hand
-    from lerobot_anydexrt.hands.tables import sample_table
-
-    hand = load_hand("wuji")
-    table = sample_table(hand, n=20_000, seed=0)
-    solver = FingerSolver(hand, table.q, table.tips)
-    return hand, solver, PinchTemplates.build(solver, n_seeds=32)
+    return wuji_pinch_setup()
 
 
 def _pinch_targets(hand, solver, templates, row: int, apart_m: float) -> np.ndarray:

@@ -6,18 +6,12 @@ import numpy as np
 import pytest
 
 from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
-from lerobot_anydexrt.retarget.solver import FingerSolver
+from tests.retarget._fixtures import wuji_pinch_setup
 
 
 @pytest.fixture(scope="module")
 def setup():
-    from lerobot_anydexrt.hands import load_hand
-    from lerobot_anydexrt.hands.tables import sample_table
-
-    hand = load_hand("wuji")
-    table = sample_table(hand, n=20_000, seed=0)
-    solver = FingerSolver(hand, table.q, table.tips)
-    return hand, solver, PinchTemplates.build(solver, n_seeds=32)
+    return wuji_pinch_setup()
 
 
 def test_every_pair_gets_touching_templates(setup):
