@@ -49,7 +49,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=DEFAULT_SAMPLER,
         choices=SAMPLERS,
         help="how the operator moves: a continuous recording, independent synergy, "
-        "exploration or uniform poses, or the labelled pinch set (default %(default)s)",
+        "exploration or uniform poses, the labelled pinch set, or held moving pinches (default %(default)s)",
     )
     parser.add_argument(
         "--rate",
