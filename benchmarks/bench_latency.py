@@ -143,7 +143,8 @@ def main() -> None:
         f"AnyDexRT is **{ratio:.0f}×** faster than dex-retargeting (ratio of wall medians; {ratio_cpu:.0f}× in thread CPU time), "
         f"same frames, same run. Target: median ≤ 100 µs per frame: this run {verdict} it ({np.median(w_ours):.0f} µs wall).",
         "",
-        f"The contact refinement ran on {100 * fires.mean():.0f} % of the frames: wall median {np.median(w_ours[fires]):.1f} µs on those, "
+        f"The contact refinement ran on {100 * fires.mean():.0f} % of the frames: "
+        f"wall median {np.median(w_ours[fires]):.1f} µs on those, "
         f"{np.median(w_ours[~fires]):.1f} µs on the others."
         if fires.any()
         else "The contact refinement ran on none of the frames.",
