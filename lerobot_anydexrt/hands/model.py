@@ -241,6 +241,15 @@ class HandModel:
             q[self.joint_names.index(name)] = value
         return q
 
+    def chain_constants(self) -> tuple[pk.Chain, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What a numpy FK of the fingertips needs (`hands.finger_fk`): the float64 chain, the mimic map
+        (chain joints = q @ M^T + b), each fingertip's chain frame, its tip offset and the base rotation."""
+        chain = self._compiled(torch.float64, torch.device("cpu")).chain
+        tip_offsets = np.array([self.spec.fingers[f].tip_offset for f in self.fingers], dtype=np.float64)
+        rotation = Rotation.from_euler("xyz", self.spec.base_rotation).as_matrix()
+        tips = self._point_frames[: len(self.fingers)]
+        return chain, self._mimic_matrix, self._mimic_offset, tips, tip_offsets, rotation
+
     @overload
     def forward(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]: ...
     @overload
