@@ -27,7 +27,9 @@ from typing import Any
 import numpy as np
 
 from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.hands.finger_fk import FingerKinematics
 from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
+from lerobot_anydexrt.retarget.solver import FingerSolver
 
 # Inverse-distance blend of the nearest templates: a template this close counts as this close.
 _MIN_SQ_DIST = 1e-10
@@ -42,12 +44,20 @@ class ContactConfig:
     follow: float = 0.0  # fraction of the mapped pair's motion passed on to the robot contact (closure vs motion)
     neighbours: int = 4  # pinch templates blended into the contact
     max_weight_step: float = 0.15  # per frame, stateful runtime only
+    contact_gain: float = 0.3  # tracking: weight of the contact point's term against the closed gap's (lambda)
+    track_steps: int = 3  # tracking: damped Gauss-Newton steps per pinching frame
+    warm_start: bool = True  # tracking: start from the previous solution (q_init) rather than this frame's
 
     def __post_init__(self) -> None:
         if not (0.0 <= self.low < self.high <= 1.0 and 0.0 <= self.follow <= 1.0 and self.neighbours >= 1):
             raise AnyDexRTError(
                 "The contact refinement needs 0 <= low < high <= 1, follow in [0, 1] and at least one neighbour, "
                 f"got low={self.low}, high={self.high}, follow={self.follow}, neighbours={self.neighbours}."
+            )
+        if self.contact_gain < 0 or self.track_steps < 1:
+            raise AnyDexRTError(
+                "The pinch tracking needs a contact gain >= 0 and at least one step, "
+                f"got {self.contact_gain} and {self.track_steps}."
             )
         if not 0.0 < self.max_weight_step <= 1.0:
             raise AnyDexRTError(f"The contact weight step must lie in (0, 1], got {self.max_weight_step}.")
@@ -111,6 +121,82 @@ class ContactRefinement:
                 w_other = weights[rows, other][:, None]
                 out[rows, g] += w_other * (out[rows, 0] - out[rows, g])
         return out
+
+
+class PinchTracker:
+    """Tracks the robot's pinch manifold: the solved joints of pinching pairs moved to a closed pinch at the
+    mapped pair's contact point, by a few damped Gauss-Newton steps on the pairs' own joints.
+
+    Per row, over the thumb's and every pulled finger's own joints (within the solver table's range), it
+    minimises  sum_p [ w_p |t - f_p|^2 + lambda |(t + f_p)/2 - c_p|^2 + (1 - w_p) |f_p - m_p|^2 ]
+    + (1 - max_p w_p) |t - m_t|^2,  with t, f_p the robot tips, m the mapped targets and c_p their midpoint:
+    the gap term closes the pair, the contact term carries the pair's common motion (rolling, sliding; one
+    finger moving moves c_p by half of it), and a small weight degrades to following the targets.
+    """
+
+    def __init__(self, solver: FingerSolver, kinematics: FingerKinematics, config: ContactConfig):
+        self.solver = solver
+        self.kinematics = kinematics
+        self.config = config
+
+    def track(
+        self, q: np.ndarray, mapped: np.ndarray, weights: np.ndarray, start: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Joints (N, D) from solved joints q (N, D), targets (N, F, 3) and pull weights (N, F - 1); the
+        pairs' joints start from `start` (N, D) where given (the previous solution), else from q."""
+        out = np.array(q, dtype=np.float64, copy=True)
+        weights = np.asarray(weights, dtype=np.float64)
+        active = weights > 0
+        rows = np.flatnonzero(active.any(-1))
+        if len(rows) == 0:
+            return out
+        groups, which = np.unique(active[rows], axis=0, return_inverse=True)
+        for g, pulled in enumerate(groups):
+            mine = rows[which.ravel() == g]
+            fingers = np.concatenate([[0], np.flatnonzero(pulled) + 1])
+            cols = np.concatenate([self.solver.own[f] for f in fingers])
+            if start is not None:
+                out[np.ix_(mine, cols)] = np.asarray(start, dtype=np.float64)[np.ix_(mine, cols)]
+            out[mine] = self._steps(out[mine], mapped[mine][:, fingers], weights[mine][:, pulled], fingers, cols)
+        return out
+
+    def _steps(self, q: np.ndarray, targets: np.ndarray, w: np.ndarray, fingers: np.ndarray, cols: np.ndarray):
+        """Damped Gauss-Newton on q[:, cols] for thumb + pulled fingers (targets (n, C, 3), weights (n, C - 1))."""
+        n = len(w)
+        lam = self.config.contact_gain
+        root_w, root_free = np.sqrt(w)[..., None], np.sqrt(1.0 - w)[..., None]  # (n, P, 1)
+        root_thumb = np.sqrt(1.0 - w.max(-1))[:, None, None]  # (n, 1, 1)
+        middle = (targets[:, :1] + targets[:, 1:]) / 2  # (n, P, 3)
+        low, high = self.solver.q_low[cols], self.solver.q_high[cols]
+        damping = 1e-5 * np.eye(len(cols))
+        for _ in range(self.config.track_steps):
+            tips, jac = self.kinematics.tips_and_jacobians(q, fingers)
+            jac = jac[..., cols]  # (n, C, 3, J)
+            thumb, finger = tips[:, :1], tips[:, 1:]
+            residual = np.concatenate(
+                [
+                    root_w * (thumb - finger),
+                    np.sqrt(lam) * ((thumb + finger) / 2 - middle),
+                    root_free * (finger - targets[:, 1:]),
+                    root_thumb * (thumb - targets[:, :1]),
+                ],
+                axis=1,
+            ).reshape(n, -1)
+            j_thumb, j_finger = jac[:, :1], jac[:, 1:]
+            rw, rf = root_w[..., None], root_free[..., None]
+            system = np.concatenate(
+                [
+                    rw * (j_thumb - j_finger),
+                    np.sqrt(lam) * (j_thumb + j_finger) / 2,
+                    rf * j_finger,
+                    root_thumb[..., None] * j_thumb,
+                ],
+                axis=1,
+            ).reshape(n, -1, len(cols))
+            lhs = system.transpose(0, 2, 1) @ system + damping
+            step = np.linalg.solve(lhs, (system.transpose(0, 2, 1) @ residual[..., None]))[..., 0]
+            q[:, cols] = np.clip(q[:, cols] - step, low, high)
+        return q
 
 
 class ContactState:

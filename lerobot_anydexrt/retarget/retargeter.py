@@ -28,7 +28,14 @@ from lerobot_anydexrt.errors import AnyDexRTError, ArtifactError
 from lerobot_anydexrt.frames import FINGERS
 from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm
 from lerobot_anydexrt.retarget import artifact, numpy_mlp
-from lerobot_anydexrt.retarget.contact import ContactConfig, ContactRefinement, ContactState, contact_weights
+from lerobot_anydexrt.hands.finger_fk import FingerKinematics
+from lerobot_anydexrt.retarget.contact import (
+    ContactConfig,
+    ContactRefinement,
+    ContactState,
+    PinchTracker,
+    contact_weights,
+)
 from lerobot_anydexrt.retarget.normalization import Normalizer
 from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
 from lerobot_anydexrt.retarget.solver import FingerSolver, SolverConfig
@@ -37,7 +44,7 @@ if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
 
 CONTACT_THRESHOLD = 0.5  # the snap's score threshold
-CONTACT_MODES = ("refine", "snap")
+CONTACT_MODES = ("track", "refine", "snap")
 
 
 @dataclass(frozen=True)
@@ -108,6 +115,7 @@ class Retargeter:
         self.use_contact = bool(self.classifier)
         self.contact_mode = "refine"
         self.n_fingers = len(hand.fingers)
+        self.kinematics = FingerKinematics(hand)
         self.use_contact_config(contact_config or ContactConfig())
         if not self.mapper or self.mapper[0][0].shape[0] != self.n_fingers:
             raise ArtifactError(
@@ -154,6 +162,7 @@ class Retargeter:
     def use_contact_config(self, config: ContactConfig) -> None:
         """Refine contacts with other settings (the same templates); resets the state."""
         self.refinement = ContactRefinement(self.templates, config)
+        self.tracker = PinchTracker(self.solver, self.kinematics, config)
         self._contact_state = ContactState(self.n_fingers - 1, config)
         # Below this logit no pair is pulled (the hot path skips the refinement).
         self._pull_logit = math.log(config.low / (1.0 - config.low)) if config.low > 0 else -math.inf
@@ -164,6 +173,7 @@ class Retargeter:
 
         The pinch templates stay: they are built from the table, not from the settings."""
         self.solver = self._solver(self.hand, self.table, config)
+        self.tracker = PinchTracker(self.solver, self.kinematics, self.refinement.config)
         self.reset()
 
     @classmethod
@@ -325,15 +335,20 @@ class Retargeter:
         out = self._frame_net(_check_frame(fingertips))
         mapped = out[: self.n_fingers]
         logits = out[self.n_fingers :, 0].tolist() if self.use_contact else None  # a list: max() costs < 1 us
+        weights = None
         if (
             logits
-            and self.contact_mode == "refine"
+            and self.contact_mode != "snap"
             and (max(logits) > self._pull_logit or self._contact_state.weights.any())
         ):
+            was_pulled = self._contact_state.weights.any()
             weights = self._contact_state.step(1.0 / (1.0 + np.exp(-np.array(logits))))
-            if weights.any():
+            if weights.any() and self.contact_mode == "refine":
                 mapped = self.refinement.refine(mapped[None], weights[None])[0]
         q = self.solver.solve_one(mapped, self._last)
+        if weights is not None and weights.any() and self.contact_mode == "track":
+            warm = self.tracker.config.warm_start and was_pulled and self._last is not None
+            q = self.tracker.track(q[None], mapped[None], weights[None], self._last[None] if warm else None)[0]
         if logits and self.contact_mode == "snap" and max(logits) > 0.0:
             scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
             q = self.templates.snap_one(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
@@ -348,6 +363,9 @@ class Retargeter:
         if scores is not None and self.contact_mode == "refine":
             mapped = self.refinement.refine(mapped, contact_weights(scores, self.refinement.config))
         q = self.solver.solve(mapped, q_init)
+        if scores is not None and self.contact_mode == "track":
+            warm = q_init if self.tracker.config.warm_start else None
+            q = self.tracker.track(q, mapped, contact_weights(scores, self.tracker.config), warm)
         if scores is not None and self.contact_mode == "snap":
             q = self.templates.snap(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
         return q
