@@ -77,23 +77,35 @@ class FingerKinematics:
         self.skew_sq = self.skew @ self.skew
 
     def tips_and_jacobians(self, q: np.ndarray, fingers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Tips (n, C, 3) of `fingers` (C,) at joints q (n, D) and d tip / d q (n, C, 3, D), shared frame."""
+        """Tips (n, C, 3) of `fingers` (C,) at joints q (n, D) and d tip / d q (n, C, 3, D), shared frame.
+
+        Few numpy calls per level on purpose: at a few rows each call costs more than its arithmetic."""
         f = np.asarray(fingers)
-        theta = np.einsum("nd,cld->ncl", q, self.joint_map[f]) + self.joint_offset[f]  # (n, C, L)
-        sin, cos = np.sin(theta * self.revolute[f]), np.cos(theta * self.revolute[f])
-        motion = np.eye(4) + np.zeros(theta.shape + (4, 4))
-        motion[..., :3, :3] += sin[..., None, None] * self.skew[f] + (1 - cos)[..., None, None] * self.skew_sq[f]
+        joint_map = self.joint_map[f]  # (C, L, D)
+        theta = (joint_map @ q.T[None]).transpose(2, 0, 1) + self.joint_offset[f]  # (n, C, L)
+        spin = theta * self.revolute[f]
+        motion = np.empty(theta.shape + (4, 4))
+        motion[...] = np.eye(4)
+        motion[..., :3, :3] += np.sin(spin)[..., None, None] * self.skew[f]
+        motion[..., :3, :3] += (1 - np.cos(spin))[..., None, None] * self.skew_sq[f]
         motion[..., :3, 3] = (theta * self.prismatic[f])[..., None] * self.axis[f]
-        transform = np.broadcast_to(np.eye(4), theta.shape[:2] + (4, 4))
-        origins, world_axes = [], []
+        static = self.static[f]  # (C, L, 4, 4)
+        frames = np.empty(theta.shape + (4, 4))  # each joint's frame before its motion
+        transform = static[:, 0]
         for level in range(self.n_levels):
-            transform = transform @ self.static[f, level]
-            origins.append(transform[..., :3, 3])
-            world_axes.append(np.einsum("ncij,cj->nci", transform[..., :3, :3], self.axis[f, level]))
+            if level:
+                transform = transform @ static[:, level]
+            frames[:, :, level] = transform
             transform = transform @ motion[:, :, level]
-        tips = np.einsum("ncij,cj->nci", transform[..., :3, :3], self.tip_point[f]) + transform[..., :3, 3]
-        origin, axis = np.stack(origins, axis=2), np.stack(world_axes, axis=2)  # (n, C, L, 3)
-        columns = self.revolute[f][..., None] * np.cross(axis, tips[:, :, None] - origin)
+        tips = (transform[..., :3, :3] @ self.tip_point[f][..., None])[..., 0] + transform[..., :3, 3]
+        origin = frames[..., :3, 3]
+        axis = (frames[..., :3, :3] @ self.axis[f][..., None])[..., 0]  # (n, C, L, 3)
+        lever = tips[:, :, None] - origin
+        columns = np.empty_like(axis)
+        columns[..., 0] = axis[..., 1] * lever[..., 2] - axis[..., 2] * lever[..., 1]
+        columns[..., 1] = axis[..., 2] * lever[..., 0] - axis[..., 0] * lever[..., 2]
+        columns[..., 2] = axis[..., 0] * lever[..., 1] - axis[..., 1] * lever[..., 0]
+        columns *= self.revolute[f][..., None]
         columns += self.prismatic[f][..., None] * axis
-        jacobian = np.einsum("ncli,cld->ncid", columns, self.joint_map[f])
-        return tips @ self.base_rotation.T, np.einsum("ij,ncjd->ncid", self.base_rotation, jacobian)
+        jacobian = self.base_rotation @ columns.transpose(0, 1, 3, 2) @ joint_map  # (n, C, 3, D)
+        return tips @ self.base_rotation.T, jacobian

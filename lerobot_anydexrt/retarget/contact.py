@@ -193,10 +193,21 @@ class PinchTracker:
                 ],
                 axis=1,
             ).reshape(n, -1, len(cols))
-            lhs = system.transpose(0, 2, 1) @ system + damping
-            step = np.linalg.solve(lhs, (system.transpose(0, 2, 1) @ residual[..., None]))[..., 0]
+            step = self._step(system, residual, damping)
+            # Joints at a limit that the step pushes further out are held there and the step solved again
+            # (a clipped step stalls against the limit instead of closing the pair with the other joints).
+            blocked = ((q[:, cols] <= low) & (step > 0)) | ((q[:, cols] >= high) & (step < 0))
+            if blocked.any():
+                step = self._step(system * ~blocked[:, None, :], residual, damping)
             q[:, cols] = np.clip(q[:, cols] - step, low, high)
         return q
+
+
+    @staticmethod
+    def _step(system: np.ndarray, residual: np.ndarray, damping: np.ndarray) -> np.ndarray:
+        """The damped least-squares step (n, J) of residuals (n, R) with Jacobians (n, R, J)."""
+        lhs = system.transpose(0, 2, 1) @ system + damping
+        return np.linalg.solve(lhs, system.transpose(0, 2, 1) @ residual[..., None])[..., 0]
 
 
 class ContactState:
