@@ -150,9 +150,10 @@ class PinchTracker:
         rows = np.flatnonzero(active.any(-1))
         if len(rows) == 0:
             return out
-        groups, which = np.unique(active[rows], axis=0, return_inverse=True)
-        for g, pulled in enumerate(groups):
-            mine = rows[which.ravel() == g]
+        codes = active[rows] @ (1 << np.arange(active.shape[-1]))  # rows pulling the same pairs share a system
+        for code in np.unique(codes):
+            mine = rows[codes == code]
+            pulled = active[mine[0]]
             fingers = np.concatenate([[0], np.flatnonzero(pulled) + 1])
             cols = np.concatenate([self.solver.own[f] for f in fingers])
             if start is not None:
