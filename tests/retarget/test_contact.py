@@ -112,3 +112,92 @@ def test_entering_and_leaving_a_pinch_moves_the_targets_in_bounded_steps():
     steps = np.abs(np.diff(np.concatenate([mapped, targets]), axis=0)).max(axis=(1, 2))
     assert steps.max() <= r.refinement.config.max_weight_step * pull + 1e-9
     np.testing.assert_allclose(targets[-1], mapped[0], atol=1e-12)  # left: the mapped targets again
+
+
+def _tracker(setup, **settings):
+    from lerobot_anydexrt.hands.finger_fk import FingerKinematics
+    from lerobot_anydexrt.retarget.contact import PinchTracker
+
+    hand, solver, _ = setup
+    return PinchTracker(solver, FingerKinematics(hand), ContactConfig(**settings))
+
+
+def _closed_pinch(setup) -> tuple[np.ndarray, np.ndarray]:
+    """A closed thumb-index configuration (1, D) from the middle template and its tips as targets (1, F, 3)."""
+    hand, solver, templates = setup
+    pair = templates.pairs[0]
+    q = solver.neutral[None].copy()
+    q[0, pair.joints] = pair.q[len(pair.q) // 2]
+    return q, np.asarray(hand.fingertips(q), dtype=np.float64)
+
+
+def _gap_and_contact(hand, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    tips = np.asarray(hand.fingertips(q))
+    return np.linalg.norm(tips[:, 0] - tips[:, 1], axis=-1), tips[:, :2].mean(1)
+
+
+def test_a_tracked_pinch_that_slides_moves_the_same_way_and_stays_closed(setup):
+    hand = setup[0]
+    track = _tracker(setup)
+    q, targets = _closed_pinch(setup)
+    weights = np.zeros((1, len(hand.fingers) - 1))
+    weights[0, 0] = 1.0
+    contacts = [_gap_and_contact(hand, q)[1][0]]
+    for slide in (np.array([0.0, 0.0, 0.002]), np.array([0.0, 0.002, 0.0])):  # sliding, then rolling sideways
+        start = contacts[-1]
+        for _ in range(3):
+            targets[:, :2] += slide
+            q = track.track(q, targets, weights, start=q)  # each frame from the last solution, as the runtime
+            gap, contact = _gap_and_contact(hand, q)
+            assert gap[0] < 0.002  # the pair stays closed
+        travel = contact[0] - start
+        assert travel @ slide / (np.linalg.norm(travel) * np.linalg.norm(slide)) > 0.8  # and moves with it
+        contacts.append(contact[0])
+
+
+def test_one_finger_moving_moves_the_tracked_contact_its_way(setup):
+    hand = setup[0]
+    track = _tracker(setup)
+    q, targets = _closed_pinch(setup)
+    weights = np.zeros((2, len(hand.fingers) - 1))
+    weights[:, 0] = 1.0
+    moved = np.repeat(targets, 2, 0)
+    push = np.array([0.0, 0.003, 0.0])
+    moved[1, 1] += push  # the index alone moves 3 mm
+    out = track.track(np.repeat(q, 2, 0), moved, weights, start=np.repeat(q, 2, 0))
+    gap, contact = _gap_and_contact(hand, out)
+    shift = contact[1] - contact[0]
+    assert gap.max() < 0.002
+    assert shift @ push / np.linalg.norm(push) > 0.0005  # about half the finger's motion, its way
+    assert shift @ push / (np.linalg.norm(shift) * np.linalg.norm(push)) > 0.7
+
+
+def test_the_tracker_leaves_unpulled_frames_as_solved(setup):
+    hand, solver, _ = setup
+    track = _tracker(setup)
+    q, targets = _closed_pinch(setup)
+    targets[:, 1] += 0.02
+    np.testing.assert_array_equal(track.track(q, targets, np.zeros((1, len(hand.fingers) - 1))), q)
+    half = np.zeros((1, len(hand.fingers) - 1))
+    half[0, 0] = 1e-3  # barely pulled: follows the targets, the pair stays apart
+    gap, _ = _gap_and_contact(hand, track.track(solver.solve(targets), targets, half))
+    assert gap[0] > 0.01
+
+
+def test_entering_and_leaving_a_tracked_pinch_moves_the_joints_in_bounded_steps():
+    from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+    r, _ = untrained_retargeter()
+    r.contact_mode = "track"
+    frame = human_frames(1, seed=4)[0]
+    joints = []
+    r.reset()
+    for logit in [-20.0] * 2 + [20.0] * 12 + [-20.0] * 12:
+        _confident(r, logit)
+        joints.append(r.retarget(frame))
+    joints = np.stack(joints)
+    jump = np.abs(joints[13] - joints[0]).max()  # what closing the pair at once would be
+    assert jump > 0.05
+    steps = np.abs(np.diff(joints, axis=0)).max(-1)
+    assert steps.max() <= 0.5 * jump  # entering and leaving take several frames
+    np.testing.assert_allclose(joints[-1], joints[0], atol=1e-9)  # left: the solver's answer again
