@@ -229,25 +229,27 @@ def _warnings(data: ReportData, recommended: int) -> list[str]:
     for finger, n in data.samples_per_finger.items():
         if n < recommended:
             out.append(
-                f"The {finger} has only {n} exploration samples (recommended {recommended}); recalibrate and move it more widely."
+                f"The {finger} has only {n} exploration samples (recommended {recommended}); recalibrate and move "
+                "it more widely."
             )
     for finger, mm in data.anchor_residual_mm.items():
         if mm > ANCHOR_WARN_M * 1000:
             out.append(
-                f"The {finger}'s anchors end {mm:.0f} mm from their robot partners after mapping; redo its anchor poses "
-                "more carefully, or train longer."
+                f"The {finger}'s anchors end {mm:.0f} mm from their robot partners after mapping; redo its anchor "
+                "poses more carefully, or train longer."
             )
     for finger, ratio in data.extent_ratio.items():
         if ratio < COLLAPSE_RATIO:
             out.append(
-                f"The {finger}'s mapped motion spans only {ratio:.0%} of the robot finger's workspace (a collapsed map); train longer."
+                f"The {finger}'s mapped motion spans only {ratio:.0%} of the robot finger's workspace (a collapsed "
+                "map); train longer."
             )
     for name, angle in data.frame_check_deg.items():
         if angle > ROTATION_WARN_DEG:
             axis = "palm normal (+x)" if name.startswith("palm") else "finger direction (+z)"
             out.append(
-                f"The glove's {axis} is {angle:.0f} degrees off the wrist-frame convention; the glove frame looks rotated: "
-                "check the SDK client's axes (the retargeter tolerates it, but other tools may not)."
+                f"The glove's {axis} is {angle:.0f} degrees off the wrist-frame convention; the glove frame looks "
+                "rotated: check the SDK client's axes (the retargeter tolerates it, but other tools may not)."
             )
     return out
 
@@ -270,13 +272,15 @@ def _markdown(data: ReportData, files: dict[str, str]) -> str:
         "| finger | samples | anchor residual (mm) | mapped / robot extent |",
         "|---|---|---|---|",
         *[
-            f"| {f} | {data.samples_per_finger.get(f, 0)} | {data.anchor_residual_mm.get(f, float('nan')):.1f} | {data.extent_ratio.get(f, float('nan')):.2f} |"
+            f"| {f} | {data.samples_per_finger.get(f, 0)} | {data.anchor_residual_mm.get(f, float('nan')):.1f} | "
+            f"{data.extent_ratio.get(f, float('nan')):.2f} |"
             for f in data.extent_ratio
         ],
         "",
         "## Anchors",
         "",
-        "Human anchors (P2) in blue, robot anchors (P3) in grey, mapped human anchors in red, joined to their partners.",
+        "Human anchors (P2) in blue, robot anchors (P3) in grey, mapped human anchors in red, joined to their "
+        "partners.",
         "",
         f"![anchors]({files['anchors']})",
         "",

@@ -84,7 +84,8 @@ class HandModel:
             chain = pk.build_chain_from_urdf(self._chain_xml)
         except Exception as exc:  # noqa: BLE001 - the checks above should leave nothing for it to reject
             raise self._fail(
-                f"pytorch-kinematics cannot build the finger chains ({type(exc).__name__}: {exc}); check the URDF's joints."
+                f"pytorch-kinematics cannot build the finger chains ({type(exc).__name__}: {exc}); check the URDF's "
+                "joints."
             ) from None
         chain_joints = chain.get_joint_parameter_names()
         self._mimic_matrix = np.zeros((len(chain_joints), self.dof))
@@ -125,11 +126,13 @@ class HandModel:
             path = tree.path_joints(root, tip)
             if path is None:
                 raise self._fail(
-                    f"the chain of finger '{finger}' from tip link '{tip}' does not reach root link '{root}'; set root_link to an ancestor of every tip link."
+                    f"the chain of finger '{finger}' from tip link '{tip}' does not reach root link '{root}'; set "
+                    "root_link to an ancestor of every tip link."
                 )
             if not any(j.movable for j in path):
                 raise self._fail(
-                    f"finger '{finger}' has no movable joint between root link '{root}' and tip link '{tip}'; check tip_link."
+                    f"finger '{finger}' has no movable joint between root link '{root}' and tip link '{tip}'; check "
+                    "tip_link."
                 )
             paths[finger] = path
         return paths
@@ -138,7 +141,8 @@ class HandModel:
         for name, value in self.spec.fixed_joints.items():
             if name not in index:
                 raise self._fail(
-                    f"fixed_joints names '{name}', which is not an actuated joint of a finger chain; use one of {', '.join(self.joint_names)}."
+                    f"fixed_joints names '{name}', which is not an actuated joint of a finger chain; use one of "
+                    f"{', '.join(self.joint_names)}."
                 )
             lo, hi = self.lower[index[name]], self.upper[index[name]]
             if not lo <= value <= hi:
@@ -279,7 +283,8 @@ class HandModel:
     def _forward(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         if q.ndim == 0 or q.shape[-1] != self.dof:
             raise AnyDexRTError(
-                f"hand '{self.name}' takes joint vectors of length {self.dof} (q[..., {self.dof}]), got shape {tuple(q.shape)}."
+                f"hand '{self.name}' takes joint vectors of length {self.dof} (q[..., {self.dof}]), got shape "
+                f"{tuple(q.shape)}."
             )
         if not q.is_floating_point():
             q = q.double()

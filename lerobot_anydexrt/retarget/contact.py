@@ -203,7 +203,6 @@ class PinchTracker:
             q[:, cols] = np.clip(q[:, cols] - step, low, high)
         return q
 
-
     @staticmethod
     def _step(system: np.ndarray, residual: np.ndarray, damping: np.ndarray) -> np.ndarray:
         """The damped least-squares step (n, J) of residuals (n, R) with Jacobians (n, R, J)."""

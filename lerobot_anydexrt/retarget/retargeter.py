@@ -26,9 +26,9 @@ import numpy as np
 
 from lerobot_anydexrt.errors import AnyDexRTError, ArtifactError
 from lerobot_anydexrt.frames import FINGERS
+from lerobot_anydexrt.hands.finger_fk import FingerKinematics
 from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm
 from lerobot_anydexrt.retarget import artifact, numpy_mlp
-from lerobot_anydexrt.hands.finger_fk import FingerKinematics
 from lerobot_anydexrt.retarget.contact import (
     ContactConfig,
     ContactRefinement,
@@ -144,7 +144,8 @@ class Retargeter:
             if not is_plausible_palm(palm_length_m):
                 lo, hi = PLAUSIBLE_PALM_M
                 raise AnyDexRTError(
-                    f"The operator's palm length must be {1000 * lo:.0f}-{1000 * hi:.0f} mm in metres, got {palm_length_m!r}."
+                    f"The operator's palm length must be {1000 * lo:.0f}-{1000 * hi:.0f} mm in metres, got "
+                    f"{palm_length_m!r}."
                 )
             factor = self.palm_length_m / float(palm_length_m)
         self.operator_scale = factor

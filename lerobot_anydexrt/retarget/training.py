@@ -135,7 +135,8 @@ class TrainConfig:
             raise AnyDexRTError(f"distance_group must be at least 2 rows, got {self.distance_group}.")
         if not self.lr > 0 or not 0 < self.lr_final_ratio <= 1:
             raise AnyDexRTError(
-                f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and {self.lr_final_ratio}."
+                f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and "
+                f"{self.lr_final_ratio}."
             )
         if not 0 <= self.input_jitter < 1:
             raise AnyDexRTError(
@@ -147,7 +148,8 @@ class TrainConfig:
             )
         if not (self.contact_shift_m >= 0 and 0 <= self.contact_scale < 1):
             raise AnyDexRTError(
-                f"contact_shift_m must be >= 0 and contact_scale in [0, 1), got {self.contact_shift_m} and {self.contact_scale}."
+                f"contact_shift_m must be >= 0 and contact_scale in [0, 1), got {self.contact_shift_m} and "
+                f"{self.contact_scale}."
             )
         lo, hi = self.motion_step_m
         if not 0 < lo <= hi:
@@ -232,14 +234,16 @@ class TrainingData:
             or self.robot_frames.shape != (*self.robot_tips.shape, 3)
         ):
             raise AnyDexRTError(
-                f"Robot samples must be (M, {n_f}, 3) with frames, got {self.robot_tips.shape} and {self.robot_frames.shape}."
+                f"Robot samples must be (M, {n_f}, 3) with frames, got {self.robot_tips.shape} and "
+                f"{self.robot_frames.shape}."
             )
         if len(self.human_anchors) != n_f or len(self.robot_anchors) != n_f:
             raise AnyDexRTError(f"Anchors are needed for each of the {n_f} robot fingers.")
         for finger, h, r in zip(self.fingers, self.human_anchors, self.robot_anchors):
             if np.shape(h) != np.shape(r) or (len(h) and np.shape(h)[1:] != (3,)):
                 raise AnyDexRTError(
-                    f"Human and robot anchors of the {finger} must pair up as (K, 3) arrays, got {np.shape(h)} and {np.shape(r)}."
+                    f"Human and robot anchors of the {finger} must pair up as (K, 3) arrays, got {np.shape(h)} and "
+                    f"{np.shape(r)}."
                 )
         if (self.contact_tips is None) != (self.contact_labels is None):
             raise AnyDexRTError("Contact training data needs both fingertips and labels.")
@@ -504,7 +508,8 @@ def train(
     if anchors is None:
         if config.uses("anchor"):
             raise AnyDexRTError(
-                "Training with the anchor loss needs anchors; record them, use the simulated operator's, or ablate 'anchor'."
+                "Training with the anchor loss needs anchors; record them, use the simulated operator's, or ablate "
+                "'anchor'."
             )
         human_anchors = robot_anchors = [np.zeros((0, 3))] * n_f
     else:

@@ -19,7 +19,8 @@ def test_tips_and_jacobians_match_the_hand_model(name):
     step = 1e-6
     numeric = np.stack(
         [
-            (hand.fingertips(q + step * np.eye(hand.dof)[d]) - hand.fingertips(q - step * np.eye(hand.dof)[d])) / (2 * step)
+            (hand.fingertips(q + step * np.eye(hand.dof)[d]) - hand.fingertips(q - step * np.eye(hand.dof)[d]))
+            / (2 * step)
             for d in range(hand.dof)
         ],
         axis=-1,
