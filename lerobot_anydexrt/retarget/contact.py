@@ -17,6 +17,10 @@ is pulled onto the refined thumb target.
 Hysteresis (`ContactState`, the stateful runtime only): the weight may change by at most
 `max_weight_step` per frame, so entering or leaving a pinch takes several frames and the joint step
 stays below the teleop's rate limit; `retarget_batch` (independent frames) uses the weight as is.
+
+Tracking (`PinchTracker`, the retargeter's `contact_mode = "track"`): after the solver, a few damped
+Gauss-Newton steps on the pulled pairs' own joints close each pair exactly about the refined targets'
+midpoint, where the solver's per-finger search leaves a gap of a few millimetres.
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ class ContactConfig:
     max_weight_step: float = 0.15  # per frame, stateful runtime only
     contact_gain: float = 0.3  # tracking: weight of the contact point's term against the closed gap's (lambda)
     track_steps: int = 3  # tracking: damped Gauss-Newton steps per pinching frame
-    warm_start: bool = True  # tracking: start from the previous solution (q_init) rather than this frame's
+    warm_start: bool = False  # tracking, batch protocol: start from q_init (the stateful runtime always continues)
 
     def __post_init__(self) -> None:
         if not (0.0 <= self.low < self.high <= 1.0 and 0.0 <= self.follow <= 1.0 and self.neighbours >= 1):

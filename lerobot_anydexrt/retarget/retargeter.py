@@ -6,8 +6,10 @@ closed robot pinch that moves with them (`contact.ContactRefinement`, graded by 
 rate-limited from frame to frame), then search each finger's table (one stacked kd-tree query; continuity
 from the last configuration when the solver is configured for it). `retarget_batch` is the same pipeline
 over N frames with explicit warm starts (weights unlimited: frames are independent), the retargeter
-protocol the metrics score. `contact_mode = "snap"` is the paper's inference instead: the solved joints of
-a pair scoring > 0.5 replaced by its nearest pinch templates' (it closes pinches but freezes the pair).
+protocol the metrics score. `contact_mode = "track"` adds a step after the solver: a few damped Gauss-Newton
+steps on the pulled pairs' joints close each pair about its refined contact point (`contact.PinchTracker`).
+`contact_mode = "snap"` is the paper's inference instead: the solved joints of a pair scoring > 0.5 replaced
+by its nearest pinch templates' (it closes pinches but freezes the pair).
 
 Another operator's hand is scaled about the wrist to the training hand's size first (`set_operator`, with
 the palm length the glove measures; `human.hand_size`): the mapper reads positions only.
@@ -292,6 +294,11 @@ class Retargeter:
 
     # --- the pipeline -----------------------------------------------------------------------------
     @property
+    def refine_targets(self) -> bool:
+        """Whether the targets are pulled onto the pinch templates (both "refine" and "track" do)."""
+        return self.contact_mode in ("refine", "track")
+
+    @property
     def joint_names(self) -> list[str]:
         return list(self.hand.joint_names)
 
@@ -344,11 +351,11 @@ class Retargeter:
         ):
             was_pulled = self._contact_state.weights.any()
             weights = self._contact_state.step(1.0 / (1.0 + np.exp(-np.array(logits))))
-            if weights.any() and self.contact_mode == "refine":
+            if weights.any() and self.refine_targets:
                 mapped = self.refinement.refine(mapped[None], weights[None])[0]
         q = self.solver.solve_one(mapped, self._last)
         if weights is not None and weights.any() and self.contact_mode == "track":
-            warm = self.tracker.config.warm_start and was_pulled and self._last is not None
+            warm = was_pulled and self._last is not None  # continuity: the solver may switch branch in a pinch
             q = self.tracker.track(q[None], mapped[None], weights[None], self._last[None] if warm else None)[0]
         if logits and self.contact_mode == "snap" and max(logits) > 0.0:
             scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
@@ -361,7 +368,7 @@ class Retargeter:
         array = _check_fingertips(x, "batch")
         mapped = self._map(array)
         scores = self._contact(array) if self.use_contact else None
-        if scores is not None and self.contact_mode == "refine":
+        if scores is not None and self.refine_targets:
             mapped = self.refinement.refine(mapped, contact_weights(scores, self.refinement.config))
         q = self.solver.solve(mapped, q_init)
         if scores is not None and self.contact_mode == "track":
