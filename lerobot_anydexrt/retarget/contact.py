@@ -50,6 +50,7 @@ class ContactConfig:
     max_weight_step: float = 0.15  # per frame, stateful runtime only
     contact_gain: float = 0.3  # tracking: weight of the contact point's term against the closed gap's (lambda)
     track_steps: int = 3  # tracking: damped Gauss-Newton steps per pinching frame
+    track_from: float = 0.5  # tracking: pairs pulled by at most this weight are left to the refined targets
     warm_start: bool = False  # tracking, batch protocol: start from q_init (the stateful runtime always continues)
 
     def __post_init__(self) -> None:
@@ -58,10 +59,10 @@ class ContactConfig:
                 "The contact refinement needs 0 <= low < high <= 1, follow in [0, 1] and at least one neighbour, "
                 f"got low={self.low}, high={self.high}, follow={self.follow}, neighbours={self.neighbours}."
             )
-        if self.contact_gain < 0 or self.track_steps < 1:
+        if self.contact_gain < 0 or self.track_steps < 1 or not 0.0 <= self.track_from < 1.0:
             raise AnyDexRTError(
-                "The pinch tracking needs a contact gain >= 0 and at least one step, "
-                f"got {self.contact_gain} and {self.track_steps}."
+                "The pinch tracking needs a contact gain >= 0, at least one step and track_from in [0, 1), "
+                f"got {self.contact_gain}, {self.track_steps} and {self.track_from}."
             )
         if not 0.0 < self.max_weight_step <= 1.0:
             raise AnyDexRTError(f"The contact weight step must lie in (0, 1], got {self.max_weight_step}.")
@@ -150,7 +151,7 @@ class PinchTracker:
         pairs' joints start from `start` (N, D) where given (the previous solution), else from q."""
         out = np.array(q, dtype=np.float64, copy=True)
         weights = np.asarray(weights, dtype=np.float64)
-        active = weights > 0
+        active = weights > self.config.track_from
         rows = np.flatnonzero(active.any(-1))
         if len(rows) == 0:
             return out
