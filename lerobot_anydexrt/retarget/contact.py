@@ -26,7 +26,7 @@ midpoint, where the solver's per-finger search leaves a gap of a few millimetres
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -34,6 +34,9 @@ from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.hands.finger_fk import FingerKinematics
 from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
 from lerobot_anydexrt.retarget.solver import FingerSolver
+
+if TYPE_CHECKING:
+    from lerobot_anydexrt.hands.model import HandModel
 
 # Inverse-distance blend of the nearest templates: a template this close counts as this close.
 _MIN_SQ_DIST = 1e-10
@@ -139,10 +142,18 @@ class PinchTracker:
     finger moving moves c_p by half of it), and a small weight degrades to following the targets.
     """
 
-    def __init__(self, solver: FingerSolver, kinematics: FingerKinematics, config: ContactConfig):
+    def __init__(self, solver: FingerSolver, hand: HandModel, config: ContactConfig):
         self.solver = solver
-        self.kinematics = kinematics
+        self.hand = hand
         self.config = config
+        self._kinematics: FingerKinematics | None = None
+
+    @property
+    def kinematics(self) -> FingerKinematics:
+        """The numpy FK of the hand's fingers, built on first use (only tracking needs it)."""
+        if self._kinematics is None:
+            self._kinematics = FingerKinematics(self.hand)
+        return self._kinematics
 
     def track(
         self, q: np.ndarray, mapped: np.ndarray, weights: np.ndarray, start: np.ndarray | None = None

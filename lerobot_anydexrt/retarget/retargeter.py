@@ -28,7 +28,6 @@ import numpy as np
 
 from lerobot_anydexrt.errors import AnyDexRTError, ArtifactError
 from lerobot_anydexrt.frames import FINGERS
-from lerobot_anydexrt.hands.finger_fk import FingerKinematics
 from lerobot_anydexrt.human.hand_size import PLAUSIBLE_PALM_M, is_plausible_palm
 from lerobot_anydexrt.retarget import artifact, numpy_mlp
 from lerobot_anydexrt.retarget.contact import (
@@ -117,7 +116,6 @@ class Retargeter:
         self.use_contact = bool(self.classifier)
         self.contact_mode = "refine"
         self.n_fingers = len(hand.fingers)
-        self.kinematics = FingerKinematics(hand)
         self.use_contact_config(contact_config or ContactConfig())
         if not self.mapper or self.mapper[0][0].shape[0] != self.n_fingers:
             raise ArtifactError(
@@ -165,7 +163,7 @@ class Retargeter:
     def use_contact_config(self, config: ContactConfig) -> None:
         """Refine contacts with other settings (the same templates); resets the state."""
         self.refinement = ContactRefinement(self.templates, config)
-        self.tracker = PinchTracker(self.solver, self.kinematics, config)
+        self.tracker = PinchTracker(self.solver, self.hand, config)
         self._contact_state = ContactState(self.n_fingers - 1, config)
         # Below this logit no pair is pulled (the hot path skips the refinement).
         self._pull_logit = math.log(config.low / (1.0 - config.low)) if config.low > 0 else -math.inf
@@ -176,7 +174,7 @@ class Retargeter:
 
         The pinch templates stay: they are built from the table, not from the settings."""
         self.solver = self._solver(self.hand, self.table, config)
-        self.tracker = PinchTracker(self.solver, self.kinematics, self.refinement.config)
+        self.tracker = PinchTracker(self.solver, self.hand, self.refinement.config)
         self.reset()
 
     @classmethod

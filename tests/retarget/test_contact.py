@@ -115,11 +115,10 @@ def test_entering_and_leaving_a_pinch_moves_the_targets_in_bounded_steps():
 
 
 def _tracker(setup, **settings):
-    from lerobot_anydexrt.hands.finger_fk import FingerKinematics
     from lerobot_anydexrt.retarget.contact import PinchTracker
 
     hand, solver, _ = setup
-    return PinchTracker(solver, FingerKinematics(hand), ContactConfig(**settings))
+    return PinchTracker(solver, hand, ContactConfig(**settings))
 
 
 def _closed_pinch(setup) -> tuple[np.ndarray, np.ndarray]:
