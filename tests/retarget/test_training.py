@@ -212,3 +212,17 @@ def test_manifests_round_trip_and_flat_manifests_written_before_the_split_load()
     assert TrainConfig.from_dict(flat) == config
     with pytest.raises(AnyDexRTError, match="Unknown training setting"):
         TrainConfig.from_dict(config.to_dict() | {"constants": {"learning_rate": 1.0}})
+
+
+def test_the_pinch_term_pulls_mapped_pinching_pairs_together():
+    data = _data()
+    pinching = data.contact_labels[:, 0] > 0
+
+    def gap(result):
+        mapped = result.map_fingertips(data.contact_tips[pinching])
+        return np.linalg.norm(mapped[:, 0] - mapped[:, 1], axis=-1)
+
+    without = fit(data, _config(epochs=8, lr=3e-3))
+    with_term = fit(data, _config(epochs=8, lr=3e-3, pinch_weight=5.0))
+    assert "pinch" in with_term.history[-1] and "pinch" not in without.history[-1]
+    assert np.median(gap(with_term)) < 0.8 * np.median(gap(without))

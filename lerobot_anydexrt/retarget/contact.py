@@ -1,0 +1,243 @@
+"""Contact refinement: pull a pinching pair's mapped fingertip targets onto a pinch the robot can make.
+
+Stage between the mapper and the solver (targets in, targets out): for each thumb-finger pair the
+contact classifier scores, a weight `w` grows from 0 to 1 as the score rises through `low`..`high`
+(smoothstep), and the pair's targets move by `w` toward a closed robot pinch:
+
+    contact  = blended pinch templates nearest to (mapped thumb, mapped finger)   (`PinchTemplates`)
+    thumb'   = thumb  + w * (contact_thumb  + follow * (mid - contact_mid) - thumb)
+    finger'  = finger + w * (contact_finger + follow * (mid - contact_mid) - finger)
+
+`mid` is the mapped pair's midpoint and `contact_mid` the templates'. Both targets of a pinching pair
+get the same shift, so their gap is the templates' (closed) while `follow` of the pair's motion is
+passed on: a pair that rolls or slides moves the robot contact the same way instead of freezing on
+a template. The solver then follows the targets like any others. A second pinching finger (a tripod)
+is pulled onto the refined thumb target.
+
+Hysteresis (`ContactState`, the stateful runtime only): the weight may change by at most
+`max_weight_step` per frame, so entering or leaving a pinch takes several frames and the joint step
+stays below the teleop's rate limit; `retarget_batch` (independent frames) uses the weight as is.
+
+Tracking (`PinchTracker`, the retargeter's `contact_mode = "track"`): after the solver, a few damped
+Gauss-Newton steps on the pulled pairs' own joints close each pair exactly about the refined targets'
+midpoint, where the solver's per-finger search leaves a gap of a few millimetres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.hands.finger_fk import FingerKinematics
+from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
+from lerobot_anydexrt.retarget.solver import FingerSolver
+
+if TYPE_CHECKING:
+    from lerobot_anydexrt.hands.model import HandModel
+
+# Inverse-distance blend of the nearest templates: a template this close counts as this close.
+_MIN_SQ_DIST = 1e-10
+
+
+@dataclass(frozen=True)
+class ContactConfig:
+    """Contact refinement settings (stored in the artifact manifest)."""
+
+    low: float = 0.5  # classifier score at which a pair starts to be pulled closed
+    high: float = 0.8  # score at which it is fully closed
+    follow: float = 0.0  # fraction of the mapped pair's motion passed on to the robot contact (closure vs motion)
+    neighbours: int = 4  # pinch templates blended into the contact
+    max_weight_step: float = 0.15  # per frame, stateful runtime only
+    contact_gain: float = 0.3  # tracking: weight of the contact point's term against the closed gap's (lambda)
+    track_steps: int = 3  # tracking: damped Gauss-Newton steps per pinching frame
+    track_from: float = 0.5  # tracking: pairs pulled by at most this weight are left to the refined targets
+    warm_start: bool = False  # tracking, batch protocol: start from q_init (the stateful runtime always continues)
+
+    def __post_init__(self) -> None:
+        if not (0.0 <= self.low < self.high <= 1.0 and 0.0 <= self.follow <= 1.0 and self.neighbours >= 1):
+            raise AnyDexRTError(
+                "The contact refinement needs 0 <= low < high <= 1, follow in [0, 1] and at least one neighbour, "
+                f"got low={self.low}, high={self.high}, follow={self.follow}, neighbours={self.neighbours}."
+            )
+        if self.contact_gain < 0 or self.track_steps < 1 or not 0.0 <= self.track_from < 1.0:
+            raise AnyDexRTError(
+                "The pinch tracking needs a contact gain >= 0, at least one step and track_from in [0, 1), "
+                f"got {self.contact_gain}, {self.track_steps} and {self.track_from}."
+            )
+        if not 0.0 < self.max_weight_step <= 1.0:
+            raise AnyDexRTError(f"The contact weight step must lie in (0, 1], got {self.max_weight_step}.")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ContactConfig:
+        return cls(**data)
+
+
+def contact_weights(scores: np.ndarray, config: ContactConfig) -> np.ndarray:
+    """Pull weight in [0, 1] per pair (..., P) from classifier scores (..., P): smoothstep over low..high."""
+    t = np.clip((np.asarray(scores, dtype=np.float64) - config.low) / (config.high - config.low), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+class ContactRefinement:
+    """Refines mapped targets (N, F, 3) of the pairs that pinch, given pull weights (N, F - 1)."""
+
+    def __init__(self, templates: PinchTemplates, config: ContactConfig | None = None):
+        self.templates = templates
+        self.config = config or ContactConfig()
+
+    def _contact(self, pair_index: int, thumb: np.ndarray, finger: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Blended template thumb and finger tips (n, 3) nearest to the mapped pair (n, 3) each."""
+        pair = self.templates.pairs[pair_index]
+        dist, rows = pair.nearest(np.concatenate([thumb, finger], axis=-1), self.config.neighbours)
+        weight = 1.0 / (dist + _MIN_SQ_DIST)
+        weight /= weight.sum(-1, keepdims=True)
+        tips = np.einsum("nk,nkc->nc", weight, pair.tips[rows])
+        return tips[:, :3], tips[:, 3:]
+
+    def refine(self, targets: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """Targets (N, F, 3) with each pair pulled closed by its weight (N, F - 1); the thumb follows the
+        pair with the largest weight, other pulled fingers close onto the refined thumb."""
+        out = np.array(targets, dtype=np.float64, copy=True)
+        weights = np.asarray(weights, dtype=np.float64)
+        active = np.flatnonzero(weights.max(-1) > 0)
+        if len(active) == 0:
+            return out
+        best = weights[active].argmax(-1)
+        follow = self.config.follow
+        for p in np.unique(best):
+            rows = active[best == p]
+            pair = self.templates.pairs[p]
+            if len(pair.q) == 0:
+                continue
+            f = pair.finger
+            thumb, finger = out[rows, 0], out[rows, f]
+            c_thumb, c_finger = self._contact(p, thumb, finger)
+            shift = follow * ((thumb + finger) - (c_thumb + c_finger)) / 2
+            w = weights[rows, p][:, None]
+            out[rows, 0] = thumb + w * (c_thumb + shift - thumb)
+            out[rows, f] = finger + w * (c_finger + shift - finger)
+            for other in range(weights.shape[-1]):  # tripods: further pulled fingers close on the thumb
+                if other == p:
+                    continue
+                g = self.templates.pairs[other].finger
+                w_other = weights[rows, other][:, None]
+                out[rows, g] += w_other * (out[rows, 0] - out[rows, g])
+        return out
+
+
+class PinchTracker:
+    """Tracks the robot's pinch manifold: the solved joints of pinching pairs moved to a closed pinch at the
+    mapped pair's contact point, by a few damped Gauss-Newton steps on the pairs' own joints.
+
+    Per row, over the thumb's and every pulled finger's own joints (within the solver table's range), it
+    minimises  sum_p [ w_p |t - f_p|^2 + lambda |(t + f_p)/2 - c_p|^2 + (1 - w_p) |f_p - m_p|^2 ]
+    + (1 - max_p w_p) |t - m_t|^2,  with t, f_p the robot tips, m the mapped targets and c_p their midpoint:
+    the gap term closes the pair, the contact term carries the pair's common motion (rolling, sliding; one
+    finger moving moves c_p by half of it), and a small weight degrades to following the targets.
+    """
+
+    def __init__(self, solver: FingerSolver, hand: HandModel, config: ContactConfig):
+        self.solver = solver
+        self.hand = hand
+        self.config = config
+        self._kinematics: FingerKinematics | None = None
+
+    @property
+    def kinematics(self) -> FingerKinematics:
+        """The numpy FK of the hand's fingers, built on first use (only tracking needs it)."""
+        if self._kinematics is None:
+            self._kinematics = FingerKinematics(self.hand)
+        return self._kinematics
+
+    def track(
+        self, q: np.ndarray, mapped: np.ndarray, weights: np.ndarray, start: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Joints (N, D) from solved joints q (N, D), targets (N, F, 3) and pull weights (N, F - 1); the
+        pairs' joints start from `start` (N, D) where given (the previous solution), else from q."""
+        out = np.array(q, dtype=np.float64, copy=True)
+        weights = np.asarray(weights, dtype=np.float64)
+        active = weights > self.config.track_from
+        rows = np.flatnonzero(active.any(-1))
+        if len(rows) == 0:
+            return out
+        codes = active[rows] @ (1 << np.arange(active.shape[-1]))  # rows pulling the same pairs share a system
+        for code in np.unique(codes):
+            mine = rows[codes == code]
+            pulled = active[mine[0]]
+            fingers = np.concatenate([[0], np.flatnonzero(pulled) + 1])
+            cols = np.concatenate([self.solver.own[f] for f in fingers])
+            if start is not None:
+                out[np.ix_(mine, cols)] = np.asarray(start, dtype=np.float64)[np.ix_(mine, cols)]
+            out[mine] = self._steps(out[mine], mapped[mine][:, fingers], weights[mine][:, pulled], fingers, cols)
+        return out
+
+    def _steps(self, q: np.ndarray, targets: np.ndarray, w: np.ndarray, fingers: np.ndarray, cols: np.ndarray):
+        """Damped Gauss-Newton on q[:, cols] for thumb + pulled fingers (targets (n, C, 3), weights (n, C - 1))."""
+        n = len(w)
+        lam = self.config.contact_gain
+        root_w, root_free = np.sqrt(w)[..., None], np.sqrt(1.0 - w)[..., None]  # (n, P, 1)
+        root_thumb = np.sqrt(1.0 - w.max(-1))[:, None, None]  # (n, 1, 1)
+        middle = (targets[:, :1] + targets[:, 1:]) / 2  # (n, P, 3)
+        low, high = self.solver.q_low[cols], self.solver.q_high[cols]
+        damping = 1e-5 * np.eye(len(cols))
+        for _ in range(self.config.track_steps):
+            tips, jac = self.kinematics.tips_and_jacobians(q, fingers)
+            jac = jac[..., cols]  # (n, C, 3, J)
+            thumb, finger = tips[:, :1], tips[:, 1:]
+            residual = np.concatenate(
+                [
+                    root_w * (thumb - finger),
+                    np.sqrt(lam) * ((thumb + finger) / 2 - middle),
+                    root_free * (finger - targets[:, 1:]),
+                    root_thumb * (thumb - targets[:, :1]),
+                ],
+                axis=1,
+            ).reshape(n, -1)
+            j_thumb, j_finger = jac[:, :1], jac[:, 1:]
+            rw, rf = root_w[..., None], root_free[..., None]
+            system = np.concatenate(
+                [
+                    rw * (j_thumb - j_finger),
+                    np.sqrt(lam) * (j_thumb + j_finger) / 2,
+                    rf * j_finger,
+                    root_thumb[..., None] * j_thumb,
+                ],
+                axis=1,
+            ).reshape(n, -1, len(cols))
+            step = self._step(system, residual, damping)
+            # Joints at a limit that the step pushes further out are held there and the step solved again
+            # (a clipped step stalls against the limit instead of closing the pair with the other joints).
+            blocked = ((q[:, cols] <= low) & (step > 0)) | ((q[:, cols] >= high) & (step < 0))
+            if blocked.any():
+                step = self._step(system * ~blocked[:, None, :], residual, damping)
+            q[:, cols] = np.clip(q[:, cols] - step, low, high)
+        return q
+
+    @staticmethod
+    def _step(system: np.ndarray, residual: np.ndarray, damping: np.ndarray) -> np.ndarray:
+        """The damped least-squares step (n, J) of residuals (n, R) with Jacobians (n, R, J)."""
+        lhs = system.transpose(0, 2, 1) @ system + damping
+        return np.linalg.solve(lhs, system.transpose(0, 2, 1) @ residual[..., None])[..., 0]
+
+
+class ContactState:
+    """The stateful runtime's pull weights: the batch weights, changed by at most `max_weight_step` per frame."""
+
+    def __init__(self, n_pairs: int, config: ContactConfig):
+        self.config = config
+        self.weights = np.zeros(n_pairs)
+
+    def reset(self) -> None:
+        self.weights[:] = 0.0
+
+    def step(self, scores: np.ndarray) -> np.ndarray:
+        step = self.config.max_weight_step
+        target = contact_weights(scores, self.config)
+        self.weights = self.weights + np.clip(target - self.weights, -step, step)
+        return self.weights

@@ -1,0 +1,202 @@
+"""Contact refinement: graded pull toward a closed robot pinch that moves with the pair, and bounded steps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lerobot_anydexrt.errors import AnyDexRTError
+from lerobot_anydexrt.retarget.contact import ContactConfig, ContactRefinement, ContactState, contact_weights
+from tests.retarget._fixtures import wuji_pinch_setup
+
+
+@pytest.fixture(scope="module")
+def setup():
+    return wuji_pinch_setup()
+
+
+def _pinch_targets(hand, solver, templates, row: int, apart_m: float) -> np.ndarray:
+    """Targets (1, F, 3): thumb-index template `row`, its tips pushed `apart_m` apart; other fingers at neutral."""
+    pair = templates.pairs[0]
+    thumb, index = pair.tips[row, :3], pair.tips[row, 3:]
+    out = np.asarray(hand.fingertips(solver.neutral), dtype=np.float64)[None].copy()
+    axis = np.array([0.0, 1.0, 0.0])
+    out[0, 0], out[0, 1] = thumb + axis * apart_m / 2, index - axis * apart_m / 2
+    return out
+
+
+def test_weights_are_graded_between_low_and_high():
+    config = ContactConfig(low=0.4, high=0.8)
+    w = contact_weights(np.linspace(0, 1, 101), config)
+    assert w[:41].max() == 0 and w[80:].min() == 1
+    assert (np.diff(w) >= 0).all() and 0 < contact_weights(np.array([0.6]), config)[0] < 1
+
+
+def test_bad_settings_are_one_sentence():
+    with pytest.raises(AnyDexRTError, match="low < high"):
+        ContactConfig(low=0.8, high=0.5)
+
+
+def test_a_pulled_pair_closes_on_the_robot_and_an_unpulled_one_is_untouched(setup):
+    hand, solver, templates = setup
+    refine = ContactRefinement(templates)
+    targets = _pinch_targets(hand, solver, templates, 0, 0.012)
+    weights = np.zeros((1, len(hand.fingers) - 1))
+    np.testing.assert_array_equal(refine.refine(targets, weights), targets)
+    weights[0, 0] = 1.0
+    tips = hand.fingertips(solver.solve(refine.refine(targets, weights)))
+    assert np.linalg.norm(tips[0, 0] - tips[0, 1]) < 0.005
+
+
+def test_a_sliding_pinch_moves_the_same_way_and_stays_closed(setup):
+    hand, solver, templates = setup
+    refine = ContactRefinement(templates, ContactConfig(follow=1.0))
+    start = _pinch_targets(hand, solver, templates, len(templates.pairs[0].tips) // 2, 0.008)
+    slide = np.array([0.0, 0.0, 0.003])  # both tips move together, 3 mm along z per frame
+    weights = np.zeros((1, len(hand.fingers) - 1))
+    weights[0, 0] = 1.0
+    steps = np.arange(4)
+    moved = start + steps[:, None, None] * slide * np.isin(np.arange(len(hand.fingers)), [0, 1])[None, :, None]
+    refined = refine.refine(moved, np.repeat(weights, len(steps), 0))
+    gap = np.linalg.norm(refined[:, 0] - refined[:, 1], axis=-1)
+    assert gap.max() < 0.003  # the targets stay closed
+    contact = refined[:, :2].mean(1)
+    travel = contact[-1] - contact[0]
+    assert travel @ slide / (np.linalg.norm(travel) * np.linalg.norm(slide)) > 0.9  # and move with the pair
+
+
+def test_rolling_one_finger_moves_the_contact_toward_it(setup):
+    hand, solver, templates = setup
+    refine = ContactRefinement(templates, ContactConfig(follow=1.0))
+    start = _pinch_targets(hand, solver, templates, 0, 0.008)
+    weights = np.zeros((2, len(hand.fingers) - 1))
+    weights[:, 0] = 1.0
+    moved = np.repeat(start, 2, 0)
+    moved[1, 1] += np.array([0.004, 0.0, 0.0])  # the index alone moves 4 mm along x
+    refined = refine.refine(moved, weights)
+    shift = refined[1, :2].mean(0) - refined[0, :2].mean(0)
+    assert shift[0] > 0.001 and np.linalg.norm(refined[1, 0] - refined[1, 1]) < 0.003
+
+
+def test_the_stateful_weight_changes_by_a_bounded_step():
+    state = ContactState(3, ContactConfig(max_weight_step=0.1))
+    scores = np.array([1.0, 0.0, 0.0])
+    history = [state.step(scores).copy() for _ in range(15)] + [state.step(0 * scores).copy() for _ in range(15)]
+    steps = np.abs(np.diff(np.array(history), axis=0))
+    assert steps.max() <= 0.1 + 1e-12
+    assert history[14][0] == 1.0 and history[-1][0] == 0.0 and not np.array(history)[:, 1:].any()
+
+
+def _confident(r, logit: float) -> None:
+    """Make the untrained retargeter's classifier say `logit` for thumb-index and -20 for the other pairs."""
+    w, b = r.classifier[-1]
+    r.classifier[-1] = (np.zeros_like(w), np.where(np.arange(len(b)) == 0, logit, -20.0).reshape(b.shape))
+    r._use_human_normaliser(r.human_norm)
+
+
+def test_entering_and_leaving_a_pinch_moves_the_targets_in_bounded_steps():
+    from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+    r, _ = untrained_retargeter()
+    frame = human_frames(1, seed=4)[0]
+    mapped = r.map_fingertips(frame)[None]
+    targets = []
+    r.reset()
+    for logit in [20.0] * 12 + [-20.0] * 12:
+        _confident(r, logit)
+        r.retarget(frame)
+        targets.append(r.refinement.refine(mapped, r._contact_state.weights[None])[0])
+    targets = np.stack(targets)
+    pull = np.abs(targets[11] - mapped[0]).max()
+    assert pull > 0.005  # the refinement does move this frame's targets
+    steps = np.abs(np.diff(np.concatenate([mapped, targets]), axis=0)).max(axis=(1, 2))
+    assert steps.max() <= r.refinement.config.max_weight_step * pull + 1e-9
+    np.testing.assert_allclose(targets[-1], mapped[0], atol=1e-12)  # left: the mapped targets again
+
+
+def _tracker(setup, **settings):
+    from lerobot_anydexrt.retarget.contact import PinchTracker
+
+    hand, solver, _ = setup
+    return PinchTracker(solver, hand, ContactConfig(**settings))
+
+
+def _closed_pinch(setup) -> tuple[np.ndarray, np.ndarray]:
+    """A closed thumb-index configuration (1, D) from the middle template and its tips as targets (1, F, 3)."""
+    hand, solver, templates = setup
+    pair = templates.pairs[0]
+    q = solver.neutral[None].copy()
+    q[0, pair.joints] = pair.q[len(pair.q) // 2]
+    return q, np.asarray(hand.fingertips(q), dtype=np.float64)
+
+
+def _gap_and_contact(hand, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    tips = np.asarray(hand.fingertips(q))
+    return np.linalg.norm(tips[:, 0] - tips[:, 1], axis=-1), tips[:, :2].mean(1)
+
+
+def test_a_tracked_pinch_that_slides_moves_the_same_way_and_stays_closed(setup):
+    hand = setup[0]
+    track = _tracker(setup)
+    q, targets = _closed_pinch(setup)
+    weights = np.zeros((1, len(hand.fingers) - 1))
+    weights[0, 0] = 1.0
+    contacts = [_gap_and_contact(hand, q)[1][0]]
+    for slide in (np.array([0.0, 0.0, 0.002]), np.array([0.0, 0.002, 0.0])):  # sliding, then rolling sideways
+        start = contacts[-1]
+        for _ in range(3):
+            targets[:, :2] += slide
+            q = track.track(q, targets, weights, start=q)  # each frame from the last solution, as the runtime
+            gap, contact = _gap_and_contact(hand, q)
+            assert gap[0] < 0.002  # the pair stays closed
+        travel = contact[0] - start
+        assert travel @ slide / (np.linalg.norm(travel) * np.linalg.norm(slide)) > 0.8  # and moves with it
+        contacts.append(contact[0])
+
+
+def test_one_finger_moving_moves_the_tracked_contact_its_way(setup):
+    hand = setup[0]
+    track = _tracker(setup)
+    q, targets = _closed_pinch(setup)
+    weights = np.zeros((2, len(hand.fingers) - 1))
+    weights[:, 0] = 1.0
+    moved = np.repeat(targets, 2, 0)
+    push = np.array([0.0, 0.003, 0.0])
+    moved[1, 1] += push  # the index alone moves 3 mm
+    out = track.track(np.repeat(q, 2, 0), moved, weights, start=np.repeat(q, 2, 0))
+    gap, contact = _gap_and_contact(hand, out)
+    shift = contact[1] - contact[0]
+    assert gap.max() < 0.002
+    assert shift @ push / np.linalg.norm(push) > 0.0005  # about half the finger's motion, its way
+    assert shift @ push / (np.linalg.norm(shift) * np.linalg.norm(push)) > 0.7
+
+
+def test_the_tracker_leaves_unpulled_frames_as_solved(setup):
+    hand, solver, _ = setup
+    track = _tracker(setup)
+    q, targets = _closed_pinch(setup)
+    targets[:, 1] += 0.02
+    np.testing.assert_array_equal(track.track(q, targets, np.zeros((1, len(hand.fingers) - 1))), q)
+    half = np.zeros((1, len(hand.fingers) - 1))
+    half[0, 0] = 1e-3  # barely pulled: follows the targets, the pair stays apart
+    gap, _ = _gap_and_contact(hand, track.track(solver.solve(targets), targets, half))
+    assert gap[0] > 0.01
+
+
+def test_entering_and_leaving_a_tracked_pinch_moves_the_joints_in_bounded_steps():
+    from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+    r, _ = untrained_retargeter()
+    r.contact_mode = "track"
+    frame = human_frames(1, seed=4)[0]
+    joints = []
+    r.reset()
+    for logit in [-20.0] * 2 + [20.0] * 12 + [-20.0] * 12:
+        _confident(r, logit)
+        joints.append(r.retarget(frame))
+    joints = np.stack(joints)
+    jump = np.abs(joints[13] - joints[0]).max()  # what closing the pair at once would be
+    assert jump > 0.05
+    steps = np.abs(np.diff(joints, axis=0)).max(-1)
+    assert steps.max() <= 0.5 * jump  # entering and leaving take several frames
+    np.testing.assert_allclose(joints[-1], joints[0], atol=1e-9)  # left: the solver's answer again
