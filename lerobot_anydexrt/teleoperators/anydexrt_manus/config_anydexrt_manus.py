@@ -136,7 +136,6 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
                 f"--teleop.operator_palm_m={self.operator_palm_m} is not a palm length in metres "
                 f"({PLAUSIBLE_PALM_M[0]}-{PLAUSIBLE_PALM_M[1]})"
             )
-        self._check_side()
         if self.glove == "replay" and self.replay_path is None:
             raise TeleopConfigError(
                 "--teleop.glove=replay needs --teleop.replay_path (a human-data file or a dataset root)"
@@ -162,6 +161,7 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
         from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.config_anydexrt_flexiv_wuji import configured_hand_kind
 
         check_hand_choice(self.hand, "--teleop.hand")
+        self._check_side()
         robot_hand = configured_hand_kind()
         if robot_hand is not None and self.hand != robot_hand:
             raise TeleopConfigError(
