@@ -52,7 +52,9 @@ class Rig:
         from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.sim import SimGlove
 
         self.clock = VirtualClock(1.0)
-        self.teleop = AnyDexRTManus(AnyDexRTManusConfig(id="faults", glove="sim", tracker="sim", seed=seed))
+        self.teleop = AnyDexRTManus(
+            AnyDexRTManusConfig(id="faults", glove="sim", tracker="sim", seed=seed, default_retargeter=True)
+        )
         self.teleop.clock = self.clock
         if retargeter is not None:
             self.teleop.retargeter = retargeter

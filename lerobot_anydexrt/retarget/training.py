@@ -387,13 +387,13 @@ class _Trainer:
         if self.use_anchor:
             robot_anchor = torch.stack([a[i] for a, i in zip(self.r_anchor, picks)])
             terms["anchor"] = losses.anchor_alignment(out[:, -cfg.constants.anchor_batch :], robot_anchor)
-        if self.has_contact and cfg.pinch_weight > 0 and len(self.pinch_rows):
-            terms["pinch"] = cfg.pinch_weight * self._pinch_term(mapper)
+        if self.has_contact and cfg.constants.pinch_weight > 0 and len(self.pinch_rows):
+            terms["pinch"] = cfg.constants.pinch_weight * self._pinch_term(mapper)
         return terms
 
     def _pinch_term(self, mapper: FingertipMapper) -> torch.Tensor:
         """Mean squared mapped robot thumb-finger distance (cm^2) over contact samples' pinching pairs."""
-        rows = self.pinch_rows[self._randint(len(self.pinch_rows), (self.config.contact_batch,))]
+        rows = self.pinch_rows[self._randint(len(self.pinch_rows), (self.config.constants.contact_batch,))]
         x = self.human_norm.normalize(self.c_tips[rows]).to(torch.float32).transpose(0, 1)
         y = self.robot_norm.denormalize(mapper.forward_fingers(x).transpose(0, 1)).transpose(0, 1)  # (F, B, 3) m
         gap = ((y[1:] - y[:1]) * 100.0).square().sum(-1)  # (F - 1, B)
