@@ -19,10 +19,8 @@ from lerobot_anydexrt.teleoperators.anydexrt_manus.glove.frame import MAX_REACH_
 MAX_GLOVE_M = MAX_REACH_M + 0.1
 
 
-def bad_glove_rows(action: np.ndarray, names: list[str], prefix: str = "") -> np.ndarray:
-    """Rows (N,) whose glove fingertips (recorded after the command in `action`; `prefix`: a side's keys) are
-    non-finite or beyond a hand's reach."""
-    glove = action[:, [names.index(prefix + k) for k in keys.glove_keys()]].astype(np.float64)
+def bad_glove_rows(glove: np.ndarray) -> np.ndarray:
+    """Rows (N,) of glove fingertip values (N, 15) that are non-finite or beyond a hand's reach."""
     with np.errstate(invalid="ignore"):
         return ~np.all(np.isfinite(glove) & (np.abs(glove) <= MAX_GLOVE_M), axis=1)
 
@@ -35,7 +33,7 @@ def check_values(
     action = np.array(columns["action"], dtype=np.float64)
     state = np.asarray(columns["observation.state"], dtype=np.float64)
     glove = [action_names.index(prefix + k) for k in keys.glove_keys()]
-    others = [i for i in range(action.shape[1]) if i not in set(glove)]
+    others = sorted(set(range(action.shape[1])) - set(glove))
     for name, values in (("action", action[:, others]), ("observation.state", state)):
         bad = ~np.isfinite(values)
         if bad.any():
@@ -44,7 +42,7 @@ def check_values(
                 f"{root} holds {int(bad.sum())} non-finite {name} values (first at frame {row}, episode "
                 f"{int(columns['episode_index'][row])}); robot data is never guessed, re-record or drop that episode."
             )
-    bad = bad_glove_rows(action, action_names, prefix)
+    bad = bad_glove_rows(action[:, glove])
     if not bad.any():
         return columns, 0
     first = int(np.flatnonzero(bad)[0])

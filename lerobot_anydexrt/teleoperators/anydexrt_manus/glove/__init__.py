@@ -8,6 +8,7 @@ from lerobot_anydexrt.faults import FaultLog
 
 from .base import Clock, GloveSource
 from .frame import GloveFrame, frame_fault
+from .sided import SidedGlove
 
 if TYPE_CHECKING:
     from ..config_anydexrt_manus import AnyDexRTManusConfig
@@ -19,8 +20,6 @@ def make_glove(config: AnyDexRTManusConfig, faults: FaultLog, clock: Clock) -> G
     """The glove backend `config.glove` names, not yet started, its frames in the shared convention: a glove
     worn on the hand `config.side` (`sided.SidedGlove`), or a replay, which is already in the convention."""
     # Only the chosen backend is imported (start-up time: replay reads LeRobot datasets, sim the operator model).
-    from .sided import SidedGlove
-
     if config.glove == "sim":
         from .sim import SimGlove
 
