@@ -1,22 +1,21 @@
 """Teleop loop timing at 100 Hz with retargeting in the loop -> docs/bench-teleop.md.
 
 Two measurements. (1) `lerobot-record` itself at `--dataset.fps=100`: one episode of `--record-seconds`
-on embedded defaults (no camera), run once with the teleoperator's default `--teleop.inference_threads=1`
-and once with `0` (the BLAS / OpenMP libraries' own thread counts) in the same run; the frames kept in the
-written dataset against fps x seconds, and LeRobot's "running slower" warnings. OMP_NUM_THREADS is removed
-from the scripts' environment, so only the plugin's own setting acts. (2) The loop by hand, timed per
-part (LeRobot's record loop without the dataset): robot observation, `teleop.get_action()` (glove
-frame -> AnyDexRT retargeting -> safety pipeline), `robot.send_action()`, a precise sleep to the period.
-Embedded defaults: sim glove (100 Hz, `manus` error model), sim tracker, mock arm, mock Wuji hand, the
-cached default retargeter (built first if missing, outside the timing). The 1-minute load average is
-written before and after: on shared cores it explains the tail.
+on embedded defaults (no camera) per configuration, one after the other in the same run: the robot's
+default prompt wake-ups on and off (`--robot.prompt_wakeups`, wakeups.py), and for one hand the
+teleoperator's `--teleop.inference_threads=0` (the BLAS / OpenMP libraries' own thread counts) beside its
+default 1; the frames kept in the written dataset against fps x seconds, and LeRobot's "running slower"
+warnings. OMP_NUM_THREADS is removed from the scripts' environment, so only the plugin's own settings act.
+(2) The loop by hand, timed per part (LeRobot's record loop without the dataset): robot observation,
+`teleop.get_action()` (glove frame -> AnyDexRT retargeting -> safety pipeline), `robot.send_action()`,
+LeRobot's `precise_sleep` to the period. Embedded defaults: sim glove (100 Hz, `manus` error model), sim
+tracker, mock arm, mock Wuji hand, the cached default retargeter (built first if missing, outside the
+timing). The 1-minute load average is written before and after: on shared cores it explains the tail.
 `--hands both` times the two-handed devices (`anydexrt_bi_manus` -> `anydexrt_bi_flexiv_wuji`: two gloves,
-two retargeters, two safety pipelines, two arms and hands), `--hands left` the left hand; several values
-are timed one after the other in the same run, so their figures compare under the same load.
+two retargeters, two safety pipelines, two arms and hands), `--hands left` the left hand.
 
-    .venv/bin/python benchmarks/bench_teleop_loop.py --seconds 30 --record-seconds 10 --out docs/bench-teleop.md
-    .venv/bin/python benchmarks/bench_teleop_loop.py --hands right both --record-seconds 0 \
-        --out docs/bench-teleop-two-hands.md
+    .venv/bin/python benchmarks/bench_teleop_loop.py --hands right both --seconds 30 --record-seconds 10 \
+        --out docs/bench-teleop.md
 """
 
 from __future__ import annotations
@@ -138,7 +137,23 @@ def section(hands: str, r: dict[str, np.ndarray], seconds: float, fps: float) ->
     ]
 
 
-def record_run(threads: int, seconds: float, fps: int) -> dict[str, float]:
+def record_args(hands: str, threads: int, wakeups: bool) -> list[str]:
+    """The device flags of one `lerobot-record` configuration."""
+    if hands == "both":
+        args = ["--robot.type=anydexrt_bi_flexiv_wuji", "--teleop.type=anydexrt_bi_manus"]
+        args += [f"--teleop.{side}.inference_threads={threads}" for side in ("left", "right")]
+        return args + [f"--robot.{side}.prompt_wakeups={str(wakeups).lower()}" for side in ("left", "right")]
+    return [
+        "--robot.type=anydexrt_flexiv_wuji",
+        "--teleop.type=anydexrt_manus",
+        f"--robot.side={hands}",
+        f"--teleop.side={hands}",
+        f"--teleop.inference_threads={threads}",
+        f"--robot.prompt_wakeups={str(wakeups).lower()}",
+    ]
+
+
+def record_run(hands: str, threads: int, wakeups: bool, seconds: float, fps: int) -> dict:
     """One `lerobot-record` episode of `seconds` at `fps`; frames kept, "running slower" warnings, load."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -149,9 +164,7 @@ def record_run(threads: int, seconds: float, fps: int) -> dict[str, float]:
         root = Path(tmp) / "ds"
         args = [
             lerobot_script("lerobot-record"),
-            "--robot.type=anydexrt_flexiv_wuji",
-            "--teleop.type=anydexrt_manus",
-            f"--teleop.inference_threads={threads}",
+            *record_args(hands, threads, wakeups),
             "--dataset.repo_id=local/bench_record",
             f"--dataset.root={root}",
             "--dataset.num_episodes=1",
@@ -169,23 +182,41 @@ def record_run(threads: int, seconds: float, fps: int) -> dict[str, float]:
             sys.exit(f"lerobot-record failed: {out.stderr.strip().splitlines()[-1]}")
         frames = LeRobotDataset("local/bench_record", root=root).num_frames
     slower = (out.stdout + out.stderr).count("Record loop is running slower")
-    return {"threads": threads, "frames": frames, "slower": slower, "load": (before, os.getloadavg()[0])}
+    return {
+        "hands": hands,
+        "threads": threads,
+        "wakeups": wakeups,
+        "frames": frames,
+        "slower": slower,
+        "load": (before, os.getloadavg()[0]),
+    }
 
 
-def record_rows(runs: list[dict[str, float]], seconds: float, fps: int) -> list[str]:
+def record_configurations(hands: list[str]) -> list[tuple[str, int, bool]]:
+    """(hands, inference threads, prompt wake-ups): the defaults and each setting changed alone."""
+    runs = []
+    for side in hands:
+        runs += [(side, 1, True), (side, 1, False)]
+        if side == hands[0]:
+            runs.append((side, 0, True))
+    return runs
+
+
+def record_rows(runs: list[dict], seconds: float, fps: int) -> list[str]:
     expected = round(seconds * fps)
-    name = {1: "1 (default)", 0: "0 (library defaults)"}
     return [
         "## Through `lerobot-record`",
         "",
         f"One episode of {seconds:g} s at `--dataset.fps={fps}` ({expected} frames due), embedded defaults, no camera; "
-        "frames kept in the written dataset.",
+        "frames kept in the written dataset. Defaults: `--robot.prompt_wakeups=true`, "
+        "`--teleop.inference_threads=1`.",
         "",
-        '| `--teleop.inference_threads` | frames kept | kept (%) | "running slower" warnings | load before / after |',
-        "|---|---|---|---|---|",
+        "| hands | `prompt_wakeups` | `inference_threads` | frames kept | kept (%) | "
+        '"running slower" warnings | load before / after |',
+        "|---|---|---|---|---|---|---|",
         *[
-            f"| {name.get(r['threads'], r['threads'])} | {r['frames']} | {100 * r['frames'] / expected:.1f} | "
-            f"{r['slower']} | {r['load'][0]:.2f} / {r['load'][1]:.2f} |"
+            f"| {r['hands']} | {str(r['wakeups']).lower()} | {r['threads']} | {r['frames']} | "
+            f"{100 * r['frames'] / expected:.1f} | {r['slower']} | {r['load'][0]:.2f} / {r['load'][1]:.2f} |"
             for r in runs
         ],
         "",
@@ -235,7 +266,10 @@ def main() -> None:
         results, args.seconds, args.fps, " ".join([".venv/bin/python", *sys.argv]), (before, os.getloadavg()[0])
     )
     if args.record_seconds > 0:
-        runs = [record_run(threads, args.record_seconds, int(args.fps)) for threads in (1, 0)]
+        runs = [
+            record_run(hands, threads, wakeups, args.record_seconds, int(args.fps))
+            for hands, threads, wakeups in record_configurations(args.hands)
+        ]
         head, sep, rest = text.partition("Loop: mock robot observation")
         text = head + "\n".join(record_rows(runs, args.record_seconds, int(args.fps))) + "\n" + sep + rest
     print(text)

@@ -113,6 +113,11 @@ def composing() -> Iterator[None]:
         _composing -= 1
 
 
+def in_composition() -> bool:
+    """Whether a two-handed device is building its one-handed parts now."""
+    return _composing > 0
+
+
 def claim(role: str, side: str, device: object, setting: str) -> None:
     """Record that the `role` device just built serves `side` (`setting`: the flag that set it, `both` for
     a two-handed device); a `SideError` when the newest live device of the other role serves another side."""

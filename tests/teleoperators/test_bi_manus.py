@@ -78,10 +78,14 @@ def test_two_live_gloves_on_one_port_are_refused():
 
 def test_a_two_handed_teleop_with_a_one_handed_robot_is_refused(tmp_path):
     from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import AnyDexRTFlexivWuji, AnyDexRTFlexivWujiConfig
+    from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import TeleopConfigError
 
+    teleop_config = AnyDexRTBiManusConfig(id="pair", calibration_dir=tmp_path, default_retargeter=True)
     robot = AnyDexRTFlexivWuji(AnyDexRTFlexivWujiConfig(id="r", calibration_dir=tmp_path))
+    with pytest.raises(TeleopConfigError, match="teleop serves both hands but the robot the right hand"):
+        AnyDexRTBiManusConfig(id="pair", calibration_dir=tmp_path, default_retargeter=True)
     with pytest.raises(SideError, match="teleop serves both hands .* but the robot the right hand"):
-        AnyDexRTBiManus(AnyDexRTBiManusConfig(id="pair", calibration_dir=tmp_path, default_retargeter=True))
+        AnyDexRTBiManus(teleop_config)  # configs built in the other order: the device refuses the pair
     del robot
 
 

@@ -21,6 +21,14 @@ CASES = {
         ["--robot.hand_kind=leap"],
         "--teleop.hand='wuji' retargets to another hand than the robot's --robot.hand_kind='leap'",
     ),
+    "teleop side differs from the robot's": (
+        ["--teleop.side=left", "--robot.side=right"],
+        "the teleop serves the left hand but the robot the right hand; give both the same side",
+    ),
+    "two-handed teleop on a one-handed robot": (
+        ["--teleop.type=anydexrt_bi_manus"],
+        "the teleop serves both hands but the robot the right hand",
+    ),
     "calibration id without calibration": (
         ["--teleop.id=alcie"],
         "--teleop.id='alcie' has no calibration in",
@@ -53,7 +61,9 @@ def test_bad_option_fails_while_lerobot_record_parses_its_config(case):
         assert "--teleop.default_retargeter=true" in str(exc.value)
 
 
-@pytest.mark.parametrize("case", ["unknown glove", "teleop hand differs from the robot's"])
+@pytest.mark.parametrize(
+    "case", ["unknown glove", "teleop hand differs from the robot's", "teleop side differs from the robot's"]
+)
 def test_lerobot_record_prints_the_sentence_without_a_traceback_and_writes_nothing(case, tmp_path):
     flags, sentence = CASES[case]
     root = tmp_path / "dataset"

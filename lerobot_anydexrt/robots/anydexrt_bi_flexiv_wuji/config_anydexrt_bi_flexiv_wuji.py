@@ -13,7 +13,10 @@ from dataclasses import dataclass, field
 from lerobot.robots.config import RobotConfig
 
 from lerobot_anydexrt.errors import AnyDexRTError
-from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.config_anydexrt_flexiv_wuji import AnyDexRTFlexivWujiConfig
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.config_anydexrt_flexiv_wuji import (
+    AnyDexRTFlexivWujiConfig,
+    remember_robot_config,
+)
 
 
 @RobotConfig.register_subclass("anydexrt_bi_flexiv_wuji")
@@ -33,3 +36,13 @@ class AnyDexRTBiFlexivWujiConfig(RobotConfig):
                 part.__post_init__()
         if self.left.arm == self.right.arm == "flexiv" and self.left.robot_sn == self.right.robot_sn:
             raise AnyDexRTError(f"Both arms have serial number {self.left.robot_sn}; give each side its own robot_sn.")
+        remember_robot_config(self)
+
+    @property
+    def side(self) -> str:
+        return "both"
+
+    @property
+    def hand_kind(self) -> str | None:
+        """The hand kind of both sides, None when they carry different hands."""
+        return self.left.hand_kind if self.left.hand_kind == self.right.hand_kind else None

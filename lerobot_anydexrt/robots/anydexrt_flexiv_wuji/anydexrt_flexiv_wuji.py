@@ -56,6 +56,7 @@ from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.limits import (
 )
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.pose import Hemisphere
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.sim_camera import SIM_CAMERA_KEY, SimCamera, render_bars
+from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.wakeups import PROCESS_WAKEUPS
 
 logger = logging.getLogger(__name__)
 
@@ -98,6 +99,7 @@ class AnyDexRTFlexivWuji(Robot):
         self.faults = FaultLog(logger, str(self))
         self._clock = time.monotonic
         self._connected = False
+        self._holds_wakeups = False
         self._last_tcp = np.zeros(7)
         self._last_q = np.zeros(len(self._hand_keys))
         self._last_time = 0.0
@@ -161,6 +163,9 @@ class AnyDexRTFlexivWuji(Robot):
             self._last_q = self.hand.read()
         self._tcp_sign.reset()
         self._last_time = self._clock()
+        if self.config.prompt_wakeups and not self._holds_wakeups:
+            PROCESS_WAKEUPS.acquire()
+            self._holds_wakeups = True
         self._connected = True
         logger.info(
             "%s connected (arm=%s, hand=%s/%s).", self, self.config.arm, self.config.hand, self.config.hand_kind
@@ -180,6 +185,9 @@ class AnyDexRTFlexivWuji(Robot):
     def _shutdown(self, disable_joints: bool) -> list[str]:
         """Arm first (the moving mass), then hand, then cameras; returns the error messages."""
         self._connected = False
+        if self._holds_wakeups:
+            PROCESS_WAKEUPS.release()
+            self._holds_wakeups = False
         errors = []
         for what, close in (
             ("arm", self.arm.close),

@@ -19,16 +19,28 @@ from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.sim_camera import SIM_CAMERA_K
 ARM_BACKENDS = ("mock", "flexiv")
 HAND_BACKENDS = ("mock", "wuji", "can", "can_sim")
 CAN_MAX_NODE_ID = 127
-# The robot config built last in this process (while it lives): the teleoperator's config checks its hand
-# against it, so a mismatch is found while LeRobot parses the command line (the robot's config comes first),
-# before any dataset folder or retargeter exists.
-_latest_config: weakref.ref[AnyDexRTFlexivWujiConfig] | None = None
+# The robot config built last in this process (while it lives; one- or two-handed): the teleoperator's
+# config checks its hand and side against it, so a mismatch is found while LeRobot parses the command line
+# (the robot's config comes first), before any dataset folder or retargeter exists.
+_latest_config: weakref.ref | None = None
+
+
+def remember_robot_config(config: RobotConfig) -> None:
+    """Make `config` (with `hand_kind` and `side` attributes) the one `configured_hand_kind` / `_side` read."""
+    global _latest_config
+    _latest_config = weakref.ref(config)
 
 
 def configured_hand_kind() -> str | None:
-    """The `hand_kind` of the `anydexrt_flexiv_wuji` robot config built last, None when none is alive."""
+    """The `hand_kind` of the robot config built last; None when none is alive or its hands differ."""
     config = _latest_config() if _latest_config is not None else None
     return config.hand_kind if config is not None else None
+
+
+def configured_side() -> str | None:
+    """The `side` (right, left or both) of the robot config built last, None when none is alive."""
+    config = _latest_config() if _latest_config is not None else None
+    return config.side if config is not None else None
 
 
 def _check_positive(**values: float) -> None:
@@ -98,6 +110,9 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
     sim_camera: bool = False
     sim_camera_height: int = 48
     sim_camera_width: int = 64
+    # While connected, ask the OS for prompt wake-ups of the control loop (wakeups.py): LeRobot's loop
+    # loses every microsecond its sleep overshoots.
+    prompt_wakeups: bool = True
     # Disable the hand's joints on a normal disconnect (they are always disabled after a fault).
     disable_torque_on_disconnect: bool = True
 
@@ -160,8 +175,7 @@ class AnyDexRTFlexivWujiConfig(RobotConfig):
             wuji_filter_cutoff_hz=self.wuji_filter_cutoff_hz,
             mock_hand_time_constant_s=self.mock_hand_time_constant_s,
         )
-        global _latest_config
-        _latest_config = weakref.ref(self)
+        remember_robot_config(self)
 
     @property
     def hand_model_name(self) -> str:

@@ -13,10 +13,17 @@ from dataclasses import dataclass, field
 
 from lerobot.teleoperators.config import TeleoperatorConfig
 
+from lerobot_anydexrt import sides
 from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import (
     AnyDexRTManusConfig,
     TeleopConfigError,
+    check_robot_side,
 )
+
+
+def _part(**settings) -> AnyDexRTManusConfig:
+    with sides.composing():
+        return AnyDexRTManusConfig(**settings)
 
 
 @TeleoperatorConfig.register_subclass("anydexrt_bi_manus")
@@ -24,8 +31,8 @@ from lerobot_anydexrt.teleoperators.anydexrt_manus.config_anydexrt_manus import 
 class AnyDexRTBiManusConfig(TeleoperatorConfig):
     """Two gloves and two trackers, one retargeter and one safety pipeline per hand."""
 
-    left: AnyDexRTManusConfig = field(default_factory=lambda: AnyDexRTManusConfig(side="left", live_port=9871))
-    right: AnyDexRTManusConfig = field(default_factory=lambda: AnyDexRTManusConfig(side="right"))
+    left: AnyDexRTManusConfig = field(default_factory=lambda: _part(side="left", live_port=9871))
+    right: AnyDexRTManusConfig = field(default_factory=lambda: _part(side="right"))
     # Both hands use the simulated operator's retargeter when `<id>_<side>` has no calibration (as
     # `--teleop.default_retargeter` of the one-handed teleoperator).
     default_retargeter: bool = False
@@ -35,7 +42,9 @@ class AnyDexRTBiManusConfig(TeleoperatorConfig):
             part = getattr(self, side)  # the one-handed defaults once any of its flags is given)
             if part.side != side:
                 part.side = side
-                part.__post_init__()
+                with sides.composing():
+                    part.__post_init__()
+        check_robot_side("both")
         left, right = self.left, self.right
         if "live" == left.glove == right.glove and (left.live_host, left.live_port) == (
             right.live_host,

@@ -28,6 +28,27 @@ class TeleopConfigError(AnyDexRTError):
     a config's constructor by "Couldn't instantiate class ...", and passes any other exception's message on."""
 
 
+def check_robot_side(teleop_side: str) -> None:
+    """The teleoperator's side (right, left or both) against the robot config LeRobot built just before.
+
+    The parts of a two-handed teleoperator are not judged (it checks itself), nor is a one-handed config
+    beside a two-handed robot (draccus may build a part from flags); the device refuses that pair when built.
+    """
+    from lerobot_anydexrt import sides
+    from lerobot_anydexrt.robots.anydexrt_flexiv_wuji.config_anydexrt_flexiv_wuji import configured_side
+
+    if sides.in_composition():
+        return
+    robot_side = configured_side()
+    if robot_side is None or robot_side == teleop_side or (robot_side == "both" and teleop_side != "both"):
+        return
+    describe = {"both": "both hands", "right": "the right hand", "left": "the left hand"}
+    raise TeleopConfigError(
+        f"the teleop serves {describe[teleop_side]} but the robot {describe[robot_side]}; give both the same side "
+        "(--teleop.side and --robot.side), or use the two-handed types for both"
+    )
+
+
 @dataclass
 class SafetyConfig:
     """Safety pipeline settings; the defaults are conservative for a first session with a real robot."""
@@ -162,6 +183,7 @@ class AnyDexRTManusConfig(TeleoperatorConfig):
 
         check_hand_choice(self.hand, "--teleop.hand")
         self._check_side()
+        check_robot_side(self.side)
         robot_hand = configured_hand_kind()
         if robot_hand is not None and self.hand != robot_hand:
             raise TeleopConfigError(
