@@ -2,11 +2,14 @@
 
 Data (`datasets`): simulated operators holding pinches that roll, slide, press or move one digit against
 the other (`recording.record(sampler="pinch_motion")`, measured by the `manus` glove model), and the shared
-real recording (`mediapipe_video_right.npz`, when present). Validation = operators 1-4 and the first half of
-the real recording; test = operators 5-7 and its second half. Every setting of the method is chosen on
-validation; the page reports both, labelled. The artifact of each hand is trained once on operator 0's
-ordinary session (`TRAINING_OPERATOR`), as every other benchmark trains it; each recording is scaled to the
-training hand's palm first (the retargeter's size match), so every method sees the same frames.
+real recording (`mediapipe_video_right.npz`, when present). Simulated operators 1-4 are the validation set,
+5-7 the test set; every setting of the method is chosen on validation, and the page reports both, labelled.
+Each hand's artifact for the simulated operators is trained once on operator 0's ordinary session
+(`TRAINING_OPERATOR`), as every other benchmark trains it, and each operator is scaled to the training hand's
+palm first (the retargeter's size match). The real recording is another operator, whose poses lie outside
+operator 0's (tips 2-5 cm from its cloud): as a user calibrates on their own motion, its first half trains a
+second artifact (anchors approximated from it, `approximate_human_anchors`) and its second half is test data,
+with no setting chosen on it.
 
 Figures per hand and data set (`evaluate`): end-to-end GMC / LMC with the contact refinement on and off on
 all frames and on true pinch frames alone; pinch success (robot gap < 1 cm) and median robot gap on true
@@ -88,15 +91,14 @@ def training_data(size: StudySize):
 
 
 def datasets(size: StudySize, train_palm_m: float, real: Path | None) -> dict[str, list[Recording]]:
-    """Per split, the pinch-heavy simulated operators (one recording, all operators of the split) and the
-    real recording's half; each scaled to the training hand's palm (`train_palm_m`)."""
+    """Per split, the pinch-heavy simulated operators (one recording, all operators of the split, each scaled
+    to the training hand's palm `train_palm_m`); the test split also holds the real recording's second half."""
     from lerobot_anydexrt.human.data import concat, load_human, scaled
     from lerobot_anydexrt.human.hand_size import operator_palm_length
     from lerobot_anydexrt.human.operator import SimulatedOperator
     from lerobot_anydexrt.human.recording import record
 
     out: dict[str, list[Recording]] = {}
-    real_data = load_human(real) if real is not None else None
     for split, indices in SIM_SPLITS.items():
         parts = []
         for k in indices:
@@ -111,13 +113,25 @@ def datasets(size: StudySize, train_palm_m: float, real: Path | None) -> dict[st
                 f"sim operators {indices[0]}-{indices[-1]}", sim.fingertips, sim.frames, sim.true_fingertips, True
             )
         ]
-        if real_data is not None:
-            half = len(real_data) // 2
-            part = real_data.select(slice(0, half) if split == "validation" else slice(half, None))
-            part = scaled(part, train_palm_m / operator_palm_length(real_data.keypoints))
-            name = f"real recording, {'first' if split == 'validation' else 'second'} half"
-            out[split].append(Recording(name, part.fingertips, part.frames, part.fingertips, False))
+    if real is not None:
+        data = load_human(real)
+        part = data.select(slice(len(data) // 2, None))
+        out["test"].append(
+            Recording("real recording, second half", part.fingertips, part.frames, part.fingertips, False)
+        )
     return out
+
+
+def real_training_data(real: Path | None):
+    """The real recording's first half (its operator's calibration session) and anchors approximated for it."""
+    from lerobot_anydexrt.human.data import load_human
+    from lerobot_anydexrt.retarget.simulated_guidance import approximate_human_anchors
+
+    if real is None:
+        return None
+    data = load_human(real)
+    human = data.select(slice(0, len(data) // 2))
+    return human, approximate_human_anchors(human)
 
 
 def _pick(mask: np.ndarray, n: int, seed: int) -> np.ndarray:
@@ -253,8 +267,9 @@ def evaluate_peer(hand, data: Recording, size: StudySize, closable: np.ndarray) 
     }
 
 
-def artifact(hand_name: str, cache: Path, size: StudySize, train):
-    """The hand's artifact trained on operator 0, from `cache` when it is there."""
+def artifact(hand_name: str, cache: Path, size: StudySize, train, source: str = "sim"):
+    """The hand's artifact trained on `train` (operator 0's session, or the real recording's first half when
+    `source` is "real"), from `cache` when it is there."""
     from lerobot_anydexrt.errors import ArtifactError
     from lerobot_anydexrt.hands import load_hand
     from lerobot_anydexrt.retarget import Retargeter
@@ -264,7 +279,8 @@ def artifact(hand_name: str, cache: Path, size: StudySize, train):
     hand = load_hand(hand_name)
     config = TrainConfig(seed=size.seed, progress=False)
     key = hashlib.sha256(json.dumps(config.to_dict(), sort_keys=True, default=str).encode()).hexdigest()[:8]
-    path = cache / "artifacts" / f"{hand_name}_s{size.seed}_f{size.train_frames}_{key}"
+    frames = size.train_frames if source == "sim" else "real-first-half"
+    path = cache / "artifacts" / f"{hand_name}_s{size.seed}_f{frames}_{key}"
     try:
         return Retargeter.load(path, hand), None
     except ArtifactError:
@@ -285,17 +301,20 @@ def run(hands: list[str], size: StudySize, cache: Path, log=print) -> dict[str, 
     (cache / "results").mkdir(parents=True, exist_ok=True)
     train = training_data(size)
     real = shared_real_recording()
+    real_train = real_training_data(real)
     data = datasets(size, operator_palm_length(train[0].keypoints), real)
     results: dict[str, Any] = {}
     for name in hands:
         started = time.perf_counter()
-        r, train_s = artifact(name, cache, size, train)
-        closable = closable_pairs(r.templates)
+        r_sim, train_s = artifact(name, cache, size, train)
+        r_real = artifact(name, cache, size, real_train, source="real")[0] if real_train else None
         hand_out: dict[str, Any] = {"train_seconds": train_s}
         for split, recordings in data.items():
             hand_out[split] = {}
             for rec in recordings:
-                peer_path = cache / "results" / f"{name}_{split}_{rec.simulated}_vector_{size.motion_samples}.json"
+                r = r_sim if rec.simulated else r_real
+                closable = closable_pairs(r.templates)
+                peer_path = cache / "results" / f"{name}_{split}_{rec.simulated}_vector_{size.motion_samples}_v2.json"
                 if peer_path.is_file():
                     peer = json.loads(peer_path.read_text())
                 else:
@@ -346,7 +365,7 @@ def compare_variants(hand_name: str, variants: list[dict[str, Any]], size: Study
     from lerobot_anydexrt.retarget.contact import ContactConfig
 
     train = training_data(size)
-    data = datasets(size, operator_palm_length(train[0].keypoints), shared_real_recording())["validation"]
+    data = datasets(size, operator_palm_length(train[0].keypoints), None)["validation"]
     r, _ = artifact(hand_name, cache, size, train)
     closable = closable_pairs(r.templates)
     rows = []
@@ -419,12 +438,14 @@ def render(study: dict[str, Any]) -> str:
         f"{prov['load_average_end']:.1f} at the end); seeds: training {study['size']['seed']}, "
         "operator k recorded with seed k.",
         "",
-        "Data (`lerobot_anydexrt/bench/pinch_study.py`): each hand's artifact is trained on simulated operator 0's "
-        "ordinary session; it is scored on simulated operators that hold pinches while rolling, sliding, pressing or "
-        'moving one digit against the other (`record(sampler="pinch_motion")`, manus glove model) and on the shared '
-        f"real recording (`{study['real_recording']}`; no ground truth there: its glove tips serve as truth). "
-        "**Validation** (settings were chosen here) = operators 1-4 and the real recording's first half; **test** "
-        "(no choice saw it) = operators 5-7 and its second half. True pinch frame: true thumb-finger gap < 15 mm; "
+        "Data (`lerobot_anydexrt/bench/pinch_study.py`): for the simulated operators, each hand's artifact is "
+        "trained on simulated operator 0's ordinary session and scored on operators that hold pinches while rolling, "
+        'sliding, pressing or moving one digit against the other (`record(sampler="pinch_motion")`, manus glove '
+        "model), each scaled to operator 0's palm. **Validation** (settings were chosen here) = operators 1-4; "
+        "**test** (no choice saw it) = operators 5-7. The shared real recording "
+        f"(`{study['real_recording']}`; no ground truth there: its glove tips serve as truth) is another operator: "
+        "a second artifact is trained on its first half (the operator's calibration session, anchors approximated "
+        "from it) and scored on its second half, test data. True pinch frame: true thumb-finger gap < 15 mm; "
         "success: robot gap < 10 mm, over the pairs the robot can close (a pinch template under 10 mm); false "
         "closure: robot pair < 10 mm on pair-frames whose true human pair is > 30 mm apart. GMC / LMC: end to end "
         f"(FK of solved joints), ε = 5 mm, 4 random directions, {study['size']['motion_samples']} sampled frames per "

@@ -137,6 +137,14 @@ def local_motion(
     return -(u * w).sum(-1).mean()
 
 
+def global_motion(dx: torch.Tensor, dy: torch.Tensor) -> torch.Tensor:
+    """Negative mean cosine between a human perturbation and the mapped response in the shared wrist frame
+    (dx, dy (F, B, 3)): the direction a finger moves in the hand, which the local-frame term leaves free."""
+    u = nnf.normalize(dx, dim=-1, eps=_DIR_EPS)
+    w = nnf.normalize(dy, dim=-1, eps=_DIR_EPS)
+    return -(u * w).sum(-1).mean()
+
+
 def anchor_alignment(mapped_anchors: torch.Tensor, robot_anchors: torch.Tensor) -> torch.Tensor:
     """Mean distance between mapped human anchors and their paired robot anchors (F, M, 3)."""
     return torch.linalg.norm(mapped_anchors - robot_anchors, dim=-1).mean()

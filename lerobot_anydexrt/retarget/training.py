@@ -33,6 +33,7 @@ from lerobot_anydexrt.hands.tables import sample_table
 from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.retarget import losses
 from lerobot_anydexrt.retarget.contact_augmentation import augment_pinch_batch
+from lerobot_anydexrt.retarget.glove_alignment import glove_rotation
 from lerobot_anydexrt.retarget.mlp import ContactClassifier, FingertipMapper
 from lerobot_anydexrt.retarget.normalization import Normalizer
 from lerobot_anydexrt.retarget.robot_anchors import anchor_pairs
@@ -75,6 +76,9 @@ class TrainingConstants:
     # The classifier kept is a moving average of its weights with a time constant of this fraction of its
     # steps (0: the last step's): the last iterate carries the noise of its last batches.
     contact_average: float = 0.125
+    # Weight of the hand-frame direction term (`losses.global_motion`, the glove's turn estimated from the
+    # anchors taken out) beside the local-frame motion term.
+    global_motion_weight: float = 0.5
     # Weight of the mapper's pinch term (GeoRT's L_pinch on the labelled contact data): squared mapped
     # robot thumb-finger distance, in cm^2, on pairs labelled pinching; 0 switches it off.
     pinch_weight: float = 0.0
@@ -93,6 +97,8 @@ class TrainingConstants:
                 f"The learning rate must be positive and lr_final_ratio in (0, 1], got {self.lr} and "
                 f"{self.lr_final_ratio}."
             )
+        if not self.global_motion_weight >= 0:
+            raise AnyDexRTError(f"global_motion_weight must be >= 0 (0: off), got {self.global_motion_weight}.")
         if not 0 <= self.input_jitter < 1:
             raise AnyDexRTError(
                 f"input_jitter is a fraction of the finger's half range in [0, 1), got {self.input_jitter}."
@@ -198,7 +204,8 @@ class TrainingData:
     human_tips (N, F, 3) and human_frames (N, F, 3, 3): the operator's fingertips and local frames;
     robot_tips (M, F, 3) and robot_frames (M, F, 3, 3): the robot sample table; human_anchors[f] and
     robot_anchors[f] (K_f, 3): paired anchors of finger f (may be empty when the term is ablated);
-    contact_tips (Nc, >= F, 3) with contact_labels (Nc, F - 1) in {0, 1}, or both None.
+    contact_tips (Nc, >= F, 3) with contact_labels (Nc, F - 1) in {0, 1}, or both None; glove_rotation
+    (3, 3): the glove frame's estimated turn against the hand (`glove_alignment`), None for none.
     """
 
     fingers: tuple[str, ...]
@@ -210,6 +217,7 @@ class TrainingData:
     robot_anchors: list[np.ndarray]
     contact_tips: np.ndarray | None = None
     contact_labels: np.ndarray | None = None
+    glove_rotation: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n_f = len(self.fingers)
@@ -343,6 +351,9 @@ class _Trainer:
             positives = self.c_y.sum(0)
             self.c_pos_weight = (len(self.c_y) - positives) / positives.clamp(min=1.0)
             self.pinch_rows = torch.nonzero(self.c_y[:, : self.n_f - 1].sum(-1) > 0)[:, 0]
+        # Row vectors d turn from the glove's frame into the hand's as d @ R (R: the glove's rotation).
+        rotation = np.eye(3) if data.glove_rotation is None else np.asarray(data.glove_rotation, np.float64)
+        self.glove_to_hand = _as_tensor(rotation, self.device)
         self.gen = torch.Generator().manual_seed(config.seed)
 
     def _randint(self, high: int, shape: tuple[int, ...]) -> torch.Tensor:
@@ -384,6 +395,10 @@ class _Trainer:
             terms["distance"] = losses.distance_preservation(x, y, cfg.constants.distance_group)
         if cfg.uses("motion"):
             terms["motion"] = losses.local_motion(dx, out[:, b : 2 * b] - y, frames_h, frames_r)
+            if cfg.constants.global_motion_weight > 0:
+                terms["global_motion"] = cfg.constants.global_motion_weight * losses.global_motion(
+                    dx @ self.glove_to_hand, out[:, b : 2 * b] - y
+                )
         if self.use_anchor:
             robot_anchor = torch.stack([a[i] for a, i in zip(self.r_anchor, picks)])
             terms["anchor"] = losses.anchor_alignment(out[:, -cfg.constants.anchor_batch :], robot_anchor)
@@ -521,6 +536,7 @@ def train(
         robot_anchors=robot_anchors,
         contact_tips=np.asarray(contact_data.fingertips, np.float64),
         contact_labels=np.asarray(contact_data.labels, np.float32)[:, : n_f - 1],
+        glove_rotation=None if anchors is None else glove_rotation(anchors),
     )
     trained = fit(data, config, hand.name)
     trained.palm_length_m = None if human.keypoints is None else operator_palm_length(human.keypoints)

@@ -175,3 +175,12 @@ def test_duplicate_points_give_finite_gradients():
     total.backward()
     grads = torch.cat([p.grad.flatten() for p in mapper.parameters()])
     assert torch.all(torch.isfinite(grads)) and torch.isfinite(total)
+
+
+def test_global_motion_compares_directions_in_the_wrist_frame_only():
+    g = torch.Generator().manual_seed(1)
+    dx = torch.randn(F, B, 3, generator=g)
+    assert losses.global_motion(dx, 3.0 * dx).item() == pytest.approx(-1.0, abs=1e-5)
+    assert losses.global_motion(dx, -dx).item() == pytest.approx(1.0, abs=1e-5)
+    turned = torch.stack([-dx[..., 1], dx[..., 0], dx[..., 2]], -1)  # 90 degrees about z
+    assert abs(losses.global_motion(dx[..., :2], turned[..., :2]).item()) < 1e-5

@@ -54,7 +54,7 @@ def test_history_shapes_and_losses_decrease():
     result = fit(data, _config(epochs=6, lr=3e-3))
     assert isinstance(result, TrainedRetargeter)
     assert [h["epoch"] for h in result.history] == list(range(1, 7))
-    assert set(result.history[0]) == {"epoch", *LOSS_TERMS, "total", "contact"}
+    assert set(result.history[0]) == {"epoch", *LOSS_TERMS, "global_motion", "total", "contact"}
     assert result.history[-1]["total"] < result.history[0]["total"]
     assert result.history[-1]["contact"] < result.history[0]["contact"]
     mapped = result.map_fingertips(data.human_tips[:7])
@@ -76,7 +76,8 @@ def test_same_seed_same_model_other_seed_differs():
 def test_ablation_removes_the_term(term):
     result = fit(_data(with_contact=False), _config(epochs=1, ablate=(term,)))
     assert term not in result.history[0] and "contact" not in result.history[0]
-    assert set(result.history[0]) == {"epoch", "total", *(t for t in LOSS_TERMS if t != term)}
+    kept = {t for t in LOSS_TERMS if t != term} | ({"global_motion"} if term != "motion" else set())
+    assert set(result.history[0]) == {"epoch", "total", *kept}  # the direction term goes with the motion term
     assert result.contact is None
 
 
