@@ -24,9 +24,12 @@ import pytest  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
-def _fresh_device_sides():
-    """Each test starts with no teleoperator or robot side claimed (`sides.claim`)."""
+def _fresh_device_sides(monkeypatch):
+    """Each test starts with no teleoperator or robot side claimed (`sides.claim`) and no robot config
+    remembered for the teleoperator config's hand and side checks (a config an earlier test still holds)."""
     from lerobot_anydexrt import sides
+    from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import config_anydexrt_flexiv_wuji
 
     sides._devices.clear()
+    monkeypatch.setattr(config_anydexrt_flexiv_wuji, "_latest_config", None)
     yield
