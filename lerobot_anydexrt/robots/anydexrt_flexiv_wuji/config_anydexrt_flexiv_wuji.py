@@ -31,16 +31,19 @@ def remember_robot_config(config: RobotConfig) -> None:
     _latest_config = weakref.ref(config)
 
 
+def _configured(attribute: str) -> str | None:
+    config = _latest_config() if _latest_config is not None else None
+    return getattr(config, attribute) if config is not None else None
+
+
 def configured_hand_kind() -> str | None:
     """The `hand_kind` of the robot config built last; None when none is alive or its hands differ."""
-    config = _latest_config() if _latest_config is not None else None
-    return config.hand_kind if config is not None else None
+    return _configured("hand_kind")
 
 
 def configured_side() -> str | None:
     """The `side` (right, left or both) of the robot config built last, None when none is alive."""
-    config = _latest_config() if _latest_config is not None else None
-    return config.side if config is not None else None
+    return _configured("side")
 
 
 def _check_positive(**values: float) -> None:

@@ -42,10 +42,9 @@ def check_robot_side(teleop_side: str) -> None:
     robot_side = configured_side()
     if robot_side is None or robot_side == teleop_side or (robot_side == "both" and teleop_side != "both"):
         return
-    describe = {"both": "both hands", "right": "the right hand", "left": "the left hand"}
     raise TeleopConfigError(
-        f"the teleop serves {describe[teleop_side]} but the robot {describe[robot_side]}; give both the same side "
-        "(--teleop.side and --robot.side), or use the two-handed types for both"
+        f"the teleop serves {sides.describe(teleop_side)} but the robot {sides.describe(robot_side)}; give both "
+        "the same side (--teleop.side and --robot.side), or use the two-handed types for both"
     )
 
 
