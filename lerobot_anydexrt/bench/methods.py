@@ -3,8 +3,9 @@
 Each `Method` fits a `Fitted` for a hand from a `TrainingSet` (the optimisation baselines fit nothing:
 they are configured from the hand model). A `Fitted` offers what the metrics need:
 
-- `retarget(x (N, 5, 3), q_init (N, D) | None) -> q (N, D)`: the offline protocol the perturbation
-  metrics score (each row solved on its own; a perturbed row warm-started from its sample's solution);
+- `retarget(x (N, 5, 3), state | None) -> q (N, D)` (or `(q, state)`): the offline protocol the
+  perturbation metrics score (each row solved on its own; a perturbed row continues from its sample's
+  state: the solution, and AnyDexRT's contact state too);
 - `step(tips (5, 3)) -> q (D,)` and `reset()`: the stateful per-frame call a teleoperation loop makes,
   which Table 2 times;
 - `map_fingertips(x) -> (..., F, 3)` or None: the method's mapped fingertips before any solver (its
@@ -65,7 +66,7 @@ _DEX_RETARGETING_TUNED = ("huber_delta", "normal_delta", "low_pass_alpha")
 class Fitted:
     """One method fitted for one hand (see the module docstring)."""
 
-    retarget: Callable[[np.ndarray, np.ndarray | None], np.ndarray]
+    retarget: Callable[[np.ndarray, Any], Any]
     step: Callable[[np.ndarray], np.ndarray]
     reset: Callable[[], None]
     map_fingertips: Callable[[np.ndarray], np.ndarray] | None
@@ -130,7 +131,7 @@ def fit_anydexrt(
 ) -> Fitted:
     """`train_anydexrt` behind the `Fitted` interface."""
     runtime, info = train_anydexrt(hand, data, seed, size, context, **train_options)
-    return Fitted(runtime.retarget_batch, runtime.retarget, runtime.reset, runtime.map_fingertips, info)
+    return Fitted(runtime.step_batch, runtime.retarget, runtime.reset, runtime.map_fingertips, info)
 
 
 def fit_geort(hand: HandModel, data: TrainingSet, seed: int, size: BenchSize, context: FitContext) -> Fitted:

@@ -185,7 +185,7 @@ def pinch_figures(retarget, hand, data: Recording, closable: np.ndarray) -> dict
 
 
 def motion_figures(retarget, hand, data: Recording, rows: dict[str, np.ndarray]) -> dict[str, Any]:
-    """End-to-end GMC / LMC of `retarget(x, q_init)` on each subset of rows (ε = 5 mm, random directions)."""
+    """End-to-end GMC / LMC of `retarget(x, state)` on each subset of rows (ε = 5 mm, random directions)."""
     from lerobot_anydexrt.metrics import end_to_end, motion_consistency
 
     out = {}
@@ -218,12 +218,12 @@ def stream(r):
 
 
 def with_contact(r, use: bool):
-    """The batch protocol with the contact refinement switched on or off for the call."""
+    """The batch protocol (`step_batch`) with the contact refinement switched on or off for the call."""
 
-    def run(x: np.ndarray, q_init: np.ndarray | None = None) -> np.ndarray:
+    def run(x: np.ndarray, state=None):
         saved, r.use_contact = r.use_contact, use
         try:
-            return r.retarget_batch(x, q_init)
+            return r.step_batch(x, state)
         finally:
             r.use_contact = saved
 

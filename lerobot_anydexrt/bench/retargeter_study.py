@@ -135,7 +135,7 @@ class Study:
         trajectory = np.concatenate([t.motion.fingertips for t in self.trajectories])
         episodes = np.concatenate([np.full(len(t.motion), k) for k, t in enumerate(self.trajectories)])
         dirs = human_motion_directions(x, trajectory, n_dirs=self.size.n_dirs, episodes=episodes)
-        on_manifold = motion_consistency(end_to_end(r.retarget_batch, hand), x, frames, directions=dirs)
+        on_manifold = motion_consistency(end_to_end(r.step_batch, hand), x, frames, directions=dirs)
         pinch = self.pinch_figures(r, hand)
         r.use_contact = False
         no_snap = self.motion(r, hand, self.tests)
@@ -182,7 +182,7 @@ class Study:
         tips = np.concatenate([t.motion.fingertips[:n] for t in self.trajectories])
         frames = np.concatenate([t.motion.frames[:n] for t in self.trajectories])
         episodes = np.concatenate([np.full(min(n, len(t.motion)), k) for k, t in enumerate(self.trajectories)])
-        f2f = frame_to_frame_consistency(end_to_end(r.retarget_batch, hand), tips, frames, episodes=episodes)
+        f2f = frame_to_frame_consistency(end_to_end(r.step_batch, hand), tips, frames, episodes=episodes)
         jumps, times = self.stateful(r, [t.motion.fingertips[:n] for t in self.trajectories])
         return {
             **known,
@@ -289,7 +289,7 @@ def _share(flags: np.ndarray) -> float:
 
 def _fitted(r: Any) -> Fitted:
     """A runtime `Retargeter` behind the bench's `Fitted` interface (its current solver and snap settings)."""
-    return Fitted(r.retarget_batch, r.retarget, r.reset, r.map_fingertips)
+    return Fitted(r.step_batch, r.retarget, r.reset, r.map_fingertips)
 
 
 def _motion(summary: dict[str, Any]) -> dict[str, Any]:

@@ -108,7 +108,7 @@ def _motion(
 ) -> dict[str, Any]:
     tips, frames = _scored(captures.human_holdout, MAX_SCORED)
     mapper = motion_consistency(mapper_level(retargeter.map_fingertips, robot_tips, robot_frames), tips, frames)
-    e2e = motion_consistency(end_to_end(retargeter.retarget_batch, retargeter.hand), tips, frames)
+    e2e = motion_consistency(end_to_end(retargeter.step_batch, retargeter.hand), tips, frames)
     return {"samples": len(tips), "mapper": mapper.summary(), "end_to_end": e2e.summary()}
 
 

@@ -194,14 +194,20 @@ def _base_response(respond: Respond, x: np.ndarray) -> tuple[np.ndarray, np.ndar
     return tips, frames, state
 
 
-def _state_rows(state: Any, rows: np.ndarray, n: int) -> Any:
-    """The warm-start state for each perturbed row (None stays None)."""
+def _select(state: Any, rows: np.ndarray | slice) -> Any:
+    """Rows of a response state: an array, or an object with `take(rows)` (None stays None)."""
     if state is None:
         return None
-    state = np.asarray(state)
-    if len(state) != n:
+    if hasattr(state, "take") and not isinstance(state, np.ndarray):
+        return state.take(rows)
+    return np.asarray(state)[rows]
+
+
+def _state_rows(state: Any, rows: np.ndarray, n: int) -> Any:
+    """The warm-start state for each perturbed row (None stays None)."""
+    if state is not None and len(state) != n:
         raise AnyDexRTError(f"the response state has {len(state)} rows for {n} samples; it needs one per sample.")
-    return state[rows]
+    return _select(state, rows)
 
 
 def _respond_rows(respond: Respond, x: np.ndarray, state: Any, n_fingers: int) -> np.ndarray:
@@ -209,7 +215,7 @@ def _respond_rows(respond: Respond, x: np.ndarray, state: Any, n_fingers: int) -
     chunks = []
     for start in range(0, len(x), BATCH_ROWS):
         part = slice(start, start + BATCH_ROWS)
-        tips, _, _ = respond(x[part], None if state is None else state[part], False)
+        tips, _, _ = respond(x[part], _select(state, part), False)
         chunks.append(checked_robot_tips(tips, len(x[part]), n_fingers))
     return np.concatenate(chunks)
 

@@ -7,9 +7,9 @@ metric code scores the AnyDexRT mapper, its full pipeline and every baseline:
     respond(x (N, 5, 3), state, with_frames) -> (tips (N, F, 3), frames (N, F, 3, 3) | None, state)
 
 `state` is what the method needs to continue from a sample (for a solver: its joint solution, used as the
-warm start of the perturbed solve) or None; it has one row per sample, so a metric can repeat rows to
-match a batch of perturbed inputs. `with_frames=False` lets a metric skip the frame look-up for
-perturbed inputs, whose frames are never used.
+warm start of the perturbed solve) or None; it has one row per sample (an array, or an object with `len`
+and `take(rows)`), so a metric can repeat rows to match a batch of perturbed inputs. `with_frames=False`
+lets a metric skip the frame look-up for perturbed inputs, whose frames are never used.
 
 Robot finger j answers to human finger j (`lerobot_anydexrt.frames.FINGERS` order); a 4-finger hand
 has thumb, index, middle, ring.
@@ -28,7 +28,7 @@ from lerobot_anydexrt.frames import FINGERS
 from lerobot_anydexrt.metrics._checks import checked, checked_frames
 
 Respond = Callable[[np.ndarray, Any, bool], tuple[np.ndarray, np.ndarray | None, Any]]
-Retarget = Callable[[np.ndarray, np.ndarray | None], np.ndarray]
+Retarget = Callable[[np.ndarray, Any], np.ndarray | tuple[np.ndarray, Any]]
 
 
 class ForwardHand(Protocol):
@@ -44,7 +44,8 @@ def end_to_end(retarget: Retarget, hand: ForwardHand) -> Respond:
 
     The offline protocol: unperturbed samples are solved with `q_init=None` (the method's fixed initial
     guess); a perturbed sample is warm-started from its unperturbed sample's solution, which the state
-    carries.
+    carries. A method that carries more than its joints from frame to frame returns `(q, state)` and is
+    given that state back (the AnyDexRT runtime's `step_batch`).
     """
     fingers = tuple(hand.fingers)
     if not 1 <= len(fingers) <= len(FINGERS) or fingers != FINGERS[: len(fingers)]:
@@ -52,10 +53,12 @@ def end_to_end(retarget: Retarget, hand: ForwardHand) -> Respond:
             f"the hand's fingers {fingers} must be a prefix of {FINGERS} so robot finger j answers human finger j."
         )
 
-    def respond(x: np.ndarray, q_init: np.ndarray | None, with_frames: bool):
-        q = checked("the retargeter's joint output", retarget(x, q_init), (len(x), None))
+    def respond(x: np.ndarray, state: Any, with_frames: bool):
+        out = retarget(x, state)
+        q, state = out if isinstance(out, tuple) else (out, out)
+        q = checked("the retargeter's joint output", q, (len(x), None))
         tips, frames = hand.forward(q)
-        return np.asarray(tips), (np.asarray(frames) if with_frames else None), q
+        return np.asarray(tips), (np.asarray(frames) if with_frames else None), state
 
     return respond
 

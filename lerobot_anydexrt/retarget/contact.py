@@ -14,9 +14,13 @@ passed on: a pair that rolls or slides moves the robot contact the same way inst
 a template. The solver then follows the targets like any others. A second pinching finger (a tripod)
 is pulled onto the refined thumb target.
 
-Hysteresis (`ContactState`, the stateful runtime only): the weight may change by at most
-`max_weight_step` per frame, so entering or leaving a pinch takes several frames and the joint step
-stays below the teleop's rate limit; `retarget_batch` (independent frames) uses the weight as is.
+State from frame to frame (`next_weights`, `next_corrections`; `ContactState` in the runtime, a
+`retargeter.BatchState` row in the batch protocol): the weight changes by at most `max_weight_step` per
+frame (hysteresis: entering or leaving a pinch takes several frames and the joint step stays below the
+teleop's rate limit), and the refinement's correction of the targets (refined minus mapped) moves only
+`smoothing` of the way to this frame's correction. So a frame's own motion reaches the robot almost whole,
+as with the refinement off, while the pair's closure settles over a few frames. Without a previous frame
+(a frame held still) both are this frame's values.
 
 Tracking (`PinchTracker`, the retargeter's `contact_mode = "track"`): after the solver, a few damped
 Gauss-Newton steps on the pulled pairs' own joints close each pair exactly about the refined targets'
@@ -50,7 +54,8 @@ class ContactConfig:
     high: float = 0.8  # score at which it is fully closed
     follow: float = 0.0  # fraction of the mapped pair's motion passed on to the robot contact (closure vs motion)
     neighbours: int = 4  # pinch templates blended into the contact
-    max_weight_step: float = 0.15  # per frame, stateful runtime only
+    max_weight_step: float = 0.15  # per frame, from a previous frame's state
+    smoothing: float = 0.3  # per frame, fraction of the way the correction moves to this frame's ("refine" only)
     contact_gain: float = 0.3  # tracking: weight of the contact point's term against the closed gap's (lambda)
     track_steps: int = 3  # tracking: damped Gauss-Newton steps per pinching frame
     track_from: float = 0.5  # tracking: pairs pulled by at most this weight are left to the refined targets
@@ -67,8 +72,11 @@ class ContactConfig:
                 "The pinch tracking needs a contact gain >= 0, at least one step and track_from in [0, 1), "
                 f"got {self.contact_gain}, {self.track_steps} and {self.track_from}."
             )
-        if not 0.0 < self.max_weight_step <= 1.0:
-            raise AnyDexRTError(f"The contact weight step must lie in (0, 1], got {self.max_weight_step}.")
+        if not (0.0 < self.max_weight_step <= 1.0 and 0.0 < self.smoothing <= 1.0):
+            raise AnyDexRTError(
+                "The contact weight step and smoothing must lie in (0, 1], "
+                f"got {self.max_weight_step} and {self.smoothing}."
+            )
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -82,6 +90,22 @@ def contact_weights(scores: np.ndarray, config: ContactConfig) -> np.ndarray:
     """Pull weight in [0, 1] per pair (..., P) from classifier scores (..., P): smoothstep over low..high."""
     t = np.clip((np.asarray(scores, dtype=np.float64) - config.low) / (config.high - config.low), 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
+
+
+def next_weights(previous: np.ndarray | None, scores: np.ndarray, config: ContactConfig) -> np.ndarray:
+    """Pull weights (..., P) one frame on from `previous` (None: a held frame, the scores' own weights)."""
+    target = contact_weights(scores, config)
+    if previous is None:
+        return target
+    step = config.max_weight_step
+    return previous + np.clip(target - previous, -step, step)
+
+
+def next_corrections(previous: np.ndarray | None, now: np.ndarray, smoothing: float) -> np.ndarray:
+    """Target corrections (..., F, 3) one frame on: `smoothing` of the way from `previous` to `now`."""
+    if previous is None:
+        return now
+    return previous + smoothing * (now - previous)
 
 
 class ContactRefinement:
@@ -227,17 +251,35 @@ class PinchTracker:
 
 
 class ContactState:
-    """The stateful runtime's pull weights: the batch weights, changed by at most `max_weight_step` per frame."""
+    """The stateful runtime's contact refinement: the pull weights and the correction of the targets, carried
+    from frame to frame (`next_weights`, `next_corrections`), both zero before the first pinch."""
 
-    def __init__(self, n_pairs: int, config: ContactConfig):
+    # A correction below this (metres) once every weight is zero has decayed: the hot path skips the refinement.
+    DECAYED_M = 1e-4
+
+    def __init__(self, n_fingers: int, config: ContactConfig):
         self.config = config
-        self.weights = np.zeros(n_pairs)
+        self.weights = np.zeros(n_fingers - 1)
+        self.corrections = np.zeros((n_fingers, 3))
+        self.active = False
 
     def reset(self) -> None:
         self.weights[:] = 0.0
+        self.corrections[:] = 0.0
+        self.active = False
 
-    def step(self, scores: np.ndarray) -> np.ndarray:
-        step = self.config.max_weight_step
-        target = contact_weights(scores, self.config)
-        self.weights = self.weights + np.clip(target - self.weights, -step, step)
-        return self.weights
+    def step(
+        self, scores: np.ndarray, mapped: np.ndarray, refinement: ContactRefinement | None, smoothing: float
+    ) -> np.ndarray:
+        """This frame's targets (F, 3) from its scores (P,) and mapped targets (F, 3); `refinement` None
+        updates the weights only (the targets stay as mapped)."""
+        self.weights = next_weights(self.weights, scores, self.config)
+        if refinement is None:
+            self.active = bool(self.weights.any())
+            return mapped
+        now = refinement.refine(mapped[None], self.weights[None])[0] - mapped
+        self.corrections = next_corrections(self.corrections, now, smoothing)
+        self.active = bool(self.weights.any()) or float(np.abs(self.corrections).max()) >= self.DECAYED_M
+        if not self.active:
+            self.corrections[:] = 0.0
+        return mapped + self.corrections

@@ -51,7 +51,7 @@ def evaluate(retargeter: Retargeter, human: HumanData, n: int = 500, seed: int =
     tips, frames = human.fingertips[pick], human.frames[pick]
     hand, ref = retargeter.hand, retargeter.table
     table = sample_table(hand, sampler=ref.sampler, n=ref.n, seed=ref.seed)
-    e2e = end_to_end(retargeter.retarget_batch, hand)
+    e2e = end_to_end(retargeter.step_batch, hand)
     mapper = mapper_level(retargeter.map_fingertips, table.tips, table.frames)
     end, mapped = motion_consistency(e2e, tips, frames, seed=seed), motion_consistency(mapper, tips, frames, seed=seed)
     robot_tips = respond_tips(e2e, tips)

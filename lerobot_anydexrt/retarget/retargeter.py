@@ -2,12 +2,13 @@
 
 Per frame (`retarget`): map the human tips with the per-finger MLPs and score the thumb-finger pairs with
 the contact classifier in one numpy pass (`numpy_mlp.FrameNet`), pull the targets of pinching pairs onto a
-closed robot pinch that moves with them (`contact.ContactRefinement`, graded by the score, its weight
-rate-limited from frame to frame), then search each finger's table (one stacked kd-tree query; continuity
-from the last configuration when the solver is configured for it). `retarget_batch` is the same pipeline
-over N frames with explicit warm starts (weights unlimited: frames are independent), the retargeter
-protocol the metrics score. `contact_mode = "track"` adds a step after the solver: a few damped Gauss-Newton
-steps on the pulled pairs' joints close each pair about its refined contact point (`contact.PinchTracker`).
+closed robot pinch (`contact.ContactRefinement`, graded by the score; its weight rate-limited and its
+correction smoothed from frame to frame, so each frame's motion passes on), then search each finger's
+table (one stacked kd-tree query; continuity from the last configuration when the solver is configured
+for it). `step_batch` is the same step over N frames, each from its own previous state (`BatchState`),
+the protocol the motion metrics score; `retarget_batch` takes every frame as held still.
+`contact_mode = "track"` adds a step after the solver: a few damped Gauss-Newton steps on the pulled
+pairs' joints close each pair about its refined contact point (`contact.PinchTracker`).
 `contact_mode = "snap"` is the paper's inference instead: the solved joints of a pair scoring > 0.5 replaced
 by its nearest pinch templates' (it closes pinches but freezes the pair).
 
@@ -38,7 +39,8 @@ from lerobot_anydexrt.retarget.contact import (
     ContactRefinement,
     ContactState,
     PinchTracker,
-    contact_weights,
+    next_corrections,
+    next_weights,
 )
 from lerobot_anydexrt.retarget.normalization import Normalizer
 from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
@@ -61,6 +63,23 @@ class TableRef:
     sampler: str = "human_like"
     n: int = 100_000
     seed: int = 0
+
+
+@dataclass(frozen=True)
+class BatchState:
+    """What a batch of frames leaves for the next frame of each row: joints (N, D) and, where the contact
+    refinement ran, pull weights (N, F - 1) and target corrections (N, F, 3) (None: a held frame's own)."""
+
+    q: np.ndarray
+    weights: np.ndarray | None = None
+    corrections: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.q)
+
+    def take(self, rows: np.ndarray) -> BatchState:
+        """The state of `rows` (a metric repeating samples to match its perturbed inputs)."""
+        return BatchState(*(None if a is None else a[rows] for a in (self.q, self.weights, self.corrections)))
 
 
 def _hand_reference(hand: HandModel) -> str:
@@ -171,7 +190,7 @@ class Retargeter:
         """Refine contacts with other settings (the same templates); resets the state."""
         self.refinement = ContactRefinement(self.templates, config)
         self.tracker = PinchTracker(self.solver, self.hand, config)
-        self._contact_state = ContactState(self.n_fingers - 1, config)
+        self._contact_state = ContactState(self.n_fingers, config)
         # Below this logit no pair is pulled (the hot path skips the refinement).
         self._pull_logit = math.log(config.low / (1.0 - config.low)) if config.low > 0 else -math.inf
         self._last = None
@@ -301,6 +320,12 @@ class Retargeter:
         return self.contact_mode in ("refine", "track")
 
     @property
+    def smoothing(self) -> float:
+        """The correction's per-frame smoothing: "track" closes each pair exactly after the solver, and a
+        lagging target would leave it with a jump when the tracker lets go, so it takes each frame's own."""
+        return self.refinement.config.smoothing if self.contact_mode == "refine" else 1.0
+
+    @property
     def joint_names(self) -> list[str]:
         return list(self.hand.joint_names)
 
@@ -345,20 +370,17 @@ class Retargeter:
         out = self._frame_net(_check_frame(fingertips))
         mapped = out[: self.n_fingers]
         logits = out[self.n_fingers :, 0].tolist() if self.use_contact else None  # a list: max() costs < 1 us
-        weights = None
-        if (
-            logits
-            and self.contact_mode != "snap"
-            and (max(logits) > self._pull_logit or self._contact_state.weights.any())
-        ):
-            was_pulled = self._contact_state.weights.any()
-            weights = self._contact_state.step(1.0 / (1.0 + np.exp(-np.array(logits))))
-            if weights.any() and self.refine_targets:
-                mapped = self.refinement.refine(mapped[None], weights[None])[0]
+        state = self._contact_state
+        pulled = logits and self.contact_mode != "snap" and (max(logits) > self._pull_logit or state.active)
+        if pulled:
+            was_pulled = state.active
+            refinement = self.refinement if self.refine_targets else None
+            scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
+            mapped = state.step(scores, mapped, refinement, self.smoothing)
         q = self.solver.solve_one(mapped, self._last)
-        if weights is not None and weights.any() and self.contact_mode == "track":
+        if pulled and state.weights.any() and self.contact_mode == "track":
             warm = was_pulled and self._last is not None  # continuity: the solver may switch branch in a pinch
-            q = self.tracker.track(q[None], mapped[None], weights[None], self._last[None] if warm else None)[0]
+            q = self.tracker.track(q[None], mapped[None], state.weights[None], self._last[None] if warm else None)[0]
         if logits and self.contact_mode == "snap" and max(logits) > 0.0:
             scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
             q = self.templates.snap_one(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
@@ -366,19 +388,31 @@ class Retargeter:
         self._last = q
         return q.copy()
 
-    def retarget_batch(self, x: Any, q_init: np.ndarray | None = None) -> np.ndarray:
-        """N independent frames (N, 5, 3) -> joints (N, D); row i continues from q_init[i] when given."""
+    def step_batch(self, x: Any, state: BatchState | None = None) -> tuple[np.ndarray, BatchState]:
+        """N frames (N, 5, 3), row i one frame on from row i of `state` (the runtime's step, batched):
+        joints (N, D) and the state they leave. Without a state each frame is taken as held still."""
         array = _check_fingertips(x, "batch")
         mapped = self._map(array)
-        scores = self._contact(array) if self.use_contact else None
-        if scores is not None and self.refine_targets:
-            mapped = self.refinement.refine(mapped, contact_weights(scores, self.refinement.config))
+        weights = corrections = None
+        if self.use_contact and self.contact_mode != "snap":
+            scores = self._contact(array)
+            config = self.refinement.config
+            weights = next_weights(None if state is None else state.weights, scores, config)
+            if self.refine_targets:
+                now = self.refinement.refine(mapped, weights) - mapped
+                corrections = next_corrections(None if state is None else state.corrections, now, self.smoothing)
+                mapped = mapped + corrections
+        q_init = None if state is None else state.q
         q = self.solver.solve(mapped, q_init)
-        if scores is not None and self.contact_mode == "track":
-            warm = q_init if self.tracker.config.warm_start else None
-            q = self.tracker.track(q, mapped, contact_weights(scores, self.tracker.config), warm)
-        if scores is not None and self.contact_mode == "snap":
-            q = self.templates.snap(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
-        return np.clip(q, self.hand.lower, self.hand.upper)
+        if weights is not None and self.contact_mode == "track":
+            q = self.tracker.track(q, mapped, weights, q_init if self.tracker.config.warm_start else None)
+        if self.use_contact and self.contact_mode == "snap":
+            q = self.templates.snap(q, mapped, self._contact(array), self.solver, CONTACT_THRESHOLD)
+        q = np.clip(q, self.hand.lower, self.hand.upper)
+        return q, BatchState(q, weights, corrections)
+
+    def retarget_batch(self, x: Any, q_init: np.ndarray | None = None) -> np.ndarray:
+        """N frames (N, 5, 3), each held still -> joints (N, D); row i continues from q_init[i] when given."""
+        return self.step_batch(x, None if q_init is None else BatchState(np.asarray(q_init, dtype=np.float64)))[0]
 
     __call__ = retarget_batch

@@ -17,6 +17,7 @@ from lerobot_anydexrt.bench import protocol
 from lerobot_anydexrt.bench.geort_check import robot_extent_mm
 from lerobot_anydexrt.bench.methods import METHODS, FitContext, method
 from lerobot_anydexrt.bench.sizes import QUICK
+from lerobot_anydexrt.metrics import end_to_end, respond_tips
 
 SMALL = replace(QUICK, anydexrt_steps=60, geort_steps=150, geort_batch=256, geort_fk_epochs=2, geort_fk_samples=5000)
 # A map that reaches less than this share of the robot's fingertip extent has collapsed; a human's free
@@ -45,7 +46,7 @@ def test_the_method_moves_the_robot_across_its_workspace(name, setting):
     torch.set_num_threads(1)
     try:
         fitted = method(name).fit(hand, train, 0, SMALL, FitContext())
-        tips = hand.fingertips(fitted.retarget(human, None))
+        tips = respond_tips(end_to_end(fitted.retarget, hand), human)
         mapped = None if fitted.map_fingertips is None else fitted.map_fingertips(human)
     finally:
         torch.set_num_threads(threads)

@@ -53,6 +53,33 @@ def test_end_to_end_frame_to_frame_warm_starts_from_the_previous_frame(frame_fie
     np.testing.assert_array_equal(seen[1], tips[:-1].reshape(-1, 15))
 
 
+class RowState:
+    """A state object (not an array): one label per sample, with `len` and `take(rows)`."""
+
+    def __init__(self, labels):
+        self.labels = np.asarray(labels)
+
+    def __len__(self):
+        return len(self.labels)
+
+    def take(self, rows):
+        return RowState(self.labels[rows])
+
+
+def test_end_to_end_gives_a_method_its_own_state_back_per_row(human, frame_field):
+    calls = []
+
+    def step(x, state):
+        calls.append(state)
+        return x[:, :4].reshape(len(x), 12), RowState(np.arange(len(x)))
+
+    result = motion_consistency(end_to_end(step, PointHand(frame_field, FINGERS[:4])), *human, n_dirs=2)
+    assert result.lmc == pytest.approx(100.0)
+    base, perturbed = calls
+    assert base is None
+    np.testing.assert_array_equal(perturbed.labels, np.repeat(np.arange(len(human[0])), 4 * 2))
+
+
 def test_end_to_end_rejects_misordered_fingers_and_broken_solutions(human, frame_field):
     with pytest.raises(AnyDexRTError, match="prefix"):
         end_to_end(lambda x, q: x, PointHand(frame_field, ("index", "thumb")))

@@ -79,9 +79,12 @@ def test_rolling_one_finger_moves_the_contact_toward_it(setup):
 
 
 def test_the_stateful_weight_changes_by_a_bounded_step():
-    state = ContactState(3, ContactConfig(max_weight_step=0.1))
-    scores = np.array([1.0, 0.0, 0.0])
-    history = [state.step(scores).copy() for _ in range(15)] + [state.step(0 * scores).copy() for _ in range(15)]
+    state = ContactState(4, ContactConfig(max_weight_step=0.1))
+    scores, mapped = np.array([1.0, 0.0, 0.0]), np.zeros((4, 3))
+    history = []
+    for s in [scores] * 15 + [0 * scores] * 15:
+        state.step(s, mapped, None, 1.0)
+        history.append(state.weights.copy())
     steps = np.abs(np.diff(np.array(history), axis=0))
     assert steps.max() <= 0.1 + 1e-12
     assert history[14][0] == 1.0 and history[-1][0] == 0.0 and not np.array(history)[:, 1:].any()
@@ -99,19 +102,64 @@ def test_entering_and_leaving_a_pinch_moves_the_targets_in_bounded_steps():
 
     r, _ = untrained_retargeter()
     frame = human_frames(1, seed=4)[0]
-    mapped = r.map_fingertips(frame)[None]
+    mapped = r.map_fingertips(frame)
+    full = r.refinement.refine(mapped[None], np.array([[1.0, 0.0, 0.0, 0.0]]))[0]
     targets = []
     r.reset()
-    for logit in [20.0] * 12 + [-20.0] * 12:
+    for logit in [20.0] * 20 + [-20.0] * 40:
         _confident(r, logit)
         r.retarget(frame)
-        targets.append(r.refinement.refine(mapped, r._contact_state.weights[None])[0])
+        targets.append(mapped + r._contact_state.corrections)
     targets = np.stack(targets)
-    pull = np.abs(targets[11] - mapped[0]).max()
+    pull = np.abs(full - mapped).max()
     assert pull > 0.005  # the refinement does move this frame's targets
-    steps = np.abs(np.diff(np.concatenate([mapped, targets]), axis=0)).max(axis=(1, 2))
-    assert steps.max() <= r.refinement.config.max_weight_step * pull + 1e-9
-    np.testing.assert_allclose(targets[-1], mapped[0], atol=1e-12)  # left: the mapped targets again
+    np.testing.assert_allclose(targets[19], full, atol=0.05 * pull)  # entered: (nearly) the full pull
+    config = r.refinement.config
+    steps = np.abs(np.diff(np.concatenate([mapped[None], targets]), axis=0)).max(axis=(1, 2))
+    assert steps.max() <= min(config.smoothing, config.max_weight_step) * pull + 1e-9
+    np.testing.assert_array_equal(targets[-1], mapped)  # left: the mapped targets again
+    assert not r._contact_state.active  # and the hot path skips the refinement
+
+
+def test_a_frame_s_own_motion_passes_on_inside_a_pinch():
+    """One finger of a held pinch moving 5 mm moves its target nearly as with the refinement off; taken as a
+    held frame instead (no state), the pull eats most of it."""
+    from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+    r, _ = untrained_retargeter()
+    _confident(r, 20.0)
+    x = human_frames(1, seed=4)
+    moved = x.copy()
+    moved[0, 1] += [0.005, 0.0, 0.0]
+    _, held = r.step_batch(x)
+    off_motion = r.map_fingertips(moved)[0, 1] - r.map_fingertips(x)[0, 1]
+
+    def target_motion(state):
+        _, after = r.step_batch(moved, state)
+        return (r.map_fingertips(moved) + after.corrections)[0, 1] - (r.map_fingertips(x) + held.corrections)[0, 1]
+
+    followed, frozen = target_motion(held), target_motion(None)
+    cos = followed @ off_motion / np.linalg.norm(followed) / np.linalg.norm(off_motion)
+    assert cos > 0.95 and np.linalg.norm(followed) > 0.6 * np.linalg.norm(off_motion)
+    assert np.linalg.norm(frozen) < 0.5 * np.linalg.norm(followed)
+
+
+def test_the_batch_step_is_the_runtime_step():
+    from lerobot_anydexrt.retarget.retargeter import BatchState
+    from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+    r, _ = untrained_retargeter()
+    _confident(r, 20.0)
+    frames = human_frames(8, seed=5)
+    r.reset()
+    runtime = [r.retarget(f) for f in frames]
+    state = r._contact_state
+    r.reset()
+    r.retarget(frames[0])
+    batch = BatchState(r._last[None], state.weights[None].copy(), state.corrections[None].copy())
+    for k in range(1, len(frames)):
+        q, batch = r.step_batch(frames[k : k + 1], batch)
+        np.testing.assert_allclose(q[0], runtime[k], atol=1e-5)
 
 
 def _tracker(setup, **settings):

@@ -35,19 +35,25 @@ def test_numpy_runtime_matches_the_torch_networks(pair):
 
 
 def test_retarget_is_stateful_and_reset_forgets(pair):
+    from lerobot_anydexrt.retarget.retargeter import BatchState
+
     r, _ = pair
     x = human_frames(30, seed=1)
     r.reset()
     first = r.retarget(x[0])
-    # the per-frame path maps in float32 (FrameNet), the batch path in float64: blended joints agree to float32
-    np.testing.assert_allclose(first, r.retarget_batch(x[:1])[0], atol=1e-5)
+    contact = r._contact_state
+    after_first = BatchState(first[None], contact.weights[None].copy(), contact.corrections[None].copy())
     stream = [r.retarget(f) for f in x[1:]]
     r.reset()
     again = [r.retarget(f) for f in x]
     np.testing.assert_array_equal(np.stack(stream), np.stack(again[1:]))
-    # each stateful frame is the batch solution warm-started from the previous frame
-    warm = r.retarget_batch(x[1:2], q_init=first[None])[0]
-    np.testing.assert_allclose(stream[0], warm, atol=1e-5)
+    # each stateful frame is the batch step from the previous frame's state; the per-frame path maps in
+    # float32 (FrameNet), the batch path in float64: blended joints agree to float32
+    np.testing.assert_allclose(stream[0], r.step_batch(x[1:2], after_first)[0][0], atol=1e-5)
+    r.use_contact = False  # without contact state, a first frame is the batch's held frame
+    r.reset()
+    np.testing.assert_allclose(r.retarget(x[0]), r.retarget_batch(x[:1])[0], atol=1e-5)
+    r.use_contact = True
 
 
 def test_other_solver_settings_use_the_same_table_and_forget_the_state(pair):
@@ -87,13 +93,17 @@ def test_contact_switch_changes_only_pinching_frames(pair):
     [np.full((5, 3), np.nan), np.full((5, 3), np.inf), np.zeros((4, 3)), np.zeros(15), np.zeros((1, 5, 3))],
 )
 def test_garbage_input_raises_and_keeps_state(pair, bad):
+    from lerobot_anydexrt.retarget.retargeter import BatchState
+
     r, _ = pair
     r.reset()
     good = human_frames(1)[0]
     before = r.retarget(good)
+    contact = r._contact_state
+    state = BatchState(before[None], contact.weights[None].copy(), contact.corrections[None].copy())
     with pytest.raises(AnyDexRTError):
         r.retarget(bad)
-    np.testing.assert_allclose(r.retarget(good), r.retarget_batch(good[None], q_init=before[None])[0], atol=1e-5)
+    np.testing.assert_allclose(r.retarget(good), r.step_batch(good[None], state)[0][0], atol=1e-5)
 
 
 def test_batch_input_checks(pair):
