@@ -27,11 +27,14 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from lerobot_anydexrt.frames import FINGERS
+
+if TYPE_CHECKING:
+    from lerobot_anydexrt.human.data import HumanData
 
 HANDS = ("wuji", "allegro", "leap", "xhand", "shadow", "inspire", "ability")
 TRAINING_OPERATOR = 0
@@ -90,10 +93,10 @@ def training_data(size: StudySize):
     return human, human_anchors(op, rng, glove.keypoints)
 
 
-def datasets(size: StudySize, train_palm_m: float, real: Path | None) -> dict[str, list[Recording]]:
+def datasets(size: StudySize, train_palm_m: float, real: HumanData | None) -> dict[str, list[Recording]]:
     """Per split, the pinch-heavy simulated operators (one recording, all operators of the split, each scaled
     to the training hand's palm `train_palm_m`); the test split also holds the real recording's second half."""
-    from lerobot_anydexrt.human.data import concat, load_human, scaled
+    from lerobot_anydexrt.human.data import concat, scaled
     from lerobot_anydexrt.human.hand_size import operator_palm_length
     from lerobot_anydexrt.human.operator import SimulatedOperator
     from lerobot_anydexrt.human.recording import record
@@ -114,23 +117,20 @@ def datasets(size: StudySize, train_palm_m: float, real: Path | None) -> dict[st
             )
         ]
     if real is not None:
-        data = load_human(real)
-        part = data.select(slice(len(data) // 2, None))
+        part = real.select(slice(len(real) // 2, None))
         out["test"].append(
             Recording("real recording, second half", part.fingertips, part.frames, part.fingertips, False)
         )
     return out
 
 
-def real_training_data(real: Path | None):
+def real_training_data(real: HumanData | None):
     """The real recording's first half (its operator's calibration session) and anchors approximated for it."""
-    from lerobot_anydexrt.human.data import load_human
     from lerobot_anydexrt.retarget.simulated_guidance import approximate_human_anchors
 
     if real is None:
         return None
-    data = load_human(real)
-    human = data.select(slice(0, len(data) // 2))
+    human = real.select(slice(0, len(real) // 2))
     return human, approximate_human_anchors(human)
 
 
@@ -230,9 +230,8 @@ def with_contact(r, use: bool):
     return run
 
 
-def evaluate_anydexrt(r, data: Recording, size: StudySize) -> dict[str, Any]:
+def evaluate_anydexrt(r, data: Recording, size: StudySize, closable: np.ndarray) -> dict[str, Any]:
     rows = subsets(r.hand, data, size)
-    closable = closable_pairs(r.templates)
     out: dict[str, Any] = {"closable_pairs": closable.tolist()}
     for label, use in (("on", True), ("off", False)):
         out[label] = {"motion": motion_figures(with_contact(r, use), r.hand, data, rows)}
@@ -296,31 +295,33 @@ def artifact(hand_name: str, cache: Path, size: StudySize, train, source: str = 
 
 def run(hands: list[str], size: StudySize, cache: Path, log=print) -> dict[str, Any]:
     """Every figure of the study for `hands`; results per hand are cached in `cache/results/`."""
+    from lerobot_anydexrt.human.data import load_human
     from lerobot_anydexrt.human.hand_size import operator_palm_length
 
     (cache / "results").mkdir(parents=True, exist_ok=True)
     train = training_data(size)
     real = shared_real_recording()
-    real_train = real_training_data(real)
-    data = datasets(size, operator_palm_length(train[0].keypoints), real)
+    real_data = None if real is None else load_human(real)
+    real_train = real_training_data(real_data)
+    data = datasets(size, operator_palm_length(train[0].keypoints), real_data)
     results: dict[str, Any] = {}
     for name in hands:
         started = time.perf_counter()
         r_sim, train_s = artifact(name, cache, size, train)
         r_real = artifact(name, cache, size, real_train, source="real")[0] if real_train else None
+        closable = closable_pairs(r_sim.templates)  # templates come from the hand's table, not from training
         hand_out: dict[str, Any] = {"train_seconds": train_s}
         for split, recordings in data.items():
             hand_out[split] = {}
             for rec in recordings:
                 r = r_sim if rec.simulated else r_real
-                closable = closable_pairs(r.templates)
                 peer_path = cache / "results" / f"{name}_{split}_{rec.simulated}_vector_{size.motion_samples}_v2.json"
                 if peer_path.is_file():
                     peer = json.loads(peer_path.read_text())
                 else:
                     peer = evaluate_peer(r.hand, rec, size, closable)
                     peer_path.write_text(json.dumps(peer))
-                hand_out[split][rec.name] = {"anydexrt": evaluate_anydexrt(r, rec, size), "vector": peer}
+                hand_out[split][rec.name] = {"anydexrt": evaluate_anydexrt(r, rec, size, closable), "vector": peer}
         results[name] = hand_out
         log(f"{name}: {time.perf_counter() - started:.0f} s")
     return {

@@ -19,14 +19,14 @@ def real_path():
 
 def test_the_real_recording_trains_on_its_first_half_and_is_scored_on_the_second_only(real_path):
     size = dataclasses.replace(pinch_study.StudySize.quick(), frames_per_operator=20)
-    data = pinch_study.datasets(size, train_palm_m=0.09, real=real_path)
+    recording = load_human(real_path)
+    data = pinch_study.datasets(size, train_palm_m=0.09, real=recording)
     assert [r.simulated for r in data["validation"]] == [True]
     assert [r.simulated for r in data["test"]] == [True, False]
-    recording = load_human(real_path)
     half = len(recording) // 2
     scored = data["test"][1]
     np.testing.assert_array_equal(scored.tips, recording.fingertips[half:])
-    human, anchors = pinch_study.real_training_data(real_path)
+    human, anchors = pinch_study.real_training_data(recording)
     np.testing.assert_array_equal(human.fingertips, recording.fingertips[:half])
     assert set(anchors.hand_tips) == {"lateral", "bending"}
 
