@@ -52,6 +52,8 @@ class ContactConfig:
 
     low: float = 0.5  # classifier score at which a pair starts to be pulled closed
     high: float = 0.8  # score at which it is fully closed
+    open_gap_m: float = 0.025  # a human pair (glove tips, training-hand size) farther apart is pulled less ...
+    far_gap_m: float = 0.035  # ... and from here on not at all, whatever the classifier says
     follow: float = 0.0  # fraction of the mapped pair's motion passed on to the robot contact (closure vs motion)
     neighbours: int = 4  # pinch templates blended into the contact
     max_weight_step: float = 0.15  # per frame, from a previous frame's state
@@ -66,6 +68,10 @@ class ContactConfig:
             raise AnyDexRTError(
                 "The contact refinement needs 0 <= low < high <= 1, follow in [0, 1] and at least one neighbour, "
                 f"got low={self.low}, high={self.high}, follow={self.follow}, neighbours={self.neighbours}."
+            )
+        if not 0.0 < self.open_gap_m < self.far_gap_m:
+            raise AnyDexRTError(
+                f"The contact gaps need 0 < open_gap_m < far_gap_m, got {self.open_gap_m} and {self.far_gap_m}."
             )
         if self.contact_gain < 0 or self.track_steps < 1 or not 0.0 <= self.track_from < 1.0:
             raise AnyDexRTError(
@@ -86,15 +92,32 @@ class ContactConfig:
         return cls(**data)
 
 
-def contact_weights(scores: np.ndarray, config: ContactConfig) -> np.ndarray:
-    """Pull weight in [0, 1] per pair (..., P) from classifier scores (..., P): smoothstep over low..high."""
-    t = np.clip((np.asarray(scores, dtype=np.float64) - config.low) / (config.high - config.low), 0.0, 1.0)
+def _smoothstep(t: np.ndarray) -> np.ndarray:
+    t = np.clip(t, 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
 
 
-def next_weights(previous: np.ndarray | None, scores: np.ndarray, config: ContactConfig) -> np.ndarray:
-    """Pull weights (..., P) one frame on from `previous` (None: a held frame, the scores' own weights)."""
-    target = contact_weights(scores, config)
+def contact_weights(scores: np.ndarray, gaps: np.ndarray, config: ContactConfig) -> np.ndarray:
+    """Pull weight in [0, 1] per pair (..., P) from classifier scores and the human pairs' gaps in metres
+    (..., P): smoothstep over low..high of the score, times one fading out over open_gap_m..far_gap_m of the
+    gap (a classifier fooled by an unfamiliar hand never closes a pair whose fingers are centimetres apart)."""
+    score = _smoothstep((np.asarray(scores, dtype=np.float64) - config.low) / (config.high - config.low))
+    gate = 1.0 - _smoothstep(
+        (np.asarray(gaps, dtype=np.float64) - config.open_gap_m) / (config.far_gap_m - config.open_gap_m)
+    )
+    return score * gate
+
+
+def human_gaps(tips: np.ndarray, n_fingers: int, scale: float = 1.0) -> np.ndarray:
+    """Thumb-finger distances (..., F - 1) of human tips (..., 5, 3), times `scale` (the operator's size match)."""
+    return scale * np.linalg.norm(tips[..., 1:n_fingers, :] - tips[..., :1, :], axis=-1)
+
+
+def next_weights(
+    previous: np.ndarray | None, scores: np.ndarray, gaps: np.ndarray, config: ContactConfig
+) -> np.ndarray:
+    """Pull weights (..., P) one frame on from `previous` (None: a held frame, this frame's own weights)."""
+    target = contact_weights(scores, gaps, config)
     if previous is None:
         return target
     step = config.max_weight_step
@@ -269,11 +292,16 @@ class ContactState:
         self.active = False
 
     def step(
-        self, scores: np.ndarray, mapped: np.ndarray, refinement: ContactRefinement | None, smoothing: float
+        self,
+        scores: np.ndarray,
+        gaps: np.ndarray,
+        mapped: np.ndarray,
+        refinement: ContactRefinement | None,
+        smoothing: float,
     ) -> np.ndarray:
-        """This frame's targets (F, 3) from its scores (P,) and mapped targets (F, 3); `refinement` None
-        updates the weights only (the targets stay as mapped)."""
-        self.weights = next_weights(self.weights, scores, self.config)
+        """This frame's targets (F, 3) from its scores and human gaps (P,) and mapped targets (F, 3);
+        `refinement` None updates the weights only (the targets stay as mapped)."""
+        self.weights = next_weights(self.weights, scores, gaps, self.config)
         if refinement is None:
             self.active = bool(self.weights.any())
             return mapped

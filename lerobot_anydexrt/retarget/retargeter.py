@@ -39,6 +39,7 @@ from lerobot_anydexrt.retarget.contact import (
     ContactRefinement,
     ContactState,
     PinchTracker,
+    human_gaps,
     next_corrections,
     next_weights,
 )
@@ -367,7 +368,8 @@ class Retargeter:
         The hot path (`docs/bench-latency.md`): one `FrameNet` call, the contact refinement only while some
         pair's score is above the refinement's `low` or its weight has not decayed yet, one stacked kd-tree query.
         """
-        out = self._frame_net(_check_frame(fingertips))
+        frame = _check_frame(fingertips)
+        out = self._frame_net(frame)
         mapped = out[: self.n_fingers]
         logits = out[self.n_fingers :, 0].tolist() if self.use_contact else None  # a list: max() costs < 1 us
         state = self._contact_state
@@ -376,7 +378,8 @@ class Retargeter:
             was_pulled = state.active
             refinement = self.refinement if self.refine_targets else None
             scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
-            mapped = state.step(scores, mapped, refinement, self.smoothing)
+            gaps = human_gaps(frame, self.n_fingers, self.operator_scale)
+            mapped = state.step(scores, gaps, mapped, refinement, self.smoothing)
         q = self.solver.solve_one(mapped, self._last)
         if pulled and state.weights.any() and self.contact_mode == "track":
             warm = was_pulled and self._last is not None  # continuity: the solver may switch branch in a pinch
@@ -397,7 +400,8 @@ class Retargeter:
         if self.use_contact and self.contact_mode != "snap":
             scores = self._contact(array)
             config = self.refinement.config
-            weights = next_weights(None if state is None else state.weights, scores, config)
+            gaps = human_gaps(array, self.n_fingers, self.operator_scale)
+            weights = next_weights(None if state is None else state.weights, scores, gaps, config)
             if self.refine_targets:
                 now = self.refinement.refine(mapped, weights) - mapped
                 corrections = next_corrections(None if state is None else state.corrections, now, self.smoothing)

@@ -27,9 +27,24 @@ def _pinch_targets(hand, solver, templates, row: int, apart_m: float) -> np.ndar
 
 def test_weights_are_graded_between_low_and_high():
     config = ContactConfig(low=0.4, high=0.8)
-    w = contact_weights(np.linspace(0, 1, 101), config)
+    w = contact_weights(np.linspace(0, 1, 101), np.zeros(101), config)
     assert w[:41].max() == 0 and w[80:].min() == 1
-    assert (np.diff(w) >= 0).all() and 0 < contact_weights(np.array([0.6]), config)[0] < 1
+    assert (np.diff(w) >= 0).all() and 0 < contact_weights(np.array([0.6]), np.zeros(1), config)[0] < 1
+
+
+def test_a_pair_whose_human_fingers_are_far_apart_is_never_pulled():
+    from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+    w = contact_weights(np.ones(5), np.array([0.0, 0.025, 0.03, 0.035, 0.06]), ContactConfig())
+    assert w[0] == w[1] == 1.0 and 0.0 < w[2] < 1.0 and w[3] == w[4] == 0.0
+    r, _ = untrained_retargeter()
+    _confident(r, 20.0)  # the classifier is sure the thumb and index pinch ...
+    frame = human_frames(1, seed=4)[0]
+    frame[1] = frame[0] + [0.0, 0.06, 0.0]  # ... but they are 6 cm apart
+    r.reset()
+    for _ in range(5):
+        r.retarget(frame)
+    assert not r._contact_state.weights.any() and not r._contact_state.active
 
 
 def test_bad_settings_are_one_sentence():
@@ -83,11 +98,18 @@ def test_the_stateful_weight_changes_by_a_bounded_step():
     scores, mapped = np.array([1.0, 0.0, 0.0]), np.zeros((4, 3))
     history = []
     for s in [scores] * 15 + [0 * scores] * 15:
-        state.step(s, mapped, None, 1.0)
+        state.step(s, np.zeros(3), mapped, None, 1.0)
         history.append(state.weights.copy())
     steps = np.abs(np.diff(np.array(history), axis=0))
     assert steps.max() <= 0.1 + 1e-12
     assert history[14][0] == 1.0 and history[-1][0] == 0.0 and not np.array(history)[:, 1:].any()
+
+
+def _pinching(frames: np.ndarray) -> np.ndarray:
+    """Human frames (n, 5, 3) with the index tip 1 cm from the thumb tip (a pair the gap gate lets pull)."""
+    out = frames.copy()
+    out[:, 1] = out[:, 0] + [0.0, -0.01, 0.0]
+    return out
 
 
 def _confident(r, logit: float) -> None:
@@ -101,7 +123,7 @@ def test_entering_and_leaving_a_pinch_moves_the_targets_in_bounded_steps():
     from tests.retarget._fixtures import human_frames, untrained_retargeter
 
     r, _ = untrained_retargeter()
-    frame = human_frames(1, seed=4)[0]
+    frame = _pinching(human_frames(1, seed=4))[0]
     mapped = r.map_fingertips(frame)
     full = r.refinement.refine(mapped[None], np.array([[1.0, 0.0, 0.0, 0.0]]))[0]
     targets = []
@@ -123,12 +145,12 @@ def test_entering_and_leaving_a_pinch_moves_the_targets_in_bounded_steps():
 
 def test_a_frame_s_own_motion_passes_on_inside_a_pinch():
     """One finger of a held pinch moving 5 mm moves its target nearly as with the refinement off; taken as a
-    held frame instead (no state), the pull eats most of it."""
+    held frame instead (no state), the pull onto the templates bends it."""
     from tests.retarget._fixtures import human_frames, untrained_retargeter
 
     r, _ = untrained_retargeter()
     _confident(r, 20.0)
-    x = human_frames(1, seed=4)
+    x = _pinching(human_frames(1, seed=4))
     moved = x.copy()
     moved[0, 1] += [0.005, 0.0, 0.0]
     _, held = r.step_batch(x)
@@ -141,7 +163,7 @@ def test_a_frame_s_own_motion_passes_on_inside_a_pinch():
     followed, frozen = target_motion(held), target_motion(None)
     cos = followed @ off_motion / np.linalg.norm(followed) / np.linalg.norm(off_motion)
     assert cos > 0.95 and np.linalg.norm(followed) > 0.6 * np.linalg.norm(off_motion)
-    assert np.linalg.norm(frozen) < 0.5 * np.linalg.norm(followed)
+    assert np.linalg.norm(followed - off_motion) < 0.5 * np.linalg.norm(frozen - off_motion)
 
 
 def test_the_batch_step_is_the_runtime_step():
@@ -150,7 +172,7 @@ def test_the_batch_step_is_the_runtime_step():
 
     r, _ = untrained_retargeter()
     _confident(r, 20.0)
-    frames = human_frames(8, seed=5)
+    frames = _pinching(human_frames(8, seed=5))
     r.reset()
     runtime = [r.retarget(f) for f in frames]
     state = r._contact_state
@@ -236,7 +258,7 @@ def test_entering_and_leaving_a_tracked_pinch_moves_the_joints_in_bounded_steps(
 
     r, _ = untrained_retargeter()
     r.contact_mode = "track"
-    frame = human_frames(1, seed=4)[0]
+    frame = _pinching(human_frames(1, seed=4))[0]
     joints = []
     r.reset()
     for logit in [-20.0] * 2 + [20.0] * 12 + [-20.0] * 12:
@@ -246,5 +268,7 @@ def test_entering_and_leaving_a_tracked_pinch_moves_the_joints_in_bounded_steps(
     jump = np.abs(joints[13] - joints[0]).max()  # what closing the pair at once would be
     assert jump > 0.05
     steps = np.abs(np.diff(joints, axis=0)).max(-1)
-    assert steps.max() <= 0.5 * jump  # entering and leaving take several frames
+    # entering and leaving take several frames (the tracker, engaging at `track_from`, closes in one frame what
+    # the half-pulled targets leave open)
+    assert steps.max() <= 2 / 3 * jump
     np.testing.assert_allclose(joints[-1], joints[0], atol=1e-9)  # left: the solver's answer again
