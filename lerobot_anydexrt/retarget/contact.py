@@ -50,8 +50,8 @@ _MIN_SQ_DIST = 1e-10
 class ContactConfig:
     """Contact refinement settings (stored in the artifact manifest)."""
 
-    low: float = 0.5  # classifier score at which a pair starts to be pulled closed
-    high: float = 0.8  # score at which it is fully closed
+    low: float = 0.2  # classifier score at which a pair starts to be pulled closed
+    high: float = 0.5  # score at which it is fully closed
     open_gap_m: float = 0.025  # a human pair (glove tips, training-hand size) farther apart is pulled less ...
     far_gap_m: float = 0.035  # ... and from here on not at all, whatever the classifier says
     follow: float = 0.0  # fraction of the mapped pair's motion passed on to the robot contact (closure vs motion)
