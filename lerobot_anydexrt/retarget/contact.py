@@ -2,7 +2,9 @@
 
 Stage between the mapper and the solver (targets in, targets out): for each thumb-finger pair the
 contact classifier scores, a weight `w` grows from 0 to 1 as the score rises through `low`..`high`
-(smoothstep), and the pair's targets move by `w` toward a closed robot pinch:
+(smoothstep) and falls back to 0 as the human pair's gap grows through `open_gap_m`..`far_gap_m` (fingers
+centimetres apart never close, whatever a classifier fooled by an unfamiliar hand says), and the pair's
+targets move by `w` toward a closed robot pinch:
 
     contact  = blended pinch templates nearest to (mapped thumb, mapped finger)   (`PinchTemplates`)
     thumb'   = thumb  + w * (contact_thumb  + follow * (mid - contact_mid) - thumb)
