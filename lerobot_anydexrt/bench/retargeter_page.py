@@ -65,8 +65,8 @@ def _header(data: dict[str, Any]) -> list[str]:
         f"mapper step on augmented batches (shift {t['contact_shift_mm']:.0f} mm, scale ±{t['contact_scale_pct']:.0f} "
         f"%), kept as the moving average of its weights (time constant {t['contact_average']:g}, decay "
         f"{t['contact_decay']:g} per step). Mapper level = mapped targets with the frame of the nearest robot sample; "
-        "end to end = FK of the solved joints (with the contact refinement unless a column says otherwise); both are the "
-        "benchmark's evaluation (`bench/evaluate.py`), averaged over the held-out operators. Each held-out hand is "
+        "end to end = FK of the solved joints (with the contact refinement unless a column says otherwise); both are "
+        "the benchmark's evaluation (`bench/evaluate.py`), averaged over the held-out operators. Each held-out hand is "
         f"scaled to the training hand's palm length (`protocol.size_matched`; factors {factors}); the size-match "
         f"section shows it off. Frame-to-frame figures and latencies use the first {extras['f2f_frames']} frames of "
         "each held-out operator's contiguous 120 Hz trajectory.",
@@ -91,7 +91,7 @@ def _motion(res: _Results) -> list[str]:
     lines = [
         "## Motion consistency, seed 0 (bar: mapper LMC ≥ 90; end-to-end LMC above dex-retargeting)",
         "",
-        "| hand | mapper GMC / LMC | end-to-end GMC / LMC | e2e LMC with the contact refinement off (a pair scores > 0.5 on) | e2e LMC "
+        "| hand | mapper GMC / LMC | end-to-end GMC / LMC | e2e LMC, refinement off (a pair scores > 0.5 on) | e2e LMC "
         "on-manifold dirs | zero responses e2e | mapped / robot extent mm (mean over fingers) | anchor error mm "
         "(thumb, mean) | dex-retargeting e2e GMC / LMC, same frames |",
         "|---|---|---|---|---|---|---|---|---|",
@@ -258,14 +258,15 @@ def _solvers(res: _Results, data: dict[str, Any]) -> list[str]:
     lines = [
         "## Solver variants (seed 0): blend of the nearest samples, nearest sample, continuity",
         "",
-        "End-to-end LMC (perturbation protocol) with and without the contact refinement and its zero responses, the median "
-        "distance of the solved fingertip to its mapped target (refinement off), pinch success with the classifier, and "
+        "End-to-end LMC (perturbation protocol) with and without the contact refinement and its zero responses, the "
+        "median distance of the solved fingertip to its mapped target (refinement off), pinch success with the "
+        "classifier, and "
         f"on the first {data['extras']['f2f_frames']} frames of each held-out trajectory (stateful `retarget`) "
         "frame-to-frame LMC, joint jumps and the median thread time per frame (batch 1, one thread; the machine's "
         "other jobs inflate it: docs/bench-latency.md times the default against the nearest sample on a quiet core).",
         "",
-        "| hand | solver | e2e LMC (refinement off) | zero responses | target error mm | pinch success | frame-to-frame LMC "
-        "| f2f zero responses | joint jump median / p99 rad | µs per frame |",
+        "| hand | solver | e2e LMC (refinement off) | zero responses | target error mm | pinch success "
+        "| frame-to-frame LMC | f2f zero responses | joint jump median / p99 rad | µs per frame |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for hand in res.hands:
