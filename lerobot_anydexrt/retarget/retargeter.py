@@ -366,7 +366,7 @@ class Retargeter:
         """One frame: human tips (5, 3) -> joints (D,), continuing from the last frame's configuration.
 
         The hot path (`docs/bench-latency.md`): one `FrameNet` call, the contact refinement only while some
-        pair's score is above the refinement's `low` or its weight has not decayed yet, one stacked kd-tree query.
+        pair's score is above the refinement's `low` or its pull has not decayed yet, one stacked kd-tree query.
         """
         frame = _check_frame(fingertips)
         out = self._frame_net(frame)
