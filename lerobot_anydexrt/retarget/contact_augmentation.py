@@ -6,12 +6,34 @@ pinches (docs/decisions.md). What stays the same across hands and gloves is that
 the two tips close, wherever the hand is. Each training pair is therefore moved as a whole (a random
 shift), scaled about the wrist (hand size), and the thumb-to-finger vector turned to a random direction
 about the thumb tip (the glove's error has no fixed direction); its length, and so the label, is kept
-up to the scale.
+up to the scale. Gloves also read pinches wider for some operators and pairs than for the training
+operator (thumb-ring: ~1 cm for operator 0, ~2 cm for others), so `widen_pinches` adds a copy of every
+pinching pair with its finger moved away from the thumb before training.
 """
 
 from __future__ import annotations
 
+import numpy as np
 import torch
+
+
+def widen_pinches(tips: np.ndarray, labels: np.ndarray, widen_m: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Contact tips (N, F, 3) and labels (N, F - 1) plus, per pair, a copy of each row labelled pinching with
+    that finger moved U(0, widen_m) further from the thumb tip (same labels); nothing added when widen_m is 0."""
+    tips, labels = np.asarray(tips, np.float64), np.asarray(labels)
+    if widen_m <= 0:
+        return tips, labels
+    rng = np.random.default_rng([seed, 7])
+    new_tips, new_labels = [tips], [labels]
+    for pair in range(labels.shape[1]):
+        rows = labels[:, pair] > 0
+        moved = tips[rows].copy()
+        axis = moved[:, pair + 1] - moved[:, 0]
+        axis /= np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
+        moved[:, pair + 1] += axis * rng.uniform(0.0, widen_m, size=(len(moved), 1))
+        new_tips.append(moved)
+        new_labels.append(labels[rows])
+    return np.concatenate(new_tips), np.concatenate(new_labels)
 
 
 def random_rotations(n: int, generator: torch.Generator) -> torch.Tensor:

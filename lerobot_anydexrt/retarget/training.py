@@ -32,7 +32,7 @@ from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.hands.tables import sample_table
 from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.retarget import losses
-from lerobot_anydexrt.retarget.contact_augmentation import augment_pinch_batch
+from lerobot_anydexrt.retarget.contact_augmentation import augment_pinch_batch, widen_pinches
 from lerobot_anydexrt.retarget.glove_alignment import glove_rotation
 from lerobot_anydexrt.retarget.mlp import ContactClassifier, FingertipMapper
 from lerobot_anydexrt.retarget.normalization import Normalizer
@@ -86,6 +86,9 @@ class TrainingConstants:
     # scale (fraction) of each pair; the thumb-finger vector is always turned to a random direction.
     contact_shift_m: float = 0.03
     contact_scale: float = 0.15
+    # Pinching pairs copied with the finger up to this far (metres) further from the thumb
+    # (`contact_augmentation.widen_pinches`): other operators' gloves read pinches wider.
+    contact_widen_m: float = 0.015
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "motion_step_m", tuple(float(v) for v in self.motion_step_m))
@@ -107,10 +110,10 @@ class TrainingConstants:
             raise AnyDexRTError(
                 f"contact_average is a fraction of the classifier's steps in [0, 1], got {self.contact_average}."
             )
-        if not (self.contact_shift_m >= 0 and 0 <= self.contact_scale < 1):
+        if not (self.contact_shift_m >= 0 and 0 <= self.contact_scale < 1 and self.contact_widen_m >= 0):
             raise AnyDexRTError(
-                f"contact_shift_m must be >= 0 and contact_scale in [0, 1), got {self.contact_shift_m} and "
-                f"{self.contact_scale}."
+                f"contact_shift_m and contact_widen_m must be >= 0 and contact_scale in [0, 1), got "
+                f"{self.contact_shift_m}, {self.contact_widen_m} and {self.contact_scale}."
             )
         lo, hi = self.motion_step_m
         if not 0 < lo <= hi:
@@ -526,6 +529,12 @@ def train(
         contact_data = human if both_classes else simulated_contact_data(human, seed=config.seed)
     if contact_data.labels is None:
         raise AnyDexRTError("The contact data has no pinch labels; give labelled pinch / non-pinch poses.")
+    contact_tips, contact_labels = widen_pinches(
+        np.asarray(contact_data.fingertips, np.float64)[:, :n_f],
+        np.asarray(contact_data.labels)[:, : n_f - 1],
+        config.constants.contact_widen_m,
+        config.seed,
+    )
     data = TrainingData(
         fingers=tuple(hand.fingers),
         human_tips=np.asarray(human.fingertips, np.float64)[:, :n_f],
@@ -534,8 +543,8 @@ def train(
         robot_frames=table.frames,
         human_anchors=human_anchors,
         robot_anchors=robot_anchors,
-        contact_tips=np.asarray(contact_data.fingertips, np.float64),
-        contact_labels=np.asarray(contact_data.labels, np.float32)[:, : n_f - 1],
+        contact_tips=contact_tips,
+        contact_labels=contact_labels.astype(np.float32),
         glove_rotation=None if anchors is None else glove_rotation(anchors),
     )
     trained = fit(data, config, hand.name)
