@@ -294,19 +294,10 @@ class ContactState:
         self.active = False
 
     def step(
-        self,
-        scores: np.ndarray,
-        gaps: np.ndarray,
-        mapped: np.ndarray,
-        refinement: ContactRefinement | None,
-        smoothing: float,
+        self, scores: np.ndarray, gaps: np.ndarray, mapped: np.ndarray, refinement: ContactRefinement, smoothing: float
     ) -> np.ndarray:
-        """This frame's targets (F, 3) from its scores and human gaps (P,) and mapped targets (F, 3);
-        `refinement` None updates the weights only (the targets stay as mapped)."""
+        """This frame's targets (F, 3) from its scores and human gaps (P,) and mapped targets (F, 3)."""
         self.weights = next_weights(self.weights, scores, gaps, self.config)
-        if refinement is None:
-            self.active = bool(self.weights.any())
-            return mapped
         now = refinement.refine(mapped[None], self.weights[None])[0] - mapped
         self.corrections = next_corrections(self.corrections, now, smoothing)
         self.active = bool(self.weights.any()) or float(np.abs(self.corrections).max()) >= self.DECAYED_M

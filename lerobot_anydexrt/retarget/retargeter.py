@@ -316,11 +316,6 @@ class Retargeter:
 
     # --- the pipeline -----------------------------------------------------------------------------
     @property
-    def refine_targets(self) -> bool:
-        """Whether the targets are pulled onto the pinch templates (both "refine" and "track" do)."""
-        return self.contact_mode in ("refine", "track")
-
-    @property
     def smoothing(self) -> float:
         """The correction's per-frame smoothing: "track" closes each pair exactly after the solver, and a
         lagging target would leave it with a jump when the tracker lets go, so it takes each frame's own."""
@@ -376,10 +371,9 @@ class Retargeter:
         pulled = logits and self.contact_mode != "snap" and (max(logits) > self._pull_logit or state.active)
         if pulled:
             was_pulled = state.active
-            refinement = self.refinement if self.refine_targets else None
             scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
             gaps = human_gaps(frame, self.n_fingers, self.operator_scale)
-            mapped = state.step(scores, gaps, mapped, refinement, self.smoothing)
+            mapped = state.step(scores, gaps, mapped, self.refinement, self.smoothing)
         q = self.solver.solve_one(mapped, self._last)
         if pulled and state.weights.any() and self.contact_mode == "track":
             warm = was_pulled and self._last is not None  # continuity: the solver may switch branch in a pinch
@@ -397,15 +391,13 @@ class Retargeter:
         array = _check_fingertips(x, "batch")
         mapped = self._map(array)
         weights = corrections = None
-        if self.use_contact and self.contact_mode != "snap":
-            scores = self._contact(array)
-            config = self.refinement.config
+        if self.use_contact and self.contact_mode != "snap":  # "refine" and "track" both pull the targets
             gaps = human_gaps(array, self.n_fingers, self.operator_scale)
-            weights = next_weights(None if state is None else state.weights, scores, gaps, config)
-            if self.refine_targets:
-                now = self.refinement.refine(mapped, weights) - mapped
-                corrections = next_corrections(None if state is None else state.corrections, now, self.smoothing)
-                mapped = mapped + corrections
+            config = self.refinement.config
+            weights = next_weights(None if state is None else state.weights, self._contact(array), gaps, config)
+            now = self.refinement.refine(mapped, weights) - mapped
+            corrections = next_corrections(None if state is None else state.corrections, now, self.smoothing)
+            mapped = mapped + corrections
         q_init = None if state is None else state.q
         q = self.solver.solve(mapped, q_init)
         if weights is not None and self.contact_mode == "track":

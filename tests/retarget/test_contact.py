@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lerobot_anydexrt.errors import AnyDexRTError
-from lerobot_anydexrt.retarget.contact import ContactConfig, ContactRefinement, ContactState, contact_weights
+from lerobot_anydexrt.retarget.contact import ContactConfig, ContactRefinement, contact_weights, next_weights
 from tests.retarget._fixtures import wuji_pinch_setup
 
 
@@ -50,6 +50,10 @@ def test_a_pair_whose_human_fingers_are_far_apart_is_never_pulled():
 def test_bad_settings_are_one_sentence():
     with pytest.raises(AnyDexRTError, match="low < high"):
         ContactConfig(low=0.8, high=0.5)
+    with pytest.raises(AnyDexRTError, match="open_gap_m < far_gap_m"):
+        ContactConfig(open_gap_m=0.04, far_gap_m=0.03)
+    with pytest.raises(AnyDexRTError, match="smoothing must lie in"):
+        ContactConfig(smoothing=0.0)
 
 
 def test_a_pulled_pair_closes_on_the_robot_and_an_unpulled_one_is_untouched(setup):
@@ -94,12 +98,12 @@ def test_rolling_one_finger_moves_the_contact_toward_it(setup):
 
 
 def test_the_stateful_weight_changes_by_a_bounded_step():
-    state = ContactState(4, ContactConfig(max_weight_step=0.1))
-    scores, mapped = np.array([1.0, 0.0, 0.0]), np.zeros((4, 3))
+    config = ContactConfig(max_weight_step=0.1)
+    scores, weights = np.array([1.0, 0.0, 0.0]), np.zeros(3)
     history = []
     for s in [scores] * 15 + [0 * scores] * 15:
-        state.step(s, np.zeros(3), mapped, None, 1.0)
-        history.append(state.weights.copy())
+        weights = next_weights(weights, s, np.zeros(3), config)
+        history.append(weights.copy())
     steps = np.abs(np.diff(np.array(history), axis=0))
     assert steps.max() <= 0.1 + 1e-12
     assert history[14][0] == 1.0 and history[-1][0] == 0.0 and not np.array(history)[:, 1:].any()

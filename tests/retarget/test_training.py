@@ -176,6 +176,8 @@ def test_contact_augmentation_settings_change_the_classifier_and_are_checked():
     assert not torch.equal(on.contact.net.w0, off.contact.net.w0)
     with pytest.raises(AnyDexRTError, match="contact_scale"):
         _config(contact_scale=1.5)
+    with pytest.raises(AnyDexRTError, match="contact_widen_m must be >= 0"):
+        _config(contact_widen_m=-0.01)
 
 
 def test_the_classifier_kept_is_the_average_of_its_steps():
