@@ -70,14 +70,17 @@ class Task:
 
 
 def plan(hands: Iterable[str], methods: Iterable[str], size: BenchSize, real: bool) -> list[Task]:
-    """Every task of a run, Table 1 first (so a partial run already fills the main table)."""
+    """Every task of a run, Table 1 first (so a partial run already fills the main table).
+
+    Table 1 goes seed by seed over the hands: tasks run side by side are then of different hands, so two
+    workers never fit the same hand's GeoRT neural FK at once (seed 0 fits it, later seeds load it)."""
     hands, methods = list(hands), [method(m) for m in methods]
-    seeds = lambda m, n: range(n if m.stochastic else 1)  # noqa: E731
     tasks = [
         Task(TaskKey(h, m.name, DEFAULT, s), clouds=(s == 0 and m.name == "anydexrt"))
+        for s in range(size.seeds)
         for h in hands
         for m in methods
-        for s in seeds(m, size.seeds)
+        if s == 0 or m.stochastic
     ]
     if ABLATION_HAND in hands and "anydexrt" in [m.name for m in methods] and size.ablation_seeds:
         tasks += [

@@ -52,6 +52,9 @@ def test_plan_covers_every_table_and_puts_table1_first():
     # stochastic methods get every seed, deterministic ones one run
     assert len(table1) == 2 * (2 * QUICK.seeds + 2)
     assert keys[: len(table1)] == table1
+    # a hand's GeoRT seeds are far apart in the plan, so workers side by side do not fit its neural FK twice
+    geort = [i for i, k in enumerate(keys) if k.method == "geort" and k.hand == "wuji"]
+    assert min(b - a for a, b in zip(geort, geort[1:])) > 2
     assert {k.variant for k in keys if k.variant.startswith("ablate") or k.variant == "full-chamfer"} == set(ABLATION)
     rotations = [k for k in keys if k.variant.startswith("rot-")]
     assert len(rotations) == len(QUICK.rotations) * len(QUICK.rotation_axes) * len(METHODS)
