@@ -1,0 +1,89 @@
+"""Where end-to-end motion consistency is lost: mapped targets the robot can reach against those it cannot.
+
+Per hand, the artifact of the pinch study (`bench.pinch_study.artifact`: simulated operator 0, seed 0, the
+contact refinement off here) is scored on the validation operators 1-4. Each (frame, finger) is binned by
+its reach error: the distance from the solved fingertip (FK of `retarget_batch`) to the mapped target. Per
+bin, mapper and end-to-end GMC / LMC of that finger on those frames (ε = 5 mm, 4 random directions), pooled
+over fingers by their frame counts. A loss confined to the far bins is the mapper sending targets outside
+the robot's reach, not the solver missing reachable ones.
+
+    ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_reachability.py \
+        --hands wuji allegro leap xhand shadow inspire ability --cache /tmp/pinch_cache
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from lerobot_anydexrt.bench import pinch_study
+from lerobot_anydexrt.hands.tables import sample_table
+from lerobot_anydexrt.human.hand_size import operator_palm_length
+from lerobot_anydexrt.metrics import end_to_end, mapper_level, motion_consistency
+from lerobot_anydexrt.settings import cache_dir
+
+BINS_MM = ((0.0, float("inf")), (0.0, 1.0), (1.0, 5.0), (5.0, float("inf")))  # all frames first
+MIN_FRAMES = 5  # a finger's bin with fewer frames is left out of the pooled figure
+
+
+def reach_error(r, tips: np.ndarray) -> np.ndarray:
+    """(N, F) distance from each solved fingertip to its mapped target, refinement off (metres)."""
+    solved, _ = r.hand.forward(r.retarget_batch(tips))
+    return np.linalg.norm(np.asarray(solved) - r.map_fingertips(tips), axis=-1)
+
+
+def binned(r, tips: np.ndarray, frames: np.ndarray) -> list[dict[str, float]]:
+    """Per reach-error bin: its share of (frame, finger) pairs and the pooled mapper / end-to-end GMC, LMC."""
+    table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
+    levels = {"mapper": mapper_level(r.map_fingertips, table.tips, table.frames), "e2e": end_to_end(r, r.hand)}
+    err_mm = 1000 * reach_error(r, tips)
+    rows = []
+    for lo, hi in BINS_MM:
+        inside = (err_mm >= lo) & (err_mm < hi)
+        sums = {f"{level} {m}": 0.0 for level in levels for m in ("gmc", "lmc")}
+        counted = 0
+        for j in range(err_mm.shape[1]):
+            pick = np.flatnonzero(inside[:, j])
+            if len(pick) < MIN_FRAMES:
+                continue
+            for level, respond in levels.items():
+                res = motion_consistency(respond, tips[pick], frames[pick])
+                sums[f"{level} gmc"] += len(pick) * res.per_finger_gmc[j]
+                sums[f"{level} lmc"] += len(pick) * res.per_finger_lmc[j]
+            counted += len(pick)
+        rows.append({"share": inside.mean(), **{k: v / counted if counted else float("nan") for k, v in sums.items()}})
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--hands", nargs="+", default=["wuji"])
+    parser.add_argument("--samples", type=int, default=150, help="validation frames scored per hand")
+    parser.add_argument("--cache", default=str(cache_dir() / "pinch_study"), help="the pinch study's artifact cache")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    size = pinch_study.StudySize(motion_samples=args.samples)
+    train = pinch_study.training_data(size)
+    val = pinch_study.datasets(size, operator_palm_length(train[0].keypoints), None)["validation"][0]
+    bins = " | ".join(f"{lo:g}-{hi:g} mm" for lo, hi in BINS_MM[1:])
+    print("Each cell: share of (frame, finger) pairs: mapper / e2e GMC, mapper / e2e LMC (%).\n")
+    print(f"| hand | all frames | {bins} |")
+    print("|---|" + "---|" * len(BINS_MM))
+    for name in args.hands:
+        r, _ = pinch_study.artifact(name, Path(args.cache), size, train)
+        r.use_contact = False
+        pick = pinch_study.subsets(r.hand, val, size)["all"]
+        tips, frames = val.tips[pick], val.frames[pick]
+        cells = [
+            f"{100 * b['share']:.0f} %: {b['mapper gmc']:.1f} / {b['e2e gmc']:.1f}, {b['mapper lmc']:.1f} / "
+            f"{b['e2e lmc']:.1f}"
+            for b in binned(r, tips, frames)
+        ]
+        print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
