@@ -90,6 +90,7 @@ def main() -> None:
     from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter
     from lerobot_anydexrt.human.data import load_human
     from lerobot_anydexrt.human.hand_size import operator_palm_length
+    from lerobot_anydexrt.provenance import code_fingerprint
     from lerobot_anydexrt.retarget import Retargeter
 
     load_start = os.getloadavg()[0]
@@ -124,7 +125,8 @@ def main() -> None:
         "# Per-frame retargeting latency",
         "",
         f"Command: `{' '.join([Path(sys.executable).name, *sys.argv])}`  ",
-        f"Date: {datetime.date.today().isoformat()}; machine: {platform.processor() or platform.machine()}, "
+        f"Date: {datetime.date.today().isoformat()}; code fingerprint {code_fingerprint()}; machine: "
+        f"{platform.processor() or platform.machine()}, "
         f"{os.cpu_count()} logical CPUs shared with other jobs (1-minute load average {load_start:.1f} at the start, "
         f"{os.getloadavg()[0]:.1f} at the end), Python {platform.python_version()}, torch {torch.__version__}, numpy "
         f"{np.__version__}; one thread, batch 1.  ",
