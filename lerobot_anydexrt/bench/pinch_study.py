@@ -272,6 +272,7 @@ def artifact(hand_name: str, cache: Path, size: StudySize, train, source: str = 
     from lerobot_anydexrt.errors import ArtifactError
     from lerobot_anydexrt.hands import load_hand
     from lerobot_anydexrt.retarget import Retargeter
+    from lerobot_anydexrt.retarget.contact import ContactConfig
     from lerobot_anydexrt.retarget.training import TrainConfig
     from lerobot_anydexrt.retarget.training import train as train_retargeter
 
@@ -281,7 +282,9 @@ def artifact(hand_name: str, cache: Path, size: StudySize, train, source: str = 
     frames = size.train_frames if source == "sim" else "real-first-half"
     path = cache / "artifacts" / f"{hand_name}_s{size.seed}_f{frames}_{key}"
     try:
-        return Retargeter.load(path, hand), None
+        cached = Retargeter.load(path, hand)
+        cached.use_contact_config(ContactConfig())  # the package's settings, not those it was saved with
+        return cached, None
     except ArtifactError:
         pass
     human, anchors = train

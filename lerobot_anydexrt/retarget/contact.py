@@ -4,25 +4,25 @@ Stage between the mapper and the solver (targets in, targets out): for each thum
 contact classifier scores, a weight `w` grows from 0 to 1 as the score rises through `low`..`high`
 (smoothstep) and falls back to 0 as the human pair's gap grows through `open_gap_m`..`far_gap_m` (fingers
 centimetres apart never close, whatever a classifier fooled by an unfamiliar hand says), and the pair's
-targets move by `w` toward a closed robot pinch:
+targets move by `w` toward a closed robot pinch around the mapped pair's midpoint `mid`:
 
-    contact  = blended pinch templates nearest to (mapped thumb, mapped finger)   (`PinchTemplates`)
-    thumb'   = thumb  + w * (contact_thumb  + follow * (mid - contact_mid) - thumb)
-    finger'  = finger + w * (contact_finger + follow * (mid - contact_mid) - finger)
+    contact   = blended pinch templates nearest to (mapped thumb, mapped finger)   (`PinchTemplates`)
+    offsets   = contact tips - mid, smoothed from frame to frame
+    thumb'    = thumb  + w * (mid + offset_thumb  - thumb)
+    finger'   = finger + w * (mid + offset_finger - finger)
 
-`mid` is the mapped pair's midpoint and `contact_mid` the templates'. Both targets of a pinching pair
-get the same shift, so their gap is the templates' (closed) while `follow` of the pair's motion is
-passed on: a pair that rolls or slides moves the robot contact the same way instead of freezing on
-a template. The solver then follows the targets like any others. A second pinching finger (a tripod)
-is pulled onto the refined thumb target.
+So a fully pulled pair is closed on every frame (its gap is the templates'), and it moves with the
+operator's fingers at once: one finger moving a few mm moves the pair's midpoint, hence both robot tips,
+by half of it; rolling or sliding the pair moves them the same way. Only where the contact settles on
+the robot's pinch region (the offsets) is smoothed. A second pulled finger (a tripod) closes onto the
+refined thumb by a smoothed offset from its own target, so its own motion passes on whole too.
 
-State from frame to frame (`next_weights`, `next_corrections`; `ContactState` in the runtime, a
-`retargeter.BatchState` row in the batch protocol): the weight changes by at most `max_weight_step` per
-frame (hysteresis: entering or leaving a pinch takes several frames and the joint step stays below the
-teleop's rate limit), and the refinement's correction of the targets (refined minus mapped) moves only
-`smoothing` of the way to this frame's correction. So a frame's own motion reaches the robot almost whole,
-as with the refinement off, while the pair's closure settles over a few frames. Without a previous frame
-(a frame held still) both are this frame's values.
+State from frame to frame (`next_weights`, `next_offsets`; `ContactState` in the runtime, a
+`retargeter.BatchState` row in the batch protocol): the weights and the offsets move `smoothing` of the way
+to this frame's, the weights by at most `max_weight_step` (entering or leaving a pinch takes several
+frames; the joint step stays below the teleop's rate limit). A pair pulled for the first time (or a thumb
+that changes partner) takes this frame's offsets. Without a previous frame (a frame held still) both
+are this frame's values.
 
 Tracking (`PinchTracker`, the retargeter's `contact_mode = "track"`): after the solver, a few damped
 Gauss-Newton steps on the pulled pairs' own joints close each pair exactly about the refined targets'
@@ -46,6 +46,10 @@ if TYPE_CHECKING:
 
 # Inverse-distance blend of the nearest templates: a template this close counts as this close.
 _MIN_SQ_DIST = 1e-10
+# Settings older artifacts may store that no longer exist (`follow`: the contact now always follows the pair).
+_REMOVED_SETTINGS = ("follow",)
+# The smallest change of a pull weight per frame (below it, the weight takes its target).
+MIN_WEIGHT_STEP = 0.01
 
 
 @dataclass(frozen=True)
@@ -56,20 +60,19 @@ class ContactConfig:
     high: float = 0.5  # score at which it is fully closed
     open_gap_m: float = 0.025  # a human pair (glove tips, training-hand size) farther apart is pulled less ...
     far_gap_m: float = 0.035  # ... and from here on not at all, whatever the classifier says
-    follow: float = 0.0  # fraction of the mapped pair's motion passed on to the robot contact (closure vs motion)
     neighbours: int = 4  # pinch templates blended into the contact
-    max_weight_step: float = 0.15  # per frame, from a previous frame's state
-    smoothing: float = 0.3  # per frame, fraction of the way the correction moves to this frame's ("refine" only)
+    smoothing: float = 0.2  # per frame, fraction of the way the weights and the contact offsets move to this frame's
+    max_weight_step: float = 0.15  # per frame, the most a weight changes
     contact_gain: float = 0.3  # tracking: weight of the contact point's term against the closed gap's (lambda)
     track_steps: int = 3  # tracking: damped Gauss-Newton steps per pinching frame
     track_from: float = 0.5  # tracking: pairs pulled by at most this weight are left to the refined targets
     warm_start: bool = False  # tracking, batch protocol: start from q_init (the stateful runtime always continues)
 
     def __post_init__(self) -> None:
-        if not (0.0 <= self.low < self.high <= 1.0 and 0.0 <= self.follow <= 1.0 and self.neighbours >= 1):
+        if not (0.0 <= self.low < self.high <= 1.0 and self.neighbours >= 1):
             raise AnyDexRTError(
-                "The contact refinement needs 0 <= low < high <= 1, follow in [0, 1] and at least one neighbour, "
-                f"got low={self.low}, high={self.high}, follow={self.follow}, neighbours={self.neighbours}."
+                "The contact refinement needs 0 <= low < high <= 1 and at least one neighbour, "
+                f"got low={self.low}, high={self.high}, neighbours={self.neighbours}."
             )
         if not 0.0 < self.open_gap_m < self.far_gap_m:
             raise AnyDexRTError(
@@ -91,7 +94,8 @@ class ContactConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ContactConfig:
-        return cls(**data)
+        """The settings an artifact stored; settings this package no longer has are dropped."""
+        return cls(**{k: v for k, v in data.items() if k not in _REMOVED_SETTINGS})
 
 
 def _smoothstep(t: np.ndarray) -> np.ndarray:
@@ -118,23 +122,42 @@ def human_gaps(tips: np.ndarray, n_fingers: int, scale: float = 1.0) -> np.ndarr
 def next_weights(
     previous: np.ndarray | None, scores: np.ndarray, gaps: np.ndarray, config: ContactConfig
 ) -> np.ndarray:
-    """Pull weights (..., P) one frame on from `previous` (None: a held frame, this frame's own weights)."""
+    """Pull weights (..., P) one frame on from `previous` (None: a held frame, this frame's own weights):
+    `smoothing` of the way to this frame's, by at least MIN_WEIGHT_STEP (a weight reaches 0 and the hot path
+    skips the refinement again) and at most `max_weight_step`."""
     target = contact_weights(scores, gaps, config)
     if previous is None:
         return target
-    step = config.max_weight_step
-    return previous + np.clip(target - previous, -step, step)
+    gap = target - previous
+    step = np.clip(config.smoothing * np.abs(gap), MIN_WEIGHT_STEP, config.max_weight_step)
+    return previous + np.sign(gap) * np.minimum(step, np.abs(gap))
 
 
-def next_corrections(previous: np.ndarray | None, now: np.ndarray, smoothing: float) -> np.ndarray:
-    """Target corrections (..., F, 3) one frame on: `smoothing` of the way from `previous` to `now`."""
-    if previous is None:
+def _partner(weights: np.ndarray) -> np.ndarray:
+    """The thumb's partner per row (...,): the most pulled pair, -1 where no pair is pulled."""
+    return np.where(weights.max(-1) > 0, weights.argmax(-1), -1)
+
+
+def next_offsets(
+    previous: np.ndarray | None,
+    previous_weights: np.ndarray | None,
+    now: np.ndarray,
+    weights: np.ndarray,
+    smoothing: float,
+) -> np.ndarray:
+    """Contact offsets (..., F, 3) one frame on: `smoothing` of the way from `previous` to this frame's `now`,
+    except for the tips of pairs pulled for the first time, and for a whole row whose thumb changes partner,
+    which take `now` (an offset is relative to its pair: blending two pairs' offsets would jump)."""
+    if previous is None or previous_weights is None:
         return now
-    return previous + smoothing * (now - previous)
+    changed = _partner(previous_weights) != _partner(weights)
+    fresh = np.concatenate([changed[..., None], ~(previous_weights > 0) | changed[..., None]], axis=-1)
+    return np.where(fresh[..., None], now, previous + smoothing * (now - previous))
 
 
 class ContactRefinement:
-    """Refines mapped targets (N, F, 3) of the pairs that pinch, given pull weights (N, F - 1)."""
+    """Refines mapped targets (N, F, 3) of the pairs that pinch, given pull weights (N, F - 1): this frame's
+    contact offsets (`offsets`), then the targets from (smoothed) offsets (`apply`)."""
 
     def __init__(self, templates: PinchTemplates, config: ContactConfig | None = None):
         self.templates = templates
@@ -149,35 +172,53 @@ class ContactRefinement:
         tips = np.einsum("nk,nkc->nc", weight, pair.tips[rows])
         return tips[:, :3], tips[:, 3:]
 
-    def refine(self, targets: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """Targets (N, F, 3) with each pair pulled closed by its weight (N, F - 1); the thumb follows the
-        pair with the largest weight, other pulled fingers close onto the refined thumb."""
+    def _partners(self, weights: np.ndarray) -> list[tuple[int, np.ndarray]]:
+        """(pair, rows) for each pair that is the thumb's partner on some rows and has templates."""
+        partner = _partner(weights)
+        return [
+            (p, np.flatnonzero(partner == p))
+            for p in np.unique(partner[partner >= 0])
+            if len(self.templates.pairs[p].q)
+        ]
+
+    def offsets(self, targets: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """This frame's contact offsets (N, F, 3): the thumb and its partner's blended template tips minus the
+        mapped pair's midpoint; for further pulled fingers (a tripod), the template thumb tip minus their own
+        target; zero elsewhere."""
+        out = np.zeros_like(targets, dtype=np.float64)
+        for p, rows in self._partners(weights):
+            f = self.templates.pairs[p].finger
+            thumb, finger = targets[rows, 0], targets[rows, f]
+            c_thumb, c_finger = self._contact(p, thumb, finger)
+            mid = (thumb + finger) / 2
+            out[rows, 0], out[rows, f] = c_thumb - mid, c_finger - mid
+            for other in range(weights.shape[-1]):
+                if other != p:
+                    g = self.templates.pairs[other].finger
+                    out[rows, g] = c_thumb - targets[rows, g]
+        return out
+
+    def apply(self, targets: np.ndarray, weights: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        """Targets (N, F, 3) with each pulled pair moved by its weight (N, F - 1) onto the closed pinch its
+        offsets (N, F, 3) give around the mapped pair's midpoint; further pulled fingers by their own offset."""
         out = np.array(targets, dtype=np.float64, copy=True)
         weights = np.asarray(weights, dtype=np.float64)
-        active = np.flatnonzero(weights.max(-1) > 0)
-        if len(active) == 0:
-            return out
-        best = weights[active].argmax(-1)
-        follow = self.config.follow
-        for p in np.unique(best):
-            rows = active[best == p]
-            pair = self.templates.pairs[p]
-            if len(pair.q) == 0:
-                continue
-            f = pair.finger
+        for p, rows in self._partners(weights):
+            f = self.templates.pairs[p].finger
             thumb, finger = out[rows, 0], out[rows, f]
-            c_thumb, c_finger = self._contact(p, thumb, finger)
-            shift = follow * ((thumb + finger) - (c_thumb + c_finger)) / 2
+            mid = (thumb + finger) / 2
             w = weights[rows, p][:, None]
-            out[rows, 0] = thumb + w * (c_thumb + shift - thumb)
-            out[rows, f] = finger + w * (c_finger + shift - finger)
-            for other in range(weights.shape[-1]):  # tripods: further pulled fingers close on the thumb
-                if other == p:
-                    continue
-                g = self.templates.pairs[other].finger
-                w_other = weights[rows, other][:, None]
-                out[rows, g] += w_other * (out[rows, 0] - out[rows, g])
+            out[rows, 0] = thumb + w * (mid + offsets[rows, 0] - thumb)
+            out[rows, f] = finger + w * (mid + offsets[rows, f] - finger)
+            for other in range(weights.shape[-1]):
+                if other != p:
+                    g = self.templates.pairs[other].finger
+                    out[rows, g] += weights[rows, other][:, None] * offsets[rows, g]
         return out
+
+    def refine(self, targets: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """Targets (N, F, 3) refined from this frame alone (a frame held still)."""
+        return self.apply(targets, weights, self.offsets(targets, weights))
 
 
 class PinchTracker:
@@ -276,31 +317,29 @@ class PinchTracker:
 
 
 class ContactState:
-    """The stateful runtime's contact refinement: the pull weights and the correction of the targets, carried
-    from frame to frame (`next_weights`, `next_corrections`), both zero before the first pinch."""
-
-    # A correction below this (metres) once every weight is zero has decayed: the hot path skips the refinement.
-    DECAYED_M = 1e-4
+    """The stateful runtime's contact refinement: the pull weights and the contact offsets, carried from frame
+    to frame (`next_weights`, `next_offsets`), zero before the first pinch."""
 
     def __init__(self, n_fingers: int, config: ContactConfig):
         self.config = config
         self.weights = np.zeros(n_fingers - 1)
-        self.corrections = np.zeros((n_fingers, 3))
+        self.offsets = np.zeros((n_fingers, 3))
         self.active = False
 
     def reset(self) -> None:
         self.weights[:] = 0.0
-        self.corrections[:] = 0.0
+        self.offsets[:] = 0.0
         self.active = False
 
     def step(
-        self, scores: np.ndarray, gaps: np.ndarray, mapped: np.ndarray, refinement: ContactRefinement, smoothing: float
+        self, scores: np.ndarray, gaps: np.ndarray, mapped: np.ndarray, refinement: ContactRefinement
     ) -> np.ndarray:
         """This frame's targets (F, 3) from its scores and human gaps (P,) and mapped targets (F, 3)."""
-        self.weights = next_weights(self.weights, scores, gaps, self.config)
-        now = refinement.refine(mapped[None], self.weights[None])[0] - mapped
-        self.corrections = next_corrections(self.corrections, now, smoothing)
-        self.active = bool(self.weights.any()) or float(np.abs(self.corrections).max()) >= self.DECAYED_M
-        if not self.active:
-            self.corrections[:] = 0.0
-        return mapped + self.corrections
+        previous = self.weights
+        self.weights = next_weights(previous, scores, gaps, self.config)
+        now = refinement.offsets(mapped[None], self.weights[None])
+        self.offsets = next_offsets(self.offsets[None], previous[None], now, self.weights[None], self.config.smoothing)[
+            0
+        ]
+        self.active = bool(self.weights.any())
+        return refinement.apply(mapped[None], self.weights[None], self.offsets[None])[0]

@@ -2,8 +2,8 @@
 
 Per frame (`retarget`): map the human tips with the per-finger MLPs and score the thumb-finger pairs with
 the contact classifier in one numpy pass (`numpy_mlp.FrameNet`), pull the targets of pinching pairs onto a
-closed robot pinch (`contact.ContactRefinement`, graded by the score; its weight rate-limited and its
-correction smoothed from frame to frame, so each frame's motion passes on), then search each finger's
+closed robot pinch around the mapped pair's midpoint (`contact.ContactRefinement`, graded by the score; its
+weight and contact offsets smoothed from frame to frame, so each frame's motion passes on), then search each finger's
 table (one stacked kd-tree query; continuity from the last configuration when the solver is configured
 for it). `step_batch` is the same step over N frames, each from its own previous state (`BatchState`),
 the protocol the motion metrics score; `retarget_batch` takes every frame as held still.
@@ -40,7 +40,7 @@ from lerobot_anydexrt.retarget.contact import (
     ContactState,
     PinchTracker,
     human_gaps,
-    next_corrections,
+    next_offsets,
     next_weights,
 )
 from lerobot_anydexrt.retarget.normalization import Normalizer
@@ -69,18 +69,18 @@ class TableRef:
 @dataclass(frozen=True)
 class BatchState:
     """What a batch of frames leaves for the next frame of each row: joints (N, D) and, where the contact
-    refinement ran, pull weights (N, F - 1) and target corrections (N, F, 3) (None: a held frame's own)."""
+    refinement ran, pull weights (N, F - 1) and contact offsets (N, F, 3) (None: a held frame's own)."""
 
     q: np.ndarray
     weights: np.ndarray | None = None
-    corrections: np.ndarray | None = None
+    offsets: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.q)
 
     def take(self, rows: np.ndarray) -> BatchState:
         """The state of `rows` (a metric repeating samples to match its perturbed inputs)."""
-        return BatchState(*(None if a is None else a[rows] for a in (self.q, self.weights, self.corrections)))
+        return BatchState(*(None if a is None else a[rows] for a in (self.q, self.weights, self.offsets)))
 
 
 def _hand_reference(hand: HandModel) -> str:
@@ -316,12 +316,6 @@ class Retargeter:
 
     # --- the pipeline -----------------------------------------------------------------------------
     @property
-    def smoothing(self) -> float:
-        """The correction's per-frame smoothing: "track" closes each pair exactly after the solver, and a
-        lagging target would leave it with a jump when the tracker lets go, so it takes each frame's own."""
-        return self.refinement.config.smoothing if self.contact_mode == "refine" else 1.0
-
-    @property
     def joint_names(self) -> list[str]:
         return list(self.hand.joint_names)
 
@@ -373,7 +367,7 @@ class Retargeter:
             was_pulled = state.active
             scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
             gaps = human_gaps(frame, self.n_fingers, self.operator_scale)
-            mapped = state.step(scores, gaps, mapped, self.refinement, self.smoothing)
+            mapped = state.step(scores, gaps, mapped, self.refinement)
         q = self.solver.solve_one(mapped, self._last)
         if pulled and state.weights.any() and self.contact_mode == "track":
             warm = was_pulled and self._last is not None  # continuity: the solver may switch branch in a pinch
@@ -390,14 +384,15 @@ class Retargeter:
         joints (N, D) and the state they leave. Without a state each frame is taken as held still."""
         array = _check_fingertips(x, "batch")
         mapped = self._map(array)
-        weights = corrections = None
+        weights = offsets = None
         if self.use_contact and self.contact_mode != "snap":  # "refine" and "track" both pull the targets
             gaps = human_gaps(array, self.n_fingers, self.operator_scale)
             config = self.refinement.config
-            weights = next_weights(None if state is None else state.weights, self._contact(array), gaps, config)
-            now = self.refinement.refine(mapped, weights) - mapped
-            corrections = next_corrections(None if state is None else state.corrections, now, self.smoothing)
-            mapped = mapped + corrections
+            previous = None if state is None else state.weights
+            weights = next_weights(previous, self._contact(array), gaps, config)
+            now = self.refinement.offsets(mapped, weights)
+            offsets = next_offsets(None if state is None else state.offsets, previous, now, weights, config.smoothing)
+            mapped = self.refinement.apply(mapped, weights, offsets)
         q_init = None if state is None else state.q
         q = self.solver.solve(mapped, q_init)
         if weights is not None and self.contact_mode == "track":
@@ -405,7 +400,7 @@ class Retargeter:
         if self.use_contact and self.contact_mode == "snap":
             q = self.templates.snap(q, mapped, self._contact(array), self.solver, CONTACT_THRESHOLD)
         q = np.clip(q, self.hand.lower, self.hand.upper)
-        return q, BatchState(q, weights, corrections)
+        return q, BatchState(q, weights, offsets)
 
     def retarget_batch(self, x: Any, q_init: np.ndarray | None = None) -> np.ndarray:
         """N frames (N, 5, 3), each held still -> joints (N, D); row i continues from q_init[i] when given."""

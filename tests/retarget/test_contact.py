@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from lerobot_anydexrt.errors import AnyDexRTError
-from lerobot_anydexrt.retarget.contact import ContactConfig, ContactRefinement, contact_weights, next_weights
+from lerobot_anydexrt.retarget.contact import (
+    ContactConfig,
+    ContactRefinement,
+    contact_weights,
+    next_offsets,
+    next_weights,
+)
 from tests.retarget._fixtures import wuji_pinch_setup
 
 
@@ -67,16 +73,28 @@ def test_a_pulled_pair_closes_on_the_robot_and_an_unpulled_one_is_untouched(setu
     assert np.linalg.norm(tips[0, 0] - tips[0, 1]) < 0.005
 
 
+def _stream(refine: ContactRefinement, frames: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Refined targets (T, F, 3) of mapped targets (T, F, 3) taken frame after frame at fixed weights (1, P)."""
+    offsets, previous, out = None, None, []
+    for frame in frames:
+        offsets = next_offsets(
+            offsets, previous, refine.offsets(frame[None], weights), weights, refine.config.smoothing
+        )
+        previous = weights
+        out.append(refine.apply(frame[None], weights, offsets)[0])
+    return np.stack(out)
+
+
 def test_a_sliding_pinch_moves_the_same_way_and_stays_closed(setup):
     hand, solver, templates = setup
-    refine = ContactRefinement(templates, ContactConfig(follow=1.0))
+    refine = ContactRefinement(templates)
     start = _pinch_targets(hand, solver, templates, len(templates.pairs[0].tips) // 2, 0.008)
     slide = np.array([0.0, 0.0, 0.003])  # both tips move together, 3 mm along z per frame
     weights = np.zeros((1, len(hand.fingers) - 1))
     weights[0, 0] = 1.0
     steps = np.arange(4)
     moved = start + steps[:, None, None] * slide * np.isin(np.arange(len(hand.fingers)), [0, 1])[None, :, None]
-    refined = refine.refine(moved, np.repeat(weights, len(steps), 0))
+    refined = _stream(refine, moved, weights)
     gap = np.linalg.norm(refined[:, 0] - refined[:, 1], axis=-1)
     assert gap.max() < 0.003  # the targets stay closed
     contact = refined[:, :2].mean(1)
@@ -84,21 +102,22 @@ def test_a_sliding_pinch_moves_the_same_way_and_stays_closed(setup):
     assert travel @ slide / (np.linalg.norm(travel) * np.linalg.norm(slide)) > 0.9  # and move with the pair
 
 
-def test_rolling_one_finger_moves_the_contact_toward_it(setup):
+def test_one_finger_moving_moves_the_closed_pair_its_way(setup):
     hand, solver, templates = setup
-    refine = ContactRefinement(templates, ContactConfig(follow=1.0))
+    refine = ContactRefinement(templates)
     start = _pinch_targets(hand, solver, templates, 0, 0.008)
-    weights = np.zeros((2, len(hand.fingers) - 1))
+    weights = np.zeros((1, len(hand.fingers) - 1))
     weights[:, 0] = 1.0
     moved = np.repeat(start, 2, 0)
     moved[1, 1] += np.array([0.004, 0.0, 0.0])  # the index alone moves 4 mm along x
-    refined = refine.refine(moved, weights)
-    shift = refined[1, :2].mean(0) - refined[0, :2].mean(0)
-    assert shift[0] > 0.001 and np.linalg.norm(refined[1, 0] - refined[1, 1]) < 0.003
+    refined = _stream(refine, moved, weights)
+    shift = refined[1, :2] - refined[0, :2]  # both robot tips move, about half of it, the index's way
+    assert (shift[:, 0] > 0.0015).all() and (np.abs(shift[:, 1:]) < 0.001).all()
+    assert np.linalg.norm(refined[1, 0] - refined[1, 1]) < 0.003
 
 
 def test_the_stateful_weight_changes_by_a_bounded_step():
-    config = ContactConfig(max_weight_step=0.1)
+    config = ContactConfig(max_weight_step=0.1, smoothing=1.0)
     scores, weights = np.array([1.0, 0.0, 0.0]), np.zeros(3)
     history = []
     for s in [scores] * 15 + [0 * scores] * 15:
@@ -107,6 +126,17 @@ def test_the_stateful_weight_changes_by_a_bounded_step():
     steps = np.abs(np.diff(np.array(history), axis=0))
     assert steps.max() <= 0.1 + 1e-12
     assert history[14][0] == 1.0 and history[-1][0] == 0.0 and not np.array(history)[:, 1:].any()
+
+
+def test_the_smoothed_weight_eases_in_and_reaches_zero_again():
+    config = ContactConfig(smoothing=0.1)
+    weight, history = np.zeros(1), []
+    for s in [1.0] * 40 + [0.0] * 40:
+        weight = next_weights(weight, np.array([s]), np.zeros(1), config)
+        history.append(weight[0])
+    steps = np.diff(history[:40])
+    assert 0.09 < history[0] <= 0.1 and (steps >= 0).all() and (np.diff(steps) < 1e-12).all()  # eases in
+    assert history[39] == 1.0 and history[-1] == 0.0  # and out, to no pull at all (the hot path skips it)
 
 
 def _pinching(frames: np.ndarray) -> np.ndarray:
@@ -132,24 +162,25 @@ def test_entering_and_leaving_a_pinch_moves_the_targets_in_bounded_steps():
     full = r.refinement.refine(mapped[None], np.array([[1.0, 0.0, 0.0, 0.0]]))[0]
     targets = []
     r.reset()
-    for logit in [20.0] * 20 + [-20.0] * 40:
+    state = r._contact_state
+    for logit in [20.0] * 50 + [-20.0] * 50:
         _confident(r, logit)
         r.retarget(frame)
-        targets.append(mapped + r._contact_state.corrections)
+        targets.append(r.refinement.apply(mapped[None], state.weights[None], state.offsets[None])[0])
     targets = np.stack(targets)
     pull = np.abs(full - mapped).max()
     assert pull > 0.005  # the refinement does move this frame's targets
-    np.testing.assert_allclose(targets[19], full, atol=0.05 * pull)  # entered: (nearly) the full pull
-    config = r.refinement.config
+    np.testing.assert_allclose(targets[49], full, atol=0.05 * pull)  # entered: (nearly) the full pull
     steps = np.abs(np.diff(np.concatenate([mapped[None], targets]), axis=0)).max(axis=(1, 2))
-    assert steps.max() <= min(config.smoothing, config.max_weight_step) * pull + 1e-9
+    assert steps.max() <= r.refinement.config.max_weight_step * pull + 1e-9
     np.testing.assert_array_equal(targets[-1], mapped)  # left: the mapped targets again
     assert not r._contact_state.active  # and the hot path skips the refinement
 
 
 def test_a_frame_s_own_motion_passes_on_inside_a_pinch():
-    """One finger of a held pinch moving 5 mm moves its target nearly as with the refinement off; taken as a
-    held frame instead (no state), the pull onto the templates bends it."""
+    """One finger of a held pinch moving 5 mm moves its target the same way as with the refinement off (about
+    half as far: the closed pair's midpoint moves); taken as a held frame instead (no state), the pull onto
+    the templates bends it."""
     from tests.retarget._fixtures import human_frames, untrained_retargeter
 
     r, _ = untrained_retargeter()
@@ -160,14 +191,18 @@ def test_a_frame_s_own_motion_passes_on_inside_a_pinch():
     _, held = r.step_batch(x)
     off_motion = r.map_fingertips(moved)[0, 1] - r.map_fingertips(x)[0, 1]
 
+    def targets(frame, state):
+        return r.refinement.apply(r.map_fingertips(frame), state.weights, state.offsets)[0, 1]
+
     def target_motion(state):
-        _, after = r.step_batch(moved, state)
-        return (r.map_fingertips(moved) + after.corrections)[0, 1] - (r.map_fingertips(x) + held.corrections)[0, 1]
+        return targets(moved, r.step_batch(moved, state)[1]) - targets(x, held)
+
+    def cos(a, b):
+        return a @ b / np.linalg.norm(a) / np.linalg.norm(b)
 
     followed, frozen = target_motion(held), target_motion(None)
-    cos = followed @ off_motion / np.linalg.norm(followed) / np.linalg.norm(off_motion)
-    assert cos > 0.95 and np.linalg.norm(followed) > 0.6 * np.linalg.norm(off_motion)
-    assert np.linalg.norm(followed - off_motion) < 0.5 * np.linalg.norm(frozen - off_motion)
+    assert cos(followed, off_motion) > 0.95 and np.linalg.norm(followed) > 0.4 * np.linalg.norm(off_motion)
+    assert cos(frozen, off_motion) < cos(followed, off_motion) - 0.2
 
 
 def test_the_batch_step_is_the_runtime_step():
@@ -182,7 +217,7 @@ def test_the_batch_step_is_the_runtime_step():
     state = r._contact_state
     r.reset()
     r.retarget(frames[0])
-    batch = BatchState(r._last[None], state.weights[None].copy(), state.corrections[None].copy())
+    batch = BatchState(r._last[None], state.weights[None].copy(), state.offsets[None].copy())
     for k in range(1, len(frames)):
         q, batch = r.step_batch(frames[k : k + 1], batch)
         np.testing.assert_allclose(q[0], runtime[k], atol=1e-5)
@@ -265,14 +300,14 @@ def test_entering_and_leaving_a_tracked_pinch_moves_the_joints_in_bounded_steps(
     frame = _pinching(human_frames(1, seed=4))[0]
     joints = []
     r.reset()
-    for logit in [-20.0] * 2 + [20.0] * 12 + [-20.0] * 12:
+    for logit in [-20.0] * 2 + [20.0] * 12 + [-20.0] * 40:
         _confident(r, logit)
         joints.append(r.retarget(frame))
     joints = np.stack(joints)
     jump = np.abs(joints[13] - joints[0]).max()  # what closing the pair at once would be
     assert jump > 0.05
     steps = np.abs(np.diff(joints, axis=0)).max(-1)
-    # entering and leaving take several frames (the tracker, engaging at `track_from`, closes in one frame what
-    # the half-pulled targets leave open)
-    assert steps.max() <= 2 / 3 * jump
+    # entering and leaving take several frames (the tracker, engaging at `track_from` = 0.5, closes in one frame
+    # what the half-pulled targets leave open: about half of the closure, plus one weight step)
+    assert steps.max() <= 3 / 4 * jump and (steps > 0.01).sum() >= 4
     np.testing.assert_allclose(joints[-1], joints[0], atol=1e-9)  # left: the solver's answer again
