@@ -6,10 +6,15 @@ contact classifier scores, a weight `w` grows from 0 to 1 as the score rises thr
 centimetres apart never close, whatever a classifier fooled by an unfamiliar hand says), and the pair's
 targets move by `w` toward a closed robot pinch around the mapped pair's midpoint `mid`:
 
-    contact   = blended pinch templates nearest to (mapped thumb, mapped finger)   (`PinchTemplates`)
+    contact   = blended pinch templates nearest to (mapped thumb, mapped finger, their open frames)
     offsets   = contact tips - mid, smoothed from frame to frame
     thumb'    = thumb  + w * (mid + offset_thumb  - thumb)
     finger'   = finger + w * (mid + offset_finger - finger)
+
+The template look-up weighs how far a template turns the two tips' frames from the open solution (the
+solver's table samples nearest to the mapped targets) besides where its tips are: among closed pinches
+near the mapped pair it takes one that turns the fingertips least, so a motion inside the pinch reads in
+the tip's own frame as it did outside it (`frame_weight_m`).
 
 So a fully pulled pair is closed on every frame (its gap is the templates'), and it moves with the
 operator's fingers at once: one finger moving a few mm moves the pair's midpoint, hence both robot tips,
@@ -35,6 +40,7 @@ from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from pykdtree.kdtree import KDTree
 
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.hands.finger_fk import FingerKinematics
@@ -61,6 +67,7 @@ class ContactConfig:
     open_gap_m: float = 0.025  # a human pair (glove tips, training-hand size) farther apart is pulled less ...
     far_gap_m: float = 0.035  # ... and from here on not at all, whatever the classifier says
     neighbours: int = 4  # pinch templates blended into the contact
+    frame_weight_m: float = 0.05  # template look-up: metres a unit of tip-frame axis difference counts as
     smoothing: float = 0.2  # per frame, fraction of the way the weights and the contact offsets move to this frame's
     max_weight_step: float = 0.15  # per frame, the most a weight changes
     contact_gain: float = 0.3  # tracking: weight of the contact point's term against the closed gap's (lambda)
@@ -69,10 +76,11 @@ class ContactConfig:
     warm_start: bool = False  # tracking, batch protocol: start from q_init (the stateful runtime always continues)
 
     def __post_init__(self) -> None:
-        if not (0.0 <= self.low < self.high <= 1.0 and self.neighbours >= 1):
+        if not (0.0 <= self.low < self.high <= 1.0 and self.neighbours >= 1 and self.frame_weight_m >= 0):
             raise AnyDexRTError(
-                "The contact refinement needs 0 <= low < high <= 1 and at least one neighbour, "
-                f"got low={self.low}, high={self.high}, neighbours={self.neighbours}."
+                "The contact refinement needs 0 <= low < high <= 1, at least one neighbour and a frame weight >= 0, "
+                f"got low={self.low}, high={self.high}, neighbours={self.neighbours}, "
+                f"frame_weight_m={self.frame_weight_m}."
             )
         if not 0.0 < self.open_gap_m < self.far_gap_m:
             raise AnyDexRTError(
@@ -157,16 +165,38 @@ def next_offsets(
 
 class ContactRefinement:
     """Refines mapped targets (N, F, 3) of the pairs that pinch, given pull weights (N, F - 1): this frame's
-    contact offsets (`offsets`), then the targets from (smoothed) offsets (`apply`)."""
+    contact offsets (`offsets`), then the targets from (smoothed) offsets (`apply`).
 
-    def __init__(self, templates: PinchTemplates, config: ContactConfig | None = None):
+    `solver` gives the open solution's tip frames (it must hold its table's frames); `template_axes` are
+    `templates.axes(...)`, computed here when not given (one FK call over every template)."""
+
+    def __init__(
+        self,
+        templates: PinchTemplates,
+        solver: FingerSolver,
+        config: ContactConfig | None = None,
+        template_axes: list[np.ndarray] | None = None,
+    ):
         self.templates = templates
+        self.solver = solver
         self.config = config or ContactConfig()
+        axes = template_axes if template_axes is not None else templates.axes(solver.hand, solver.neutral)
+        weight = self.config.frame_weight_m
+        self._index = [
+            KDTree(np.ascontiguousarray(np.concatenate([p.tips, weight * a], axis=-1))) if len(p.q) else None
+            for p, a in zip(templates.pairs, axes)
+        ]
 
-    def _contact(self, pair_index: int, thumb: np.ndarray, finger: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Blended template thumb and finger tips (n, 3) nearest to the mapped pair (n, 3) each."""
+    def _contact(
+        self, pair_index: int, thumb: np.ndarray, finger: np.ndarray, axes: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Blended template thumb and finger tips (n, 3) nearest to the mapped pair (n, 3) each and the open
+        solution's thumb and finger axes (n, 12)."""
         pair = self.templates.pairs[pair_index]
-        dist, rows = pair.nearest(np.concatenate([thumb, finger], axis=-1), self.config.neighbours)
+        key = np.concatenate([thumb, finger, self.config.frame_weight_m * axes], axis=-1)
+        k = min(self.config.neighbours, len(pair.q))
+        dist, rows = self._index[pair_index].query(np.ascontiguousarray(key), k=k, sqr_dists=True)
+        dist, rows = dist.reshape(len(key), k), rows.astype(np.intp).reshape(len(key), k)
         weight = 1.0 / (dist + _MIN_SQ_DIST)
         weight /= weight.sum(-1, keepdims=True)
         tips = np.einsum("nk,nkc->nc", weight, pair.tips[rows])
@@ -189,7 +219,8 @@ class ContactRefinement:
         for p, rows in self._partners(weights):
             f = self.templates.pairs[p].finger
             thumb, finger = targets[rows, 0], targets[rows, f]
-            c_thumb, c_finger = self._contact(p, thumb, finger)
+            open_axes = self.solver.nearest_axes(targets[rows])
+            c_thumb, c_finger = self._contact(p, thumb, finger, np.concatenate([open_axes[:, 0], open_axes[:, f]], -1))
             mid = (thumb + finger) / 2
             out[rows, 0], out[rows, f] = c_thumb - mid, c_finger - mid
             for other in range(weights.shape[-1]):

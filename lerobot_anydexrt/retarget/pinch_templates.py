@@ -29,7 +29,7 @@ import numpy as np
 from pykdtree.kdtree import KDTree
 from scipy.spatial import cKDTree
 
-from lerobot_anydexrt.retarget.solver import FingerSolver, blend_joints
+from lerobot_anydexrt.retarget.solver import FingerSolver, SolverHand, blend_joints, frame_axes
 
 _FD_STEP = 1e-4
 # Farthest apart (metres) a thumb and a finger sample may be to seed a template.
@@ -175,6 +175,21 @@ class PinchTemplates:
 
     def counts(self) -> list[int]:
         return [len(p.q) for p in self.pairs]
+
+    def axes(self, hand: SolverHand, neutral: np.ndarray) -> list[np.ndarray]:
+        """Per pair, its templates' thumb and finger tip-frame axes (T, 12) (`solver.frame_axes` of each), the
+        other joints at `neutral` (one FK call)."""
+        q = np.concatenate([np.tile(neutral, (len(p.q), 1)) for p in self.pairs])
+        start = np.cumsum([0] + self.counts())
+        for pair, a, b in zip(self.pairs, start[:-1], start[1:]):
+            q[a:b, pair.joints] = pair.q
+        frames = (
+            np.asarray(hand.forward(q)[1], dtype=np.float64) if len(q) else np.zeros((0, len(self.pairs) + 1, 3, 3))
+        )
+        return [
+            np.concatenate([frame_axes(frames[a:b, 0]), frame_axes(frames[a:b, pair.finger])], axis=-1)
+            for pair, a, b in zip(self.pairs, start[:-1], start[1:])
+        ]
 
     def to_tensors(self) -> dict[str, np.ndarray]:
         """Arrays for the artifact's safetensors file."""

@@ -145,6 +145,7 @@ class Retargeter:
         self.use_contact = bool(self.classifier)
         self.contact_mode = "refine"
         self.n_fingers = len(hand.fingers)
+        self._template_axes = templates.axes(hand, solver.neutral)  # the refinement's look-up keys (one FK call)
         self.use_contact_config(contact_config or ContactConfig())
         if not self.mapper or self.mapper[0][0].shape[0] != self.n_fingers:
             raise ArtifactError(
@@ -185,11 +186,11 @@ class Retargeter:
     @staticmethod
     def _solver(hand: HandModel, table: TableRef, config: SolverConfig) -> FingerSolver:
         samples = sample_table(hand, sampler=table.sampler, n=table.n, seed=table.seed)
-        return FingerSolver(hand, samples.q, samples.tips, config)
+        return FingerSolver(hand, samples.q, samples.tips, config, samples.frames)
 
     def use_contact_config(self, config: ContactConfig) -> None:
         """Refine contacts with other settings (the same templates); resets the state."""
-        self.refinement = ContactRefinement(self.templates, config)
+        self.refinement = ContactRefinement(self.templates, self.solver, config, self._template_axes)
         self.tracker = PinchTracker(self.solver, self.hand, config)
         self._contact_state = ContactState(self.n_fingers, config)
         # Below this logit no pair is pulled (the hot path skips the refinement).
@@ -201,8 +202,7 @@ class Retargeter:
 
         The pinch templates stay: they are built from the table, not from the settings."""
         self.solver = self._solver(self.hand, self.table, config)
-        self.tracker = PinchTracker(self.solver, self.hand, self.refinement.config)
-        self.reset()
+        self.use_contact_config(self.refinement.config)
 
     @classmethod
     def _assemble(

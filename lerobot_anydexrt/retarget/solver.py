@@ -42,6 +42,8 @@ class SolverHand(Protocol):
 
     def fingertips(self, q: np.ndarray) -> np.ndarray: ...
 
+    def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
     def neutral_q(self) -> np.ndarray: ...
 
 
@@ -98,6 +100,11 @@ def blend_joints(sq_dist: np.ndarray, joints: np.ndarray, gate_rad: float, weigh
     return blended / blended[..., -1:] if weight_column else blended
 
 
+def frame_axes(frames: np.ndarray) -> np.ndarray:
+    """A tip frame's distal and bending axes, e1 then e3, as one vector (..., 6) from frames (..., 3, 3)."""
+    return np.concatenate([frames[..., :, 0], frames[..., :, 2]], axis=-1)
+
+
 def shared_joints(hand: SolverHand) -> np.ndarray:
     """Indices of actuated joints in the joint group of more than one finger (held at neutral)."""
     counts = np.zeros(len(hand.joint_names), dtype=int)
@@ -125,34 +132,51 @@ def _dedup(tips: np.ndarray, resolution: float) -> np.ndarray:
 class FingerSolver:
     """Per-finger nearest-neighbour search over a sample table, batched and single-frame.
 
-    `table_q (M, D)` are joint samples of `hand` (a `SampleTable.q`); `table_tips (M, F, 3)` their tips.
+    `table_q (M, D)` are joint samples of `hand` (a `SampleTable.q`); `table_tips (M, F, 3)` their tips;
+    `table_frames (M, F, 3, 3)`, optional, their tip frames (`nearest_axes` needs them).
     """
 
     def __init__(
-        self, hand: SolverHand, table_q: np.ndarray, table_tips: np.ndarray, config: SolverConfig | None = None
+        self,
+        hand: SolverHand,
+        table_q: np.ndarray,
+        table_tips: np.ndarray,
+        config: SolverConfig | None = None,
+        table_frames: np.ndarray | None = None,
     ):
         self.hand = hand
         self.config = config or SolverConfig()
         q = np.asarray(table_q, dtype=np.float64)
         tips = np.asarray(table_tips, dtype=np.float64)
+        frames = None if table_frames is None else np.asarray(table_frames, dtype=np.float64)
         n_fingers, n_joints = len(hand.fingers), len(hand.joint_names)
-        if q.ndim != 2 or q.shape[1] != n_joints or tips.shape != (len(q), n_fingers, 3) or len(q) == 0:
+        if (
+            q.ndim != 2
+            or q.shape[1] != n_joints
+            or tips.shape != (len(q), n_fingers, 3)
+            or len(q) == 0
+            or (frames is not None and frames.shape != (len(q), n_fingers, 3, 3))
+        ):
             raise AnyDexRTError(
-                f"The solver table must hold (M, {n_joints}) joints and (M, {n_fingers}, 3) tips for hand "
-                f"{getattr(hand, 'name', '?')}, got {q.shape} and {tips.shape}."
+                f"The solver table must hold (M, {n_joints}) joints, (M, {n_fingers}, 3) tips and, if given, "
+                f"(M, {n_fingers}, 3, 3) frames for hand {getattr(hand, 'name', '?')}, got {q.shape}, {tips.shape}"
+                f" and {None if frames is None else frames.shape}."
             )
         self.neutral = np.asarray(hand.neutral_q(), dtype=np.float64).copy()
         self.shared = shared_joints(hand)
         if self.shared.size and np.ptp(q[:, self.shared], axis=0).max() > 0:
             q = q.copy()
             q[:, self.shared] = self.neutral[self.shared]
-            tips = np.asarray(hand.fingertips(q), dtype=np.float64)
+            if frames is None:
+                tips = np.asarray(hand.fingertips(q), dtype=np.float64)
+            else:
+                tips, frames = (np.asarray(a, dtype=np.float64) for a in hand.forward(q))
         self.q_low, self.q_high = q.min(axis=0), q.max(axis=0)
         self.own = own_joints(hand)
         # Each finger's joints padded to one width, plus a last column of ones: the blend's weight column.
         width = max(1, max(len(j) for j in self.own)) + 1
 
-        stacked_tips, stacked_q, counts = [], [], []
+        stacked_tips, stacked_q, stacked_axes, counts = [], [], [], []
         for f, joints in enumerate(self.own):
             keep = _dedup(tips[:, f], self.config.dedup_m)
             padded = np.zeros((len(keep), width))
@@ -160,8 +184,12 @@ class FingerSolver:
             padded[:, -1] = 1.0
             stacked_tips.append(tips[keep, f] + self._offset(f))
             stacked_q.append(padded)
+            if frames is not None:
+                stacked_axes.append(frame_axes(frames[keep, f]))
             counts.append(len(keep))
         self.finger_sizes = np.array(counts)
+        # Each row's tip-frame axes (M', 6), when the table's frames were given (`nearest_axes`).
+        self.table_axes = np.concatenate(stacked_axes).astype(np.float32) if stacked_axes else None
         # float32 (joints to ~1e-7 rad): half the memory a query and a gather walk through; the
         # single-frame path is cache-bound (docs/bench-latency.md).
         self.table_tips = np.concatenate(stacked_tips).astype(np.float32)  # (M', 3), fingers shifted
@@ -236,6 +264,12 @@ class FingerSolver:
         dist, rows = self.tree.query(np.ascontiguousarray(shifted.reshape(-1, 3)), k=k, sqr_dists=True)
         shape = shifted.shape[:-1] + ((k,) if k > 1 else ())
         return dist.reshape(shape), rows.astype(np.intp).reshape(shape)
+
+    def nearest_axes(self, targets: np.ndarray) -> np.ndarray:
+        """Tip-frame axes (N, F, 6) (`frame_axes`) of each finger's table sample nearest to targets (N, F, 3)."""
+        if self.table_axes is None:
+            raise AnyDexRTError("This solver was built without its table's frames, so it has no frame axes to give.")
+        return self.table_axes[self._query(targets, slice(None), 1)[1]]
 
     def nearest_finger_joints(self, finger: int, points: np.ndarray) -> np.ndarray:
         """Values (n, J_f) of `finger`'s own joints at its samples nearest to tip positions (n, 3).

@@ -50,5 +50,5 @@ def wuji_pinch_setup():
 
     hand = load_hand("wuji")
     table = sample_table(hand, n=20_000, seed=0)
-    solver = FingerSolver(hand, table.q, table.tips)
+    solver = FingerSolver(hand, table.q, table.tips, table_frames=table.frames)
     return hand, solver, PinchTemplates.build(solver, n_seeds=32)

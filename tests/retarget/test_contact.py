@@ -64,7 +64,7 @@ def test_bad_settings_are_one_sentence():
 
 def test_a_pulled_pair_closes_on_the_robot_and_an_unpulled_one_is_untouched(setup):
     hand, solver, templates = setup
-    refine = ContactRefinement(templates)
+    refine = ContactRefinement(templates, solver)
     targets = _pinch_targets(hand, solver, templates, 0, 0.012)
     weights = np.zeros((1, len(hand.fingers) - 1))
     np.testing.assert_array_equal(refine.refine(targets, weights), targets)
@@ -87,7 +87,7 @@ def _stream(refine: ContactRefinement, frames: np.ndarray, weights: np.ndarray) 
 
 def test_a_sliding_pinch_moves_the_same_way_and_stays_closed(setup):
     hand, solver, templates = setup
-    refine = ContactRefinement(templates)
+    refine = ContactRefinement(templates, solver)
     start = _pinch_targets(hand, solver, templates, len(templates.pairs[0].tips) // 2, 0.008)
     slide = np.array([0.0, 0.0, 0.003])  # both tips move together, 3 mm along z per frame
     weights = np.zeros((1, len(hand.fingers) - 1))
@@ -104,7 +104,7 @@ def test_a_sliding_pinch_moves_the_same_way_and_stays_closed(setup):
 
 def test_one_finger_moving_moves_the_closed_pair_its_way(setup):
     hand, solver, templates = setup
-    refine = ContactRefinement(templates)
+    refine = ContactRefinement(templates, solver)
     start = _pinch_targets(hand, solver, templates, 0, 0.008)
     weights = np.zeros((1, len(hand.fingers) - 1))
     weights[:, 0] = 1.0
