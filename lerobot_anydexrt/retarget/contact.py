@@ -19,8 +19,9 @@ the tip's own frame as it did outside it (`frame_weight_m`).
 So a fully pulled pair is closed on every frame (its gap is the templates'), and it moves with the
 operator's fingers at once: one finger moving a few mm moves the pair's midpoint, hence both robot tips,
 by half of it; rolling or sliding the pair moves them the same way. Only where the contact settles on
-the robot's pinch region (the offsets) is smoothed. A second pulled finger (a tripod) closes onto the
-refined thumb by a smoothed offset from its own target, so its own motion passes on whole too.
+the robot's pinch region (the offsets) is smoothed. A further pulled finger (a tripod) goes where its own
+pair's templates put it with the thumb where the contact has it (those whose thumb tip is nearest), by a
+smoothed offset from its own target, so its own motion passes on whole too.
 
 State from frame to frame (`next_weights`, `next_offsets`; `ContactState` in the runtime, a
 `retargeter.BatchState` row in the batch protocol): the weights and the offsets move `smoothing` of the way
@@ -186,20 +187,24 @@ class ContactRefinement:
             KDTree(np.ascontiguousarray(np.concatenate([p.tips, weight * a], axis=-1))) if len(p.q) else None
             for p, a in zip(templates.pairs, axes)
         ]
+        self._thumb_index = [KDTree(np.ascontiguousarray(p.tips[:, :3])) if len(p.q) else None for p in templates.pairs]
+
+    def _blend(self, pair_index: int, tree: KDTree, key: np.ndarray) -> np.ndarray:
+        """Inverse-distance blend of the pair's template tips (n, 6) nearest to keys (n, K) in `tree`."""
+        pair = self.templates.pairs[pair_index]
+        k = min(self.config.neighbours, len(pair.q))
+        dist, rows = tree.query(np.ascontiguousarray(key), k=k, sqr_dists=True)
+        weight = 1.0 / (dist.reshape(len(key), k) + _MIN_SQ_DIST)
+        weight /= weight.sum(-1, keepdims=True)
+        return np.einsum("nk,nkc->nc", weight, pair.tips[rows.astype(np.intp).reshape(len(key), k)])
 
     def _contact(
         self, pair_index: int, thumb: np.ndarray, finger: np.ndarray, axes: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Blended template thumb and finger tips (n, 3) nearest to the mapped pair (n, 3) each and the open
         solution's thumb and finger axes (n, 12)."""
-        pair = self.templates.pairs[pair_index]
         key = np.concatenate([thumb, finger, self.config.frame_weight_m * axes], axis=-1)
-        k = min(self.config.neighbours, len(pair.q))
-        dist, rows = self._index[pair_index].query(np.ascontiguousarray(key), k=k, sqr_dists=True)
-        dist, rows = dist.reshape(len(key), k), rows.astype(np.intp).reshape(len(key), k)
-        weight = 1.0 / (dist + _MIN_SQ_DIST)
-        weight /= weight.sum(-1, keepdims=True)
-        tips = np.einsum("nk,nkc->nc", weight, pair.tips[rows])
+        tips = self._blend(pair_index, self._index[pair_index], key)
         return tips[:, :3], tips[:, 3:]
 
     def _partners(self, weights: np.ndarray) -> list[tuple[int, np.ndarray]]:
@@ -213,8 +218,8 @@ class ContactRefinement:
 
     def offsets(self, targets: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """This frame's contact offsets (N, F, 3): the thumb and its partner's blended template tips minus the
-        mapped pair's midpoint; for further pulled fingers (a tripod), the template thumb tip minus their own
-        target; zero elsewhere."""
+        mapped pair's midpoint; for further pulled fingers (a tripod), where their own pair's templates nearest
+        to the contact's thumb tip put them, minus their own target; zero elsewhere."""
         out = np.zeros_like(targets, dtype=np.float64)
         for p, rows in self._partners(weights):
             f = self.templates.pairs[p].finger
@@ -224,9 +229,9 @@ class ContactRefinement:
             mid = (thumb + finger) / 2
             out[rows, 0], out[rows, f] = c_thumb - mid, c_finger - mid
             for other in range(weights.shape[-1]):
-                if other != p:
+                if other != p and self._thumb_index[other] is not None:
                     g = self.templates.pairs[other].finger
-                    out[rows, g] = c_thumb - targets[rows, g]
+                    out[rows, g] = self._blend(other, self._thumb_index[other], c_thumb)[:, 3:] - targets[rows, g]
         return out
 
     def apply(self, targets: np.ndarray, weights: np.ndarray, offsets: np.ndarray) -> np.ndarray:
