@@ -116,6 +116,52 @@ def test_one_finger_moving_moves_the_closed_pair_its_way(setup):
     assert np.linalg.norm(refined[1, 0] - refined[1, 1]) < 0.003
 
 
+def _turn_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angle (degrees) between frames (..., 3, 3) a and b."""
+    cos = (np.trace(np.einsum("...ji,...jk->...ik", a, b), axis1=-2, axis2=-1) - 1) / 2
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def test_the_templates_taken_turn_the_fingertips_less_with_the_frame_weight(setup):
+    hand, solver, templates = setup
+    pair = templates.pairs[0]
+    rows = np.linspace(0, len(pair.tips) - 1, 40).astype(int)
+    targets = np.concatenate([_pinch_targets(hand, solver, templates, row, 0.02) for row in rows])
+    weights = np.zeros((len(rows), len(hand.fingers) - 1))
+    weights[:, 0] = 1.0
+    _, open_frames = hand.forward(solver.solve(targets))
+    turns = []
+    for frame_weight in (0.0, 0.05):
+        refine = ContactRefinement(templates, solver, ContactConfig(frame_weight_m=frame_weight, neighbours=1))
+        refined = refine.refine(targets, weights)
+        # the one template taken (neighbours=1): the template whose tips are the refined ones
+        chosen = np.argmin(np.linalg.norm(pair.tips[None] - refined[:, None, [0, 1]].reshape(-1, 1, 6), axis=-1), 1)
+        q = np.repeat(solver.neutral[None], len(rows), 0)
+        q[:, pair.joints] = pair.q[chosen]
+        _, closed_frames = hand.forward(q)
+        turns.append(np.median(_turn_deg(closed_frames[:, :2], open_frames[:, :2])))
+        np.testing.assert_allclose(refined[:, 0] - refined[:, 1], pair.tips[chosen, :3] - pair.tips[chosen, 3:])
+    assert turns[1] < turns[0] - 2.0  # degrees: closed pinches nearer the open fingertips' frames
+
+
+def test_a_tripod_finger_goes_where_its_own_pinch_templates_put_it(setup):
+    hand, solver, templates = setup
+    targets = _pinch_targets(hand, solver, templates, len(templates.pairs[0].tips) // 2, 0.01)
+    targets[0, 2] = targets[0, 1] + [0.0, -0.02, 0.0]  # the middle finger 2 cm beside the index
+    weights = np.zeros((1, len(hand.fingers) - 1))
+    weights[0, :2] = [1.0, 0.9]  # thumb-index pinches, thumb-middle too (less)
+    refined = ContactRefinement(templates, solver, ContactConfig(neighbours=1)).refine(targets, weights)
+    middle = templates.pairs[1]  # the thumb-middle template whose thumb tip is nearest the contact's thumb tip
+    place = middle.tips[np.argmin(np.linalg.norm(middle.tips[:, :3] - refined[0, 0], axis=-1)), 3:]
+    np.testing.assert_allclose(refined[0, 2], targets[0, 2] + 0.9 * (place - targets[0, 2]), atol=1e-12)
+    assert np.linalg.norm(hand.fingertips(solver.solve(refined))[0, 2] - refined[0, 2]) < 0.003  # within reach
+
+
+def test_an_artifact_s_removed_settings_are_dropped():
+    config = ContactConfig.from_dict({**ContactConfig().to_dict(), "follow": 0.5})
+    assert config == ContactConfig()
+
+
 def test_the_stateful_weight_changes_by_a_bounded_step():
     config = ContactConfig(max_weight_step=0.1, smoothing=1.0)
     scores, weights = np.array([1.0, 0.0, 0.0]), np.zeros(3)

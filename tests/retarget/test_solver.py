@@ -183,3 +183,17 @@ def test_bad_targets_raise_clear_errors(solver, wuji):
         solver.solve(np.zeros((2, len(hand.fingers), 3)), q_init=np.zeros((1, hand.dof)))
     with pytest.raises(AnyDexRTError, match="table"):
         FingerSolver(hand, np.zeros((10, 3)), np.zeros((10, 5, 3)))
+
+
+def test_nearest_axes_are_the_frame_axes_of_the_sample_the_search_finds(wuji):
+    from lerobot_anydexrt.retarget.solver import frame_axes
+
+    hand, table, targets = wuji
+    solver = FingerSolver(hand, table.q, table.tips, table_frames=table.frames)
+    axes = solver.nearest_axes(table.tips[:50])  # targets on samples: each finger finds its own sample's frame
+    np.testing.assert_allclose(axes, frame_axes(table.frames[:50]), atol=1e-6)
+    assert solver.nearest_axes(targets.tips).shape == (len(targets.q), len(hand.fingers), 6)
+    with pytest.raises(AnyDexRTError, match="without its table's frames"):
+        FingerSolver(hand, table.q, table.tips).nearest_axes(targets.tips)
+    with pytest.raises(AnyDexRTError, match="frames"):
+        FingerSolver(hand, table.q, table.tips, table_frames=table.frames[:10])
