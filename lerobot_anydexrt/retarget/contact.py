@@ -229,9 +229,12 @@ class ContactRefinement:
             mid = (thumb + finger) / 2
             out[rows, 0], out[rows, f] = c_thumb - mid, c_finger - mid
             for other in range(weights.shape[-1]):
-                if other != p and self._thumb_index[other] is not None:
-                    g = self.templates.pairs[other].finger
-                    out[rows, g] = self._blend(other, self._thumb_index[other], c_thumb)[:, 3:] - targets[rows, g]
+                pulled = weights[rows, other] > 0  # only a pulled finger's offset is ever applied
+                if other != p and self._thumb_index[other] is not None and pulled.any():
+                    g, mine = self.templates.pairs[other].finger, rows[pulled]
+                    out[mine, g] = (
+                        self._blend(other, self._thumb_index[other], c_thumb[pulled])[:, 3:] - targets[mine, g]
+                    )
         return out
 
     def apply(self, targets: np.ndarray, weights: np.ndarray, offsets: np.ndarray) -> np.ndarray:
