@@ -259,6 +259,21 @@ class ContactRefinement:
         """Targets (N, F, 3) refined from this frame alone (a frame held still)."""
         return self.apply(targets, weights, self.offsets(targets, weights))
 
+    def step(
+        self,
+        mapped: np.ndarray,
+        scores: np.ndarray,
+        gaps: np.ndarray,
+        weights: np.ndarray | None,
+        offsets: np.ndarray | None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One frame on from the previous `weights` (N, F - 1) and `offsets` (N, F, 3) (None: a held frame):
+        this frame's targets (N, F, 3), weights and offsets, from mapped targets, scores and human gaps."""
+        new_weights = next_weights(weights, scores, gaps, self.config)
+        now = self.offsets(mapped, new_weights)
+        new_offsets = next_offsets(offsets, weights, now, new_weights, self.config.smoothing)
+        return self.apply(mapped, new_weights, new_offsets), new_weights, new_offsets
+
 
 class PinchTracker:
     """Tracks the robot's pinch manifold: the solved joints of pinching pairs moved to a closed pinch at the
@@ -374,11 +389,7 @@ class ContactState:
         self, scores: np.ndarray, gaps: np.ndarray, mapped: np.ndarray, refinement: ContactRefinement
     ) -> np.ndarray:
         """This frame's targets (F, 3) from its scores and human gaps (P,) and mapped targets (F, 3)."""
-        previous = self.weights
-        self.weights = next_weights(previous, scores, gaps, self.config)
-        now = refinement.offsets(mapped[None], self.weights[None])
-        self.offsets = next_offsets(self.offsets[None], previous[None], now, self.weights[None], self.config.smoothing)[
-            0
-        ]
+        targets, weights, offsets = refinement.step(mapped[None], scores, gaps, self.weights[None], self.offsets[None])
+        self.weights, self.offsets = weights[0], offsets[0]
         self.active = bool(self.weights.any())
-        return refinement.apply(mapped[None], self.weights[None], self.offsets[None])[0]
+        return targets[0]

@@ -40,8 +40,6 @@ from lerobot_anydexrt.retarget.contact import (
     ContactState,
     PinchTracker,
     human_gaps,
-    next_offsets,
-    next_weights,
 )
 from lerobot_anydexrt.retarget.normalization import Normalizer
 from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
@@ -387,12 +385,8 @@ class Retargeter:
         weights = offsets = None
         if self.use_contact and self.contact_mode != "snap":  # "refine" and "track" both pull the targets
             gaps = human_gaps(array, self.n_fingers, self.operator_scale)
-            config = self.refinement.config
-            previous = None if state is None else state.weights
-            weights = next_weights(previous, self._contact(array), gaps, config)
-            now = self.refinement.offsets(mapped, weights)
-            offsets = next_offsets(None if state is None else state.offsets, previous, now, weights, config.smoothing)
-            mapped = self.refinement.apply(mapped, weights, offsets)
+            previous = (None, None) if state is None else (state.weights, state.offsets)
+            mapped, weights, offsets = self.refinement.step(mapped, self._contact(array), gaps, *previous)
         q_init = None if state is None else state.q
         q = self.solver.solve(mapped, q_init)
         if weights is not None and self.contact_mode == "track":
