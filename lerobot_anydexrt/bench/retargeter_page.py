@@ -256,7 +256,7 @@ def _pinch(res: _Results) -> list[str]:
 
 def _solvers(res: _Results, data: dict[str, Any]) -> list[str]:
     lines = [
-        "## Solver variants (seed 0): blend of the nearest samples, nearest sample, continuity",
+        "## Solver variants (seed 0): blend of the nearest samples, nearest sample, continuity, reach samples",
         "",
         "End-to-end LMC (perturbation protocol) with and without the contact refinement and its zero responses, the "
         "median distance of the solved fingertip to its mapped target (refinement off), pinch success with the "

@@ -48,6 +48,7 @@ SOLVER_VARIANTS = {
     "nearest sample (blend 1, the paper's)": {"blend": 1},
     "blend 8": {"blend": 8},
     "continuity 1 mm, 8 candidates": {"blend": 1, "continuity_m": 1e-3, "candidates": 8},
+    "human-like table alone (no reach samples)": {"reach_sampler": None},
 }
 METHOD = "anydexrt-study"
 PINCH_GAP_M = 0.015  # a true thumb-finger gap below this is a pinch (the metric's own threshold)

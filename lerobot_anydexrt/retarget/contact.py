@@ -3,8 +3,10 @@
 Stage between the mapper and the solver (targets in, targets out): for each thumb-finger pair the
 contact classifier scores, a weight `w` grows from 0 to 1 as the score rises through `low`..`high`
 (smoothstep) and falls back to 0 as the human pair's gap grows through `open_gap_m`..`far_gap_m` (fingers
-centimetres apart never close, whatever a classifier fooled by an unfamiliar hand says), and the pair's
-targets move by `w` toward a closed robot pinch around the mapped pair's midpoint `mid`:
+centimetres apart never close, whatever a classifier fooled by an unfamiliar hand says); a pair the glove
+reads touching (`touch_gap_m`..`touch_fade_m`) is pulled whatever the classifier says, for the same reason
+the other way round. The pair's targets move by `w` toward a closed robot pinch around the mapped pair's
+midpoint `mid`:
 
     contact   = blended pinch templates nearest to (mapped thumb, mapped finger, their open frames)
     offsets   = contact tips - mid, smoothed from frame to frame
@@ -67,6 +69,8 @@ class ContactConfig:
     high: float = 0.5  # score at which it is fully closed
     open_gap_m: float = 0.025  # a human pair (glove tips, training-hand size) farther apart is pulled less ...
     far_gap_m: float = 0.035  # ... and from here on not at all, whatever the classifier says
+    touch_gap_m: float = 0.010  # a human pair this close is pulled fully, whatever the classifier says ...
+    touch_fade_m: float = 0.012  # ... and from here on only as the classifier says (0: no touch rule)
     neighbours: int = 4  # pinch templates blended into the contact
     frame_weight_m: float = 0.05  # template look-up: metres a unit of tip-frame axis difference counts as
     smoothing: float = 0.2  # per frame, fraction of the way the weights and the contact offsets move to this frame's
@@ -86,6 +90,11 @@ class ContactConfig:
         if not 0.0 < self.open_gap_m < self.far_gap_m:
             raise AnyDexRTError(
                 f"The contact gaps need 0 < open_gap_m < far_gap_m, got {self.open_gap_m} and {self.far_gap_m}."
+            )
+        if self.touch_fade_m != 0 and not 0.0 <= self.touch_gap_m < self.touch_fade_m <= self.open_gap_m:
+            raise AnyDexRTError(
+                "The touch rule needs 0 <= touch_gap_m < touch_fade_m <= open_gap_m (touch_fade_m = 0 switches it "
+                f"off), got {self.touch_gap_m}, {self.touch_fade_m} and {self.open_gap_m}."
             )
         if self.contact_gain < 0 or self.track_steps < 1 or not 0.0 <= self.track_from < 1.0:
             raise AnyDexRTError(
@@ -114,12 +123,15 @@ def _smoothstep(t: np.ndarray) -> np.ndarray:
 
 def contact_weights(scores: np.ndarray, gaps: np.ndarray, config: ContactConfig) -> np.ndarray:
     """Pull weight in [0, 1] per pair (..., P) from classifier scores and the human pairs' gaps in metres
-    (..., P): smoothstep over low..high of the score, times one fading out over open_gap_m..far_gap_m of the
-    gap (a classifier fooled by an unfamiliar hand never closes a pair whose fingers are centimetres apart)."""
+    (..., P): smoothstep over low..high of the score, raised to one fading out over touch_gap_m..touch_fade_m
+    of the gap (a touching pair closes though a classifier fooled by an unfamiliar hand misses it), times one
+    fading out over open_gap_m..far_gap_m (nor does it close a pair whose fingers are centimetres apart)."""
+    gaps = np.asarray(gaps, dtype=np.float64)
     score = _smoothstep((np.asarray(scores, dtype=np.float64) - config.low) / (config.high - config.low))
-    gate = 1.0 - _smoothstep(
-        (np.asarray(gaps, dtype=np.float64) - config.open_gap_m) / (config.far_gap_m - config.open_gap_m)
-    )
+    if config.touch_fade_m > 0:
+        touch = 1.0 - _smoothstep((gaps - config.touch_gap_m) / (config.touch_fade_m - config.touch_gap_m))
+        score = np.maximum(score, touch)
+    gate = 1.0 - _smoothstep((gaps - config.open_gap_m) / (config.far_gap_m - config.open_gap_m))
     return score * gate
 
 

@@ -112,7 +112,8 @@ class PinchTemplates:
         steps: int = 8,
         dense_voxel_m: float = 0.0015,
     ) -> PinchTemplates:
-        """Templates for every pair from the solver's tables (seconds: one FK call per refinement step)."""
+        """Templates for every pair from the solver's tables, not its reach samples (a pinch beyond the human-like
+        poses turns the fingertips more; seconds: one FK call per refinement step)."""
         joints = [np.concatenate([solver.own[0], solver.own[f]]) for f in range(1, solver.n_fingers)]
         seeds = [_close_pairs(solver, f, _SEED_RADIUS_M, voxel_m, n_seeds) for f in range(1, solver.n_fingers)]
         finger = np.concatenate([np.full(len(s), f) for f, s in enumerate(seeds, start=1)])

@@ -184,7 +184,8 @@ class Retargeter:
     @staticmethod
     def _solver(hand: HandModel, table: TableRef, config: SolverConfig) -> FingerSolver:
         samples = sample_table(hand, sampler=table.sampler, n=table.n, seed=table.seed)
-        return FingerSolver(hand, samples.q, samples.tips, config, samples.frames)
+        reach = None if config.reach_sampler is None else sample_table(hand, config.reach_sampler, table.n, table.seed)
+        return FingerSolver(hand, samples.q, samples.tips, config, samples.frames, reach)
 
     def use_contact_config(self, config: ContactConfig) -> None:
         """Refine contacts with other settings (the same templates); resets the state."""
@@ -193,6 +194,7 @@ class Retargeter:
         self._contact_state = ContactState(self.n_fingers, config)
         # Below this logit no pair is pulled (the hot path skips the refinement).
         self._pull_logit = math.log(config.low / (1.0 - config.low)) if config.low > 0 else -math.inf
+        self._touch_m = config.touch_fade_m  # nor below this human gap (the touch rule)
         self._last = None
 
     def use_solver(self, config: SolverConfig) -> None:
@@ -353,18 +355,21 @@ class Retargeter:
         """One frame: human tips (5, 3) -> joints (D,), continuing from the last frame's configuration.
 
         The hot path (`docs/bench-latency.md`): one `FrameNet` call, the contact refinement only while some
-        pair's score is above the refinement's `low` or its pull has not decayed yet, one stacked kd-tree query.
+        pair's score is above the refinement's `low`, its gap within the touch rule's or its pull has not decayed yet,
+        one stacked kd-tree query.
         """
         frame = _check_frame(fingertips)
         out = self._frame_net(frame)
         mapped = out[: self.n_fingers]
         logits = out[self.n_fingers :, 0].tolist() if self.use_contact else None  # a list: max() costs < 1 us
         state = self._contact_state
-        pulled = logits and self.contact_mode != "snap" and (max(logits) > self._pull_logit or state.active)
+        pulled = False
+        if logits and self.contact_mode != "snap":
+            gaps = human_gaps(frame, self.n_fingers, self.operator_scale)
+            pulled = max(logits) > self._pull_logit or state.active or gaps.min() < self._touch_m
         if pulled:
             was_pulled = state.active
             scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
-            gaps = human_gaps(frame, self.n_fingers, self.operator_scale)
             mapped = state.step(scores, gaps, mapped, self.refinement)
         q = self.solver.solve_one(mapped, self._last)
         if pulled and state.weights.any() and self.contact_mode == "track":

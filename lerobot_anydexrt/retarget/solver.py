@@ -10,18 +10,24 @@ A finger's joints are the inverse-distance-weighted mean of its `blend` nearest 
 target), leaving out neighbours more than `blend_gate_rad` away in joint space (another branch of the
 reach); `blend = 1` is the paper's nearest sample. `continuity_m` (off) prefers, among near-equal samples,
 the one closest to the previous solution; `ik_iters` (off) refines the sample by damped least squares within
-the table's joint range. Why these defaults: docs/decisions.md ("Solver").
+the table's joint range. A `reach` table (the hand's whole URDF range, `SolverConfig.reach_sampler`) adds, per
+finger, the samples whose tip lies more than `reach_margin_m` from every sample of the table: a target the
+mapper puts beyond the human-like poses is still followed, and those within them solve as before. Why these
+defaults: docs/decisions.md ("Solver").
 """
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from pykdtree.kdtree import KDTree
 
 from lerobot_anydexrt.errors import AnyDexRTError
+
+if TYPE_CHECKING:
+    from lerobot_anydexrt.hands.tables import SampleTable
 
 # Shift between stacked finger tables: fingertip workspaces are < 0.5 m, so no query can cross fingers
 # (targets are clipped to 2 m around the hand first), and float32 keeps ~4 um resolution at 40 m.
@@ -58,12 +64,14 @@ class SolverConfig:
     dedup_m: float = 2.5e-4
     ik_iters: int = 0
     ik_damping: float = 1e-4
+    reach_sampler: str | None = "uniform"  # samples beyond the table's reach (None: the table alone)
+    reach_margin_m: float = 0.002  # how far beyond every table sample a reach sample's tip must lie
 
     def __post_init__(self) -> None:
-        if self.blend < 1 or not self.blend_gate_rad > 0:
+        if self.blend < 1 or not self.blend_gate_rad > 0 or not self.reach_margin_m > 0:
             raise AnyDexRTError(
-                f"The solver's blend must be at least 1 and its gate positive, got {self.blend} and "
-                f"{self.blend_gate_rad}."
+                f"The solver's blend must be at least 1 and its gate and reach margin positive, got {self.blend}, "
+                f"{self.blend_gate_rad} and {self.reach_margin_m}."
             )
         if self.blend > 1 and self.continuity_m > 0:
             raise AnyDexRTError(
@@ -129,11 +137,18 @@ def _dedup(tips: np.ndarray, resolution: float) -> np.ndarray:
     return np.sort(first)
 
 
+def _beyond(tips: np.ndarray, others: np.ndarray, margin: float) -> np.ndarray:
+    """Row indices of `others` (M, 3) farther than `margin` metres from every point of `tips` (N, 3)."""
+    dist, _ = KDTree(np.ascontiguousarray(tips, dtype=np.float64)).query(np.ascontiguousarray(others, np.float64))
+    return np.flatnonzero(dist > margin)
+
+
 class FingerSolver:
     """Per-finger nearest-neighbour search over a sample table, batched and single-frame.
 
     `table_q (M, D)` are joint samples of `hand` (a `SampleTable.q`); `table_tips (M, F, 3)` their tips;
-    `table_frames (M, F, 3, 3)`, optional, their tip frames (`nearest_axes` needs them).
+    `table_frames (M, F, 3, 3)`, optional, their tip frames (`nearest_axes` needs them). `reach`, optional,
+    is a table of the hand's whole range whose samples beyond this table's reach join each finger's search.
     """
 
     def __init__(
@@ -143,51 +158,40 @@ class FingerSolver:
         table_tips: np.ndarray,
         config: SolverConfig | None = None,
         table_frames: np.ndarray | None = None,
+        reach: SampleTable | None = None,
     ):
         self.hand = hand
         self.config = config or SolverConfig()
-        q = np.asarray(table_q, dtype=np.float64)
-        tips = np.asarray(table_tips, dtype=np.float64)
-        frames = None if table_frames is None else np.asarray(table_frames, dtype=np.float64)
-        n_fingers, n_joints = len(hand.fingers), len(hand.joint_names)
-        if (
-            q.ndim != 2
-            or q.shape[1] != n_joints
-            or tips.shape != (len(q), n_fingers, 3)
-            or len(q) == 0
-            or (frames is not None and frames.shape != (len(q), n_fingers, 3, 3))
-        ):
-            raise AnyDexRTError(
-                f"The solver table must hold (M, {n_joints}) joints, (M, {n_fingers}, 3) tips and, if given, "
-                f"(M, {n_fingers}, 3, 3) frames for hand {getattr(hand, 'name', '?')}, got {q.shape}, {tips.shape}"
-                f" and {None if frames is None else frames.shape}."
-            )
         self.neutral = np.asarray(hand.neutral_q(), dtype=np.float64).copy()
         self.shared = shared_joints(hand)
-        if self.shared.size and np.ptp(q[:, self.shared], axis=0).max() > 0:
-            q = q.copy()
-            q[:, self.shared] = self.neutral[self.shared]
-            if frames is None:
-                tips = np.asarray(hand.fingertips(q), dtype=np.float64)
-            else:
-                tips, frames = (np.asarray(a, dtype=np.float64) for a in hand.forward(q))
+        q, tips, frames = self._table(table_q, table_tips, table_frames)
+        extra = None if reach is None else self._table(reach.q, reach.tips, None if frames is None else reach.frames)
         self.q_low, self.q_high = q.min(axis=0), q.max(axis=0)
+        if extra is not None:
+            self.q_low, self.q_high = np.minimum(self.q_low, extra[0].min(0)), np.maximum(self.q_high, extra[0].max(0))
         self.own = own_joints(hand)
+        n_fingers, n_joints = len(hand.fingers), len(hand.joint_names)
         # Each finger's joints padded to one width, plus a last column of ones: the blend's weight column.
         width = max(1, max(len(j) for j in self.own)) + 1
 
-        stacked_tips, stacked_q, stacked_axes, counts = [], [], [], []
+        stacked_tips, stacked_q, stacked_axes, counts, own_counts = [], [], [], [], []
         for f, joints in enumerate(self.own):
-            keep = _dedup(tips[:, f], self.config.dedup_m)
-            padded = np.zeros((len(keep), width))
-            padded[:, : len(joints)] = q[keep][:, joints]
-            padded[:, -1] = 1.0
-            stacked_tips.append(tips[keep, f] + self._offset(f))
-            stacked_q.append(padded)
-            if frames is not None:
-                stacked_axes.append(frame_axes(frames[keep, f]))
-            counts.append(len(keep))
+            sources = [(q, tips, frames, _dedup(tips[:, f], self.config.dedup_m))]
+            if extra is not None:
+                far = _beyond(tips[sources[0][3], f], extra[1][:, f], self.config.reach_margin_m)
+                sources.append((*extra, far[_dedup(extra[1][far, f], self.config.dedup_m)]))
+            for source_q, source_tips, source_frames, keep in sources:
+                padded = np.zeros((len(keep), width))
+                padded[:, : len(joints)] = source_q[keep][:, joints]
+                padded[:, -1] = 1.0
+                stacked_tips.append(source_tips[keep, f] + self._offset(f))
+                stacked_q.append(padded)
+                if source_frames is not None:
+                    stacked_axes.append(frame_axes(source_frames[keep, f]))
+            counts.append(sum(len(source[3]) for source in sources))
+            own_counts.append(len(sources[0][3]))
         self.finger_sizes = np.array(counts)
+        self._table_sizes = np.array(own_counts)  # each finger's block starts with the table's own samples
         # Each row's tip-frame axes (M', 6), when the table's frames were given (`nearest_axes`).
         self.table_axes = np.concatenate(stacked_axes).astype(np.float32) if stacked_axes else None
         # float32 (joints to ~1e-7 rad): half the memory a query and a gather walk through; the
@@ -212,6 +216,35 @@ class FingerSolver:
         self._low, self._high = self._offsets - _TARGET_LIMIT_M, self._offsets + _TARGET_LIMIT_M
         self._shifted = np.empty_like(self._offsets)  # solve_one's query buffer (one frame at a time)
 
+    def _table(
+        self, q: np.ndarray, tips: np.ndarray, frames: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """A table's joints, tips and frames checked against the hand, its shared joints held at neutral."""
+        q = np.asarray(q, dtype=np.float64)
+        tips = np.asarray(tips, dtype=np.float64)
+        frames = None if frames is None else np.asarray(frames, dtype=np.float64)
+        n_fingers, n_joints = len(self.hand.fingers), len(self.hand.joint_names)
+        if (
+            q.ndim != 2
+            or q.shape[1] != n_joints
+            or tips.shape != (len(q), n_fingers, 3)
+            or len(q) == 0
+            or (frames is not None and frames.shape != (len(q), n_fingers, 3, 3))
+        ):
+            raise AnyDexRTError(
+                f"The solver table must hold (M, {n_joints}) joints, (M, {n_fingers}, 3) tips and, if given, "
+                f"(M, {n_fingers}, 3, 3) frames for hand {getattr(self.hand, 'name', '?')}, got {q.shape}, "
+                f"{tips.shape} and {None if frames is None else frames.shape}."
+            )
+        if self.shared.size and np.ptp(q[:, self.shared], axis=0).max() > 0:
+            q = q.copy()
+            q[:, self.shared] = self.neutral[self.shared]
+            if frames is None:
+                tips = np.asarray(self.hand.fingertips(q), dtype=np.float64)
+            else:
+                tips, frames = (np.asarray(a, dtype=np.float64) for a in self.hand.forward(q))
+        return q, tips, frames
+
     @staticmethod
     def _offset(finger: int) -> np.ndarray:
         return np.array([finger * FINGER_OFFSET_M, 0.0, 0.0])
@@ -221,9 +254,10 @@ class FingerSolver:
         return len(self.own)
 
     def finger_table(self, finger: int) -> tuple[np.ndarray, np.ndarray]:
-        """Stacked rows (M_f,) of one finger's deduplicated table and their tips (M_f, 3), unshifted."""
+        """Stacked rows (M_f,) of one finger's deduplicated table, without the reach samples, and their tips
+        (M_f, 3), unshifted."""
         start = int(self.finger_sizes[:finger].sum())
-        rows = np.arange(start, start + int(self.finger_sizes[finger]))
+        rows = np.arange(start, start + int(self._table_sizes[finger]))
         return rows, self.table_tips[rows] - self._offsets[finger]
 
     def table_index_q(self, rows: np.ndarray) -> np.ndarray:

@@ -33,9 +33,10 @@ def _pinch_targets(hand, solver, templates, row: int, apart_m: float) -> np.ndar
 
 def test_weights_are_graded_between_low_and_high():
     config = ContactConfig(low=0.4, high=0.8)
-    w = contact_weights(np.linspace(0, 1, 101), np.zeros(101), config)
+    apart = 0.02  # human tips between the touch rule's gap and the far gate's
+    w = contact_weights(np.linspace(0, 1, 101), np.full(101, apart), config)
     assert w[:41].max() == 0 and w[80:].min() == 1
-    assert (np.diff(w) >= 0).all() and 0 < contact_weights(np.array([0.6]), np.zeros(1), config)[0] < 1
+    assert (np.diff(w) >= 0).all() and 0 < contact_weights(np.array([0.6]), np.full(1, apart), config)[0] < 1
 
 
 def test_a_pair_whose_human_fingers_are_far_apart_is_never_pulled():
@@ -53,11 +54,33 @@ def test_a_pair_whose_human_fingers_are_far_apart_is_never_pulled():
     assert not r._contact_state.weights.any() and not r._contact_state.active
 
 
+def test_a_pair_the_glove_reads_touching_is_pulled_whatever_the_classifier_says():
+    from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+    config = ContactConfig()
+    gaps = np.array([0.0, config.touch_gap_m, 0.011, config.touch_fade_m, 0.02])
+    w = contact_weights(np.zeros(5), gaps, config)
+    assert w[0] == w[1] == 1.0 and 0.0 < w[2] < 1.0 and w[3] == w[4] == 0.0
+    assert not contact_weights(np.zeros(5), gaps, ContactConfig(touch_fade_m=0.0)).any()
+    r, _ = untrained_retargeter()
+    _confident(r, -20.0)  # the classifier is sure no pair pinches ...
+    frame = human_frames(1, seed=4)[0]
+    frame[1] = frame[0] + [0.0, 0.004, 0.0]  # ... but the glove reads the thumb and index 4 mm apart
+    r.reset()
+    for _ in range(30):
+        r.retarget(frame)
+    assert r._contact_state.weights[0] == 1.0 and not r._contact_state.weights[1:].any()
+    _, state = r.step_batch(frame[None])
+    np.testing.assert_array_equal(state.weights[0], r._contact_state.weights)
+
+
 def test_bad_settings_are_one_sentence():
     with pytest.raises(AnyDexRTError, match="low < high"):
         ContactConfig(low=0.8, high=0.5)
     with pytest.raises(AnyDexRTError, match="open_gap_m < far_gap_m"):
         ContactConfig(open_gap_m=0.04, far_gap_m=0.03)
+    with pytest.raises(AnyDexRTError, match="touch_gap_m < touch_fade_m <= open_gap_m"):
+        ContactConfig(touch_gap_m=0.01, touch_fade_m=0.03)
     with pytest.raises(AnyDexRTError, match="smoothing must lie in"):
         ContactConfig(smoothing=0.0)
 
@@ -167,7 +190,7 @@ def test_the_stateful_weight_changes_by_a_bounded_step():
     scores, weights = np.array([1.0, 0.0, 0.0]), np.zeros(3)
     history = []
     for s in [scores] * 15 + [0 * scores] * 15:
-        weights = next_weights(weights, s, np.zeros(3), config)
+        weights = next_weights(weights, s, np.full(3, 0.02), config)
         history.append(weights.copy())
     steps = np.abs(np.diff(np.array(history), axis=0))
     assert steps.max() <= 0.1 + 1e-12
@@ -178,7 +201,7 @@ def test_the_smoothed_weight_eases_in_and_reaches_zero_again():
     config = ContactConfig(smoothing=0.1)
     weight, history = np.zeros(1), []
     for s in [1.0] * 40 + [0.0] * 40:
-        weight = next_weights(weight, np.array([s]), np.zeros(1), config)
+        weight = next_weights(weight, np.array([s]), np.full(1, 0.02), config)
         history.append(weight[0])
     steps = np.diff(history[:40])
     assert 0.09 < history[0] <= 0.1 and (steps >= 0).all() and (np.diff(steps) < 1e-12).all()  # eases in
@@ -186,9 +209,10 @@ def test_the_smoothed_weight_eases_in_and_reaches_zero_again():
 
 
 def _pinching(frames: np.ndarray) -> np.ndarray:
-    """Human frames (n, 5, 3) with the index tip 1 cm from the thumb tip (a pair the gap gate lets pull)."""
+    """Human frames (n, 5, 3) with the index tip 2 cm from the thumb tip (a pair the gap gate lets pull and the
+    touch rule leaves to the classifier)."""
     out = frames.copy()
-    out[:, 1] = out[:, 0] + [0.0, -0.01, 0.0]
+    out[:, 1] = out[:, 0] + [0.0, -0.02, 0.0]
     return out
 
 

@@ -136,6 +136,47 @@ def test_ik_iterations_refine_towards_the_target(wuji):
     assert np.median(err) < 2e-4
 
 
+@pytest.fixture(scope="module")
+def reach(wuji):
+    """Wuji's whole-range table and the fingertips of its samples that no human-like sample reaches (> 5 mm)."""
+    from scipy.spatial import cKDTree
+
+    from lerobot_anydexrt.hands.tables import sample_table
+
+    hand, table, _ = wuji
+    whole = sample_table(hand, sampler="uniform", n=20_000, seed=0)
+    far = cKDTree(table.tips[:, 1]).query(whole.tips[:, 1])[0] > 5e-3  # beyond the index's human-like reach
+    return whole, whole.tips[far][:50]
+
+
+def test_reach_samples_follow_targets_beyond_the_human_like_poses(wuji, solver, reach):
+    hand, table, _ = wuji
+    whole, beyond = reach
+    assert len(beyond) == 50
+    extended = FingerSolver(hand, table.q, table.tips, reach=whole)
+    assert (extended.finger_sizes > solver.finger_sizes).all()
+    missed = [
+        np.linalg.norm(hand.fingertips(s.solve(beyond))[:, 1] - beyond[:, 1], axis=-1) for s in (solver, extended)
+    ]
+    assert np.median(missed[0]) > 5e-3 and np.median(missed[1]) < 2e-3
+    rows, _ = extended.finger_table(1)  # what the pinch templates are built from: the table's own samples
+    assert len(rows) == solver.finger_sizes[1]
+
+
+def test_reach_samples_leave_targets_within_the_table_as_they_were(wuji, solver, reach):
+    hand, table, targets = wuji
+    nearest = [FingerSolver(hand, table.q, table.tips, SolverConfig(blend=1), reach=r) for r in (None, reach[0])]
+    np.testing.assert_array_equal(nearest[1].solve(table.tips[:200]), nearest[0].solve(table.tips[:200]))
+    extended = FingerSolver(hand, table.q, table.tips, reach=reach[0])
+    missed = [
+        np.linalg.norm(hand.fingertips(s.solve(targets.tips)) - targets.tips, axis=-1) for s in (solver, extended)
+    ]
+    assert np.median(missed[1]) <= np.median(missed[0]) + 1e-4
+    np.testing.assert_array_equal(extended.q_low, np.minimum(solver.q_low, reach[0].q.min(0)))
+    with pytest.raises(AnyDexRTError, match="reach margin positive"):
+        SolverConfig(reach_margin_m=0.0)
+
+
 def test_low_dof_fingers_are_deduplicated():
     from lerobot_anydexrt.hands import load_hand
     from lerobot_anydexrt.hands.tables import sample_table
