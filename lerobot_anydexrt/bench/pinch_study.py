@@ -363,10 +363,12 @@ def provenance(command: str, started: float) -> dict[str, Any]:
 
 
 def compare_variants(hand_name: str, variants: list[dict[str, Any]], size: StudySize, cache: Path) -> list[dict]:
-    """Contact-refinement settings (`ContactConfig` fields, or `{"mode": "snap"}`) on the validation split only:
-    the measurement behind the default settings (docs/decisions.md, "Contact refinement")."""
+    """Contact-refinement settings (`ContactConfig` fields, `{"mode": "snap"}`, `{"contact": false}` for the
+    refinement off) and solver settings (`{"solver": {SolverConfig fields}}`) on the validation split only: the
+    measurement behind the default settings (docs/decisions.md, "Contact refinement", "Solver")."""
     from lerobot_anydexrt.human.hand_size import operator_palm_length
     from lerobot_anydexrt.retarget.contact import ContactConfig
+    from lerobot_anydexrt.retarget.solver import SolverConfig
 
     train = training_data(size)
     data = datasets(size, operator_palm_length(train[0].keypoints), None)["validation"]
@@ -374,20 +376,21 @@ def compare_variants(hand_name: str, variants: list[dict[str, Any]], size: Study
     closable = closable_pairs(r.templates)
     rows = []
     for variant in variants:
-        settings = {k: v for k, v in variant.items() if k != "mode"}
+        settings = {k: v for k, v in variant.items() if k not in ("mode", "contact", "solver")}
         r.contact_mode = variant.get("mode", "refine")
+        r.use_solver(SolverConfig(**variant.get("solver", {})))
         r.use_contact_config(ContactConfig(**settings))
+        use = variant.get("contact", True)
         for rec in data:
-            motion = motion_figures(with_contact(r, True), r.hand, rec, subsets(r.hand, rec, size))
-            rows.append(
-                {
-                    "variant": variant,
-                    "data": rec.name,
-                    "motion": motion,
-                    "pinch": pinch_figures(stream(r), r.hand, rec, closable),
-                }
-            )
+            motion = motion_figures(with_contact(r, use), r.hand, rec, subsets(r.hand, rec, size))
+            r.use_contact, saved = use, r.use_contact
+            try:
+                pinch = pinch_figures(stream(r), r.hand, rec, closable)
+            finally:
+                r.use_contact = saved
+            rows.append({"variant": variant, "data": rec.name, "motion": motion, "pinch": pinch})
     r.contact_mode = "refine"
+    r.use_solver(SolverConfig())
     r.use_contact_config(ContactConfig())
     return rows
 

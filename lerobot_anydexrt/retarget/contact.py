@@ -32,7 +32,11 @@ frames; the joint step stays below the teleop's rate limit). A pair pulled for t
 that changes partner) takes this frame's offsets. Without a previous frame (a frame held still) both
 are this frame's values.
 
-Tracking (`PinchTracker`, the retargeter's `contact_mode = "track"`): after the solver, a few damped
+After the solver (`PinchTracker.follow`, `ik_steps`): a damped least-squares step on the thumb's and each pulled
+finger's own joints toward its refined target, scaled by its pull, where the table's samples leave a refined
+target (a pair closing) a millimetre or so off.
+
+Tracking (`PinchTracker.track`, the retargeter's `contact_mode = "track"`): after the solver, a few damped
 Gauss-Newton steps on the pulled pairs' own joints close each pair exactly about the refined targets'
 midpoint, where the solver's per-finger search leaves a gap of a few millimetres.
 """
@@ -76,6 +80,7 @@ class ContactConfig:
     smoothing: float = 0.2  # per frame, fraction of the way the weights and the contact offsets move to this frame's
     max_weight_step: float = 0.15  # per frame, the most a weight changes
     contact_gain: float = 0.3  # tracking: weight of the contact point's term against the closed gap's (lambda)
+    ik_steps: int = 1  # damped least-squares steps of the pulled fingers toward their refined targets (0: none)
     track_steps: int = 3  # tracking: damped Gauss-Newton steps per pinching frame
     track_from: float = 0.5  # tracking: pairs pulled by at most this weight are left to the refined targets
     warm_start: bool = False  # tracking, batch protocol: start from q_init (the stateful runtime always continues)
@@ -96,10 +101,10 @@ class ContactConfig:
                 "The touch rule needs 0 <= touch_gap_m < touch_fade_m <= open_gap_m (touch_fade_m = 0 switches it "
                 f"off), got {self.touch_gap_m}, {self.touch_fade_m} and {self.open_gap_m}."
             )
-        if self.contact_gain < 0 or self.track_steps < 1 or not 0.0 <= self.track_from < 1.0:
+        if self.contact_gain < 0 or self.track_steps < 1 or not 0.0 <= self.track_from < 1.0 or self.ik_steps < 0:
             raise AnyDexRTError(
-                "The pinch tracking needs a contact gain >= 0, at least one step and track_from in [0, 1), "
-                f"got {self.contact_gain}, {self.track_steps} and {self.track_from}."
+                "The pinch tracking needs a contact gain >= 0, at least one step, track_from in [0, 1) and ik_steps "
+                f">= 0, got {self.contact_gain}, {self.track_steps}, {self.track_from} and {self.ik_steps}."
             )
         if not (0.0 < self.max_weight_step <= 1.0 and 0.0 < self.smoothing <= 1.0):
             raise AnyDexRTError(
@@ -288,8 +293,9 @@ class ContactRefinement:
 
 
 class PinchTracker:
-    """Tracks the robot's pinch manifold: the solved joints of pinching pairs moved to a closed pinch at the
-    mapped pair's contact point, by a few damped Gauss-Newton steps on the pairs' own joints.
+    """Moves the solved joints of pinching pairs: toward their refined targets (`follow`), or, tracking the robot's
+    pinch manifold, to a closed pinch at the mapped pair's contact point (`track`), by a few damped Gauss-Newton
+    steps on the pairs' own joints.
 
     Per row, over the thumb's and every pulled finger's own joints (within the solver table's range), it
     minimises  sum_p [ w_p |t - f_p|^2 + lambda |(t + f_p)/2 - c_p|^2 + (1 - w_p) |f_p - m_p|^2 ]
@@ -310,6 +316,33 @@ class PinchTracker:
         if self._kinematics is None:
             self._kinematics = FingerKinematics(self.hand)
         return self._kinematics
+
+    def follow(self, q: np.ndarray, targets: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """Joints (N, D) from solved joints q (N, D): `ik_steps` damped least-squares steps of the thumb's and each
+        pulled finger's own joints toward its refined target (N, F, 3), each step scaled by the finger's pull
+        weight (N, F - 1) (the thumb's: its most pulled pair's), so entering and leaving a pinch stay smooth."""
+        out = np.array(q, dtype=np.float64, copy=True)
+        weights = np.asarray(weights, dtype=np.float64)
+        rows = np.flatnonzero((weights > 0).any(-1))
+        if len(rows) == 0 or self.config.ik_steps == 0:
+            return out
+        scale = np.concatenate([weights[rows].max(-1, keepdims=True), weights[rows]], axis=-1)  # (n, F)
+        fingers = np.flatnonzero(scale.any(0))
+        q_rows, goal = out[rows], np.asarray(targets, dtype=np.float64)[rows]
+        damping = self.solver.config.ik_damping
+        for _ in range(self.config.ik_steps):
+            tips, jac = self.kinematics.tips_and_jacobians(q_rows, fingers)
+            for c, f in enumerate(fingers):
+                joints = self.solver.own[f]
+                if len(joints) == 0:
+                    continue
+                j = jac[:, c][..., joints]  # (n, 3, J)
+                lhs = j.transpose(0, 2, 1) @ j + damping * np.eye(len(joints))
+                step = np.linalg.solve(lhs, j.transpose(0, 2, 1) @ (goal[:, f] - tips[:, c])[..., None])[..., 0]
+                q_rows[:, joints] += scale[:, f, None] * step
+            q_rows = np.clip(q_rows, self.solver.q_low, self.solver.q_high)
+        out[rows] = q_rows
+        return out
 
     def track(
         self, q: np.ndarray, mapped: np.ndarray, weights: np.ndarray, start: np.ndarray | None = None

@@ -4,11 +4,12 @@ Per frame (`retarget`): map the human tips with the per-finger MLPs and score th
 the contact classifier in one numpy pass (`numpy_mlp.FrameNet`), pull the targets of pinching pairs onto a
 closed robot pinch around the mapped pair's midpoint (`contact.ContactRefinement`, graded by the score; its
 weight and contact offsets smoothed from frame to frame, so each frame's motion passes on), then search each finger's
-table (one stacked kd-tree query; continuity from the last configuration when the solver is configured
-for it). `step_batch` is the same step over N frames, each from its own previous state (`BatchState`),
+table (one stacked kd-tree query over the human-like samples and those beyond their reach; continuity from the
+last configuration when the solver is configured for it), and step the pulled fingers' joints onto their refined
+targets (`contact.PinchTracker.follow`). `step_batch` is the same step over N frames, each from its own previous state (`BatchState`),
 the protocol the motion metrics score; `retarget_batch` takes every frame as held still.
-`contact_mode = "track"` adds a step after the solver: a few damped Gauss-Newton steps on the pulled
-pairs' joints close each pair about its refined contact point (`contact.PinchTracker`).
+`contact_mode = "track"` replaces that step: a few damped Gauss-Newton steps on the pulled pairs' joints close
+each pair about its refined contact point (`contact.PinchTracker.track`).
 `contact_mode = "snap"` is the paper's inference instead: the solved joints of a pair scoring > 0.5 replaced
 by its nearest pinch templates' (it closes pinches but freezes the pair).
 
@@ -375,6 +376,8 @@ class Retargeter:
         if pulled and state.weights.any() and self.contact_mode == "track":
             warm = was_pulled and self._last is not None  # continuity: the solver may switch branch in a pinch
             q = self.tracker.track(q[None], mapped[None], state.weights[None], self._last[None] if warm else None)[0]
+        elif pulled and state.weights.any():
+            q = self.tracker.follow(q[None], mapped[None], state.weights[None])[0]
         if logits and self.contact_mode == "snap" and max(logits) > 0.0:
             scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
             q = self.templates.snap_one(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
@@ -396,6 +399,8 @@ class Retargeter:
         q = self.solver.solve(mapped, q_init)
         if weights is not None and self.contact_mode == "track":
             q = self.tracker.track(q, mapped, weights, q_init if self.tracker.config.warm_start else None)
+        elif weights is not None:
+            q = self.tracker.follow(q, mapped, weights)
         if self.use_contact and self.contact_mode == "snap":
             q = self.templates.snap(q, mapped, self._contact(array), self.solver, CONTACT_THRESHOLD)
         q = np.clip(q, self.hand.lower, self.hand.upper)

@@ -362,6 +362,29 @@ def test_the_tracker_leaves_unpulled_frames_as_solved(setup):
     assert gap[0] > 0.01
 
 
+def test_the_pulled_fingers_step_onto_their_refined_targets_by_their_pull(setup):
+    hand, solver, _ = setup
+    follow = _tracker(setup)
+    _, targets = _closed_pinch(setup)
+    targets = targets + np.array([0.0, 0.0, 0.002])  # a refined target between the table's samples
+    q = solver.solve(targets)
+
+    def missed(joints: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(np.asarray(hand.fingertips(joints))[0] - targets[0], axis=-1)
+
+    weights = np.zeros((1, len(hand.fingers) - 1))
+    np.testing.assert_array_equal(follow.follow(q, targets, weights), q)  # nothing pulled: as solved
+    weights[0, 0] = 1.0
+    stepped = follow.follow(q, targets, weights)
+    assert (missed(stepped)[:2] < 0.5 * missed(q)[:2]).all()  # thumb and index onto their targets
+    others = np.setdiff1d(np.arange(hand.dof), np.concatenate([solver.own[0], solver.own[1]]))
+    np.testing.assert_array_equal(stepped[:, others], q[:, others])
+    weights[0, 0] = 0.5
+    halfway = follow.follow(q, targets, weights)
+    np.testing.assert_allclose(halfway - q, 0.5 * (stepped - q), atol=1e-12)
+    np.testing.assert_array_equal(_tracker(setup, ik_steps=0).follow(q, targets, weights), q)
+
+
 def test_entering_and_leaving_a_tracked_pinch_moves_the_joints_in_bounded_steps():
     from tests.retarget._fixtures import human_frames, untrained_retargeter
 
