@@ -419,16 +419,25 @@ def verdicts(results: dict[str, Any]) -> list[str]:
                 on, off, peer = a["on"]["motion"][subset], a["off"]["motion"][subset], v["motion"][subset]
                 if on is None:
                     continue
-                within = abs(on["gmc"] - off["gmc"]) <= 1 and abs(on["lmc"] - off["lmc"]) <= 1
+                within = on["gmc"] >= off["gmc"] - 1 and on["lmc"] >= off["lmc"] - 1
                 above = on["gmc"] > peer["gmc"] and on["lmc"] > peer["lmc"]
                 checks.append(
-                    f"{name} {subset}: on within 1 of off {'yes' if within else 'no'}, "
+                    f"{name} {subset}: on at most 1 below off {'yes' if within else 'no'}, "
                     f"above vector {'yes' if above else 'no'}"
                 )
             p = a["on"]["pinch"]
             if p["success"] is not None:
                 ok = p["success"] >= 0.95 and p["median_gap_mm"] <= 3
-                checks.append(f"{name}: pinch >= 95 % and gap <= 3 mm {'yes' if ok else 'no'}")
+                pairs = {k: v for k, v in p["per_pair"].items() if v["success"] is not None}
+                failing = [
+                    f"{k} {100 * v['success']:.0f} %"
+                    for k, v in pairs.items()
+                    if not (v["success"] >= 0.95 and v["median_gap_mm"] <= 3)
+                ]
+                checks.append(
+                    f"{name}: pinch >= 95 % and gap <= 3 mm {'yes' if ok else 'no'} over all pairs, "
+                    + (f"not on {', '.join(failing)}" if failing else "on every pair")
+                )
             if p["false_closure"] is not None:
                 checks.append(f"{name}: false closures <= 1 % {'yes' if p['false_closure'] <= 0.01 else 'no'}")
         lines.append(f"- **{hand}**: " + "; ".join(checks))
@@ -498,7 +507,17 @@ def render(study: dict[str, Any]) -> str:
                     f"{_pct(on['false_closure'])} / {_pct(off['false_closure'])} / {_pct(vec['false_closure'])} | "
                     f"{pairs or 'none'} |"
                 )
-    out += ["", "## The issue's bars on test data", "", *verdicts(study["results"]), ""]
+    out += [
+        "",
+        "## The issue's bars on test data",
+        "",
+        "GMC and LMC with the refinement on at most 1 point below the same artifact with it off (a gain passes), both "
+        "above the vector optimizer's; pinch success and median gap over all true pinch frames and per pair the "
+        "robot can close; false closures.",
+        "",
+        *verdicts(study["results"]),
+        "",
+    ]
     out += [f"Contact refinement settings: `{study['contact']}`.", ""]
     return "\n".join(out)
 
