@@ -65,7 +65,7 @@ class SolverConfig:
     ik_iters: int = 0
     ik_damping: float = 1e-4
     reach_sampler: str | None = "uniform"  # samples beyond the table's reach (None: the table alone)
-    reach_margin_m: float = 0.002  # how far beyond every table sample a reach sample's tip must lie
+    reach_margin_m: float = 0.004  # how far beyond every table sample a reach sample's tip must lie
 
     def __post_init__(self) -> None:
         if self.blend < 1 or not self.blend_gate_rad > 0 or not self.reach_margin_m > 0:
