@@ -6,8 +6,8 @@ closed robot pinch around the mapped pair's midpoint (`contact.ContactRefinement
 weight and contact offsets smoothed from frame to frame, so each frame's motion passes on), then search each finger's
 table (one stacked kd-tree query over the human-like samples and those beyond their reach; continuity from the
 last configuration when the solver is configured for it), and step the pulled fingers' joints onto their refined
-targets (`contact.PinchTracker.follow`). `step_batch` is the same step over N frames, each from its own previous state (`BatchState`),
-the protocol the motion metrics score; `retarget_batch` takes every frame as held still.
+targets (`contact.PinchTracker.follow`). `step_batch` is the same step over N frames, each from its own previous
+state (`BatchState`), the protocol the motion metrics score; `retarget_batch` takes every frame as held still.
 `contact_mode = "track"` replaces that step: a few damped Gauss-Newton steps on the pulled pairs' joints close
 each pair about its refined contact point (`contact.PinchTracker.track`).
 `contact_mode = "snap"` is the paper's inference instead: the solved joints of a pair scoring > 0.5 replaced
