@@ -21,11 +21,13 @@ the tip's own frame as it did outside it (`frame_weight_m`).
 So a fully pulled pair is closed on every frame (its gap is the templates'), and it moves with the
 operator's fingers at once: one finger moving a few mm moves the pair's midpoint, hence both robot tips,
 by half of it; rolling or sliding the pair moves them the same way. Only where the contact settles on
-the robot's pinch region (the offsets) is smoothed. A further pulled finger (a tripod) goes where its own
-pair's templates put it with the thumb where the contact has it (those whose thumb tip is nearest), by a
-smoothed offset from its own target, so its own motion passes on whole too.
+the robot's pinch region (the offsets) is smoothed. The thumb closes on one partner: the most pulled pair, and
+among pairs pulled alike the one the classifier scores highest, kept while another scores less than
+`partner_margin` above it (`next_partner`). A further pulled finger (a tripod) goes where its own pair's
+templates put it with the thumb where the contact has it (those whose thumb tip is nearest), by a smoothed
+offset from its own target, so its own motion passes on whole too.
 
-State from frame to frame (`next_weights`, `next_offsets`; `ContactState` in the runtime, a
+State from frame to frame (`next_weights`, `next_offsets`, `next_partner`; `ContactState` in the runtime, a
 `retargeter.BatchState` row in the batch protocol): the weights and the offsets move `smoothing` of the way
 to this frame's, the weights by at most `max_weight_step` (entering or leaving a pinch takes several
 frames; the joint step stays below the teleop's rate limit). A pair pulled for the first time (or a thumb
@@ -63,6 +65,8 @@ _MIN_SQ_DIST = 1e-10
 _REMOVED_SETTINGS = ("follow",)
 # The smallest change of a pull weight per frame (below it, the weight takes its target).
 MIN_WEIGHT_STEP = 0.01
+# Pairs pulled within this of the most pulled one tie for the thumb (the classifier's score picks among them).
+PARTNER_TIE = MIN_WEIGHT_STEP
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,7 @@ class ContactConfig:
     frame_weight_m: float = 0.05  # template look-up: metres a unit of tip-frame axis difference counts as
     smoothing: float = 0.2  # per frame, fraction of the way the weights and the contact offsets move to this frame's
     max_weight_step: float = 0.15  # per frame, the most a weight changes
+    partner_margin: float = 0.3  # score by which another tied pair must beat the thumb's partner to take the thumb
     contact_gain: float = 0.3  # tracking: weight of the contact point's term against the closed gap's (lambda)
     ik_steps: int = 1  # damped least-squares steps of the pulled fingers toward their refined targets (0: none)
     track_steps: int = 3  # tracking: damped Gauss-Newton steps per pinching frame
@@ -106,10 +111,10 @@ class ContactConfig:
                 "The pinch tracking needs a contact gain >= 0, at least one step, track_from in [0, 1) and ik_steps "
                 f">= 0, got {self.contact_gain}, {self.track_steps}, {self.track_from} and {self.ik_steps}."
             )
-        if not (0.0 < self.max_weight_step <= 1.0 and 0.0 < self.smoothing <= 1.0):
+        if not (0.0 < self.max_weight_step <= 1.0 and 0.0 < self.smoothing <= 1.0 and self.partner_margin >= 0):
             raise AnyDexRTError(
-                "The contact weight step and smoothing must lie in (0, 1], "
-                f"got {self.max_weight_step} and {self.smoothing}."
+                "The contact weight step and smoothing must lie in (0, 1] and the partner margin be >= 0, "
+                f"got {self.max_weight_step}, {self.smoothing} and {self.partner_margin}."
             )
 
     def to_dict(self) -> dict[str, Any]:
@@ -160,8 +165,29 @@ def next_weights(
 
 
 def _partner(weights: np.ndarray) -> np.ndarray:
-    """The thumb's partner per row (...,): the most pulled pair, -1 where no pair is pulled."""
+    """The thumb's partner per row (...,) from weights alone: the most pulled pair, -1 where no pair is pulled."""
     return np.where(weights.max(-1) > 0, weights.argmax(-1), -1)
+
+
+def next_partner(previous: np.ndarray | None, weights: np.ndarray, scores: np.ndarray, margin: float) -> np.ndarray:
+    """The thumb's partner per row (...,), -1 where no pair is pulled: among the pairs pulled as much as the most
+    pulled one (within PARTNER_TIE), the one the classifier scores highest; the `previous` partner (None: none)
+    stays while it is among them and scores within `margin` of that one (a partner following the score frame by
+    frame would make the thumb jump between fingers whenever two scores are close)."""
+    weights = np.asarray(weights, dtype=np.float64)
+    top = weights >= weights.max(-1, keepdims=True) - PARTNER_TIE
+    ranked = np.where(top, np.asarray(scores, dtype=np.float64), -np.inf)
+    best = ranked.argmax(-1)
+    if previous is not None:
+        previous = np.asarray(previous)
+        index = np.clip(previous, 0, None)[..., None]
+        kept = (
+            (previous >= 0)
+            & np.take_along_axis(top, index, -1)[..., 0]
+            & (np.take_along_axis(ranked, index, -1)[..., 0] >= ranked.max(-1) - margin)
+        )
+        best = np.where(kept, previous, best)
+    return np.where(weights.max(-1) > 0, best, -1)
 
 
 def next_offsets(
@@ -170,13 +196,18 @@ def next_offsets(
     now: np.ndarray,
     weights: np.ndarray,
     smoothing: float,
+    previous_partner: np.ndarray | None = None,
+    partner: np.ndarray | None = None,
 ) -> np.ndarray:
     """Contact offsets (..., F, 3) one frame on: `smoothing` of the way from `previous` to this frame's `now`,
     except for the tips of pairs pulled for the first time, and for a whole row whose thumb changes partner,
-    which take `now` (an offset is relative to its pair: blending two pairs' offsets would jump)."""
+    which take `now` (an offset is relative to its pair: blending two pairs' offsets would jump). The partners
+    (...,) of the previous frame and this one come from their weights when not given."""
     if previous is None or previous_weights is None:
         return now
-    changed = _partner(previous_weights) != _partner(weights)
+    if previous_partner is None:
+        previous_partner = _partner(previous_weights)
+    changed = previous_partner != (_partner(weights) if partner is None else partner)
     fresh = np.concatenate([changed[..., None], ~(previous_weights > 0) | changed[..., None]], axis=-1)
     return np.where(fresh[..., None], now, previous + smoothing * (now - previous))
 
@@ -224,21 +255,23 @@ class ContactRefinement:
         tips = self._blend(pair_index, self._index[pair_index], key)
         return tips[:, :3], tips[:, 3:]
 
-    def _partners(self, weights: np.ndarray) -> list[tuple[int, np.ndarray]]:
-        """(pair, rows) for each pair that is the thumb's partner on some rows and has templates."""
-        partner = _partner(weights)
+    def _partners(self, weights: np.ndarray, partner: np.ndarray | None) -> list[tuple[int, np.ndarray]]:
+        """(pair, rows) for each pair that is the thumb's partner (N,) on some rows (from the weights when None)
+        and has templates."""
+        partner = _partner(weights) if partner is None else np.asarray(partner)
         return [
             (p, np.flatnonzero(partner == p))
             for p in np.unique(partner[partner >= 0])
             if len(self.templates.pairs[p].q)
         ]
 
-    def offsets(self, targets: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """This frame's contact offsets (N, F, 3): the thumb and its partner's blended template tips minus the
+    def offsets(self, targets: np.ndarray, weights: np.ndarray, partner: np.ndarray | None = None) -> np.ndarray:
+        """This frame's contact offsets (N, F, 3): the thumb and its partner's (N,; the most pulled pair when None)
+        blended template tips minus the
         mapped pair's midpoint; for further pulled fingers (a tripod), where their own pair's templates nearest
         to the contact's thumb tip put them, minus their own target; zero elsewhere."""
         out = np.zeros_like(targets, dtype=np.float64)
-        for p, rows in self._partners(weights):
+        for p, rows in self._partners(weights, partner):
             f = self.templates.pairs[p].finger
             thumb, finger = targets[rows, 0], targets[rows, f]
             open_axes = self.solver.nearest_axes(targets[rows])
@@ -254,12 +287,15 @@ class ContactRefinement:
                     )
         return out
 
-    def apply(self, targets: np.ndarray, weights: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-        """Targets (N, F, 3) with each pulled pair moved by its weight (N, F - 1) onto the closed pinch its
-        offsets (N, F, 3) give around the mapped pair's midpoint; further pulled fingers by their own offset."""
+    def apply(
+        self, targets: np.ndarray, weights: np.ndarray, offsets: np.ndarray, partner: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Targets (N, F, 3) with the thumb's partner pair (N,; the most pulled when None) moved by its weight
+        (N, F - 1) onto the closed pinch its offsets (N, F, 3) give around the mapped pair's midpoint; further
+        pulled fingers by their own offset."""
         out = np.array(targets, dtype=np.float64, copy=True)
         weights = np.asarray(weights, dtype=np.float64)
-        for p, rows in self._partners(weights):
+        for p, rows in self._partners(weights, partner):
             f = self.templates.pairs[p].finger
             thumb, finger = out[rows, 0], out[rows, f]
             mid = (thumb + finger) / 2
@@ -283,13 +319,18 @@ class ContactRefinement:
         gaps: np.ndarray,
         weights: np.ndarray | None,
         offsets: np.ndarray | None,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One frame on from the previous `weights` (N, F - 1) and `offsets` (N, F, 3) (None: a held frame):
-        this frame's targets (N, F, 3), weights and offsets, from mapped targets, scores and human gaps."""
+        partner: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One frame on from the previous `weights` (N, F - 1), `offsets` (N, F, 3) and thumb's `partner` (N,;
+        from the weights when None) (all None: a held frame): this frame's targets (N, F, 3), weights, offsets
+        and partner, from mapped targets, scores and human gaps."""
         new_weights = next_weights(weights, scores, gaps, self.config)
-        now = self.offsets(mapped, new_weights)
-        new_offsets = next_offsets(offsets, weights, now, new_weights, self.config.smoothing)
-        return self.apply(mapped, new_weights, new_offsets), new_weights, new_offsets
+        if partner is None and weights is not None:
+            partner = _partner(weights)
+        new_partner = next_partner(partner, new_weights, scores, self.config.partner_margin)
+        now = self.offsets(mapped, new_weights, new_partner)
+        new_offsets = next_offsets(offsets, weights, now, new_weights, self.config.smoothing, partner, new_partner)
+        return self.apply(mapped, new_weights, new_offsets, new_partner), new_weights, new_offsets, new_partner
 
 
 class PinchTracker:
@@ -416,25 +457,29 @@ class PinchTracker:
 
 
 class ContactState:
-    """The stateful runtime's contact refinement: the pull weights and the contact offsets, carried from frame
-    to frame (`next_weights`, `next_offsets`), zero before the first pinch."""
+    """The stateful runtime's contact refinement: the pull weights, the contact offsets and the thumb's partner,
+    carried from frame to frame (`next_weights`, `next_offsets`, `next_partner`), none before the first pinch."""
 
     def __init__(self, n_fingers: int, config: ContactConfig):
         self.config = config
         self.weights = np.zeros(n_fingers - 1)
         self.offsets = np.zeros((n_fingers, 3))
+        self.partner = np.array(-1)
         self.active = False
 
     def reset(self) -> None:
         self.weights[:] = 0.0
         self.offsets[:] = 0.0
+        self.partner = np.array(-1)
         self.active = False
 
     def step(
         self, scores: np.ndarray, gaps: np.ndarray, mapped: np.ndarray, refinement: ContactRefinement
     ) -> np.ndarray:
         """This frame's targets (F, 3) from its scores and human gaps (P,) and mapped targets (F, 3)."""
-        targets, weights, offsets = refinement.step(mapped[None], scores, gaps, self.weights[None], self.offsets[None])
-        self.weights, self.offsets = weights[0], offsets[0]
+        targets, weights, offsets, partner = refinement.step(
+            mapped[None], scores, gaps, self.weights[None], self.offsets[None], self.partner[None]
+        )
+        self.weights, self.offsets, self.partner = weights[0], offsets[0], partner[0]
         self.active = bool(self.weights.any())
         return targets[0]

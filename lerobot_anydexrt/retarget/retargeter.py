@@ -68,18 +68,20 @@ class TableRef:
 @dataclass(frozen=True)
 class BatchState:
     """What a batch of frames leaves for the next frame of each row: joints (N, D) and, where the contact
-    refinement ran, pull weights (N, F - 1) and contact offsets (N, F, 3) (None: a held frame's own)."""
+    refinement ran, pull weights (N, F - 1), contact offsets (N, F, 3) and the thumb's partner (N,) (None: a held
+    frame's own; the partner: the most pulled pair)."""
 
     q: np.ndarray
     weights: np.ndarray | None = None
     offsets: np.ndarray | None = None
+    partner: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.q)
 
     def take(self, rows: np.ndarray) -> BatchState:
         """The state of `rows` (a metric repeating samples to match its perturbed inputs)."""
-        return BatchState(*(None if a is None else a[rows] for a in (self.q, self.weights, self.offsets)))
+        return BatchState(*(None if a is None else a[rows] for a in (self.q, self.weights, self.offsets, self.partner)))
 
 
 def _hand_reference(hand: HandModel) -> str:
@@ -390,11 +392,11 @@ class Retargeter:
         joints (N, D) and the state they leave. Without a state each frame is taken as held still."""
         array = _check_fingertips(x, "batch")
         mapped = self._map(array)
-        weights = offsets = None
+        weights = offsets = partner = None
         if self.use_contact and self.contact_mode != "snap":  # "refine" and "track" both pull the targets
             gaps = human_gaps(array, self.n_fingers, self.operator_scale)
-            previous = (None, None) if state is None else (state.weights, state.offsets)
-            mapped, weights, offsets = self.refinement.step(mapped, self._contact(array), gaps, *previous)
+            previous = (None, None, None) if state is None else (state.weights, state.offsets, state.partner)
+            mapped, weights, offsets, partner = self.refinement.step(mapped, self._contact(array), gaps, *previous)
         q_init = None if state is None else state.q
         q = self.solver.solve(mapped, q_init)
         if weights is not None and self.contact_mode == "track":
@@ -404,7 +406,7 @@ class Retargeter:
         if self.use_contact and self.contact_mode == "snap":
             q = self.templates.snap(q, mapped, self._contact(array), self.solver, CONTACT_THRESHOLD)
         q = np.clip(q, self.hand.lower, self.hand.upper)
-        return q, BatchState(q, weights, offsets)
+        return q, BatchState(q, weights, offsets, partner)
 
     def retarget_batch(self, x: Any, q_init: np.ndarray | None = None) -> np.ndarray:
         """N frames (N, 5, 3), each held still -> joints (N, D); row i continues from q_init[i] when given."""

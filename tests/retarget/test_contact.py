@@ -11,6 +11,7 @@ from lerobot_anydexrt.retarget.contact import (
     ContactRefinement,
     contact_weights,
     next_offsets,
+    next_partner,
     next_weights,
 )
 from tests.retarget._fixtures import wuji_pinch_setup
@@ -74,6 +75,17 @@ def test_a_pair_the_glove_reads_touching_is_pulled_whatever_the_classifier_says(
     np.testing.assert_array_equal(state.weights[0], r._contact_state.weights)
 
 
+def test_the_thumb_goes_to_the_best_scored_of_the_pairs_pulled_most_and_stays_within_the_margin():
+    tied = np.array([1.0, 0.0, 1.0])  # thumb-index and thumb-ring both fully pulled
+    assert next_partner(None, tied, np.array([0.74, 0.0, 0.78]), 0.1) == 2  # the ring scores higher
+    assert next_partner(np.array(0), tied, np.array([0.74, 0.0, 0.78]), 0.1) == 0  # the index stays: within 0.1
+    assert next_partner(np.array(0), tied, np.array([0.6, 0.0, 0.9]), 0.1) == 2  # the ring beats it by more
+    assert next_partner(np.array(2), np.array([1.0, 0.0, 0.5]), np.array([0.6, 0.0, 0.9]), 0.1) == 0  # most pulled
+    assert next_partner(np.array(2), np.zeros(3), np.ones(3), 0.1) == -1  # nothing pulled
+    rows = next_partner(np.array([-1, 0]), np.stack([tied, tied]), np.array([[0.9, 0, 0.7], [0.5, 0, 0.9]]), 0.1)
+    np.testing.assert_array_equal(rows, [0, 2])
+
+
 def test_bad_settings_are_one_sentence():
     with pytest.raises(AnyDexRTError, match="low < high"):
         ContactConfig(low=0.8, high=0.5)
@@ -83,6 +95,8 @@ def test_bad_settings_are_one_sentence():
         ContactConfig(touch_gap_m=0.01, touch_fade_m=0.03)
     with pytest.raises(AnyDexRTError, match="smoothing must lie in"):
         ContactConfig(smoothing=0.0)
+    with pytest.raises(AnyDexRTError, match="partner margin be >= 0"):
+        ContactConfig(partner_margin=-0.1)
 
 
 def test_a_pulled_pair_closes_on_the_robot_and_an_unpulled_one_is_untouched(setup):
@@ -223,6 +237,31 @@ def _confident(r, logit: float) -> None:
     r._use_human_normaliser(r.human_norm)
 
 
+def test_the_thumb_keeps_its_partner_while_two_pinching_pairs_score_alike():
+    from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+    r, _ = untrained_retargeter()
+    frame = _pinching(human_frames(1, seed=4))[0]
+    frame[3] = frame[0] + [0.0, 0.02, 0.0]  # the ring as close to the thumb as the index
+    w, b = r.classifier[-1]
+
+    def scores(index: float, ring: float) -> None:
+        logits = np.full(b.shape, -20.0)
+        logits[0], logits[2] = np.log(index / (1 - index)), np.log(ring / (1 - ring))
+        r.classifier[-1] = (np.zeros_like(w), logits)
+        r._use_human_normaliser(r.human_norm)
+
+    r.reset()
+    partners = []
+    for index, ring in [(0.74, 0.78)] * 10 + [(0.8, 0.75)] * 10 + [(0.95, 0.6)] * 10:
+        scores(index, ring)
+        r.retarget(frame)
+        partners.append(int(r._contact_state.partner))
+    # both pairs fully pulled: the ring (scored higher) takes the thumb, keeps it while the index scores less than
+    # the margin above it, and gives it up to an index scored far above it
+    assert set(partners[:20]) == {2} and set(partners[20:]) == {0} and r._contact_state.weights[[0, 2]].min() == 1.0
+
+
 def test_entering_and_leaving_a_pinch_moves_the_targets_in_bounded_steps():
     from tests.retarget._fixtures import human_frames, untrained_retargeter
 
@@ -287,7 +326,7 @@ def test_the_batch_step_is_the_runtime_step():
     state = r._contact_state
     r.reset()
     r.retarget(frames[0])
-    batch = BatchState(r._last[None], state.weights[None].copy(), state.offsets[None].copy())
+    batch = BatchState(r._last[None], state.weights[None].copy(), state.offsets[None].copy(), state.partner[None])
     for k in range(1, len(frames)):
         q, batch = r.step_batch(frames[k : k + 1], batch)
         np.testing.assert_allclose(q[0], runtime[k], atol=1e-5)

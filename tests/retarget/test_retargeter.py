@@ -42,7 +42,9 @@ def test_retarget_is_stateful_and_reset_forgets(pair):
     r.reset()
     first = r.retarget(x[0])
     contact = r._contact_state
-    after_first = BatchState(first[None], contact.weights[None].copy(), contact.offsets[None].copy())
+    after_first = BatchState(
+        first[None], contact.weights[None].copy(), contact.offsets[None].copy(), contact.partner[None]
+    )
     stream = [r.retarget(f) for f in x[1:]]
     r.reset()
     again = [r.retarget(f) for f in x]
@@ -100,7 +102,7 @@ def test_garbage_input_raises_and_keeps_state(pair, bad):
     good = human_frames(1)[0]
     before = r.retarget(good)
     contact = r._contact_state
-    state = BatchState(before[None], contact.weights[None].copy(), contact.offsets[None].copy())
+    state = BatchState(before[None], contact.weights[None].copy(), contact.offsets[None].copy(), contact.partner[None])
     with pytest.raises(AnyDexRTError):
         r.retarget(bad)
     np.testing.assert_allclose(r.retarget(good), r.step_batch(good[None], state)[0][0], atol=1e-5)
