@@ -236,6 +236,7 @@ class ContactRefinement:
             for p, a in zip(templates.pairs, axes)
         ]
         self._thumb_index = [KDTree(np.ascontiguousarray(p.tips[:, :3])) if len(p.q) else None for p in templates.pairs]
+        self._has_templates = np.array([len(p.q) > 0 for p in templates.pairs])  # only these can take the thumb
 
     def _blend(self, pair_index: int, tree: KDTree, key: np.ndarray) -> np.ndarray:
         """Inverse-distance blend of the pair's template tips (n, 6) nearest to keys (n, K) in `tree`."""
@@ -327,7 +328,7 @@ class ContactRefinement:
         new_weights = next_weights(weights, scores, gaps, self.config)
         if partner is None and weights is not None:
             partner = _partner(weights)
-        new_partner = next_partner(partner, new_weights, scores, self.config.partner_margin)
+        new_partner = next_partner(partner, new_weights * self._has_templates, scores, self.config.partner_margin)
         now = self.offsets(mapped, new_weights, new_partner)
         new_offsets = next_offsets(offsets, weights, now, new_weights, self.config.smoothing, partner, new_partner)
         return self.apply(mapped, new_weights, new_offsets, new_partner), new_weights, new_offsets, new_partner
