@@ -3,7 +3,7 @@
 The pinch study's artifact per hand (`bench.pinch_study.artifact`: simulated operator 0, seed 0) runs the stateful
 runtime over the validation operators 1-4 (pinch-heavy, manus glove model). For each thumb-finger pair, its true
 pinch frames (true gap < 15 mm) whose robot pair stays 1 cm or more apart are split by the contact state: the thumb's
-partner (the most pulled pair, ties to the lower finger) is another pair; no pair is pulled; the pair is the partner
+partner (`ContactState.partner`) is another pair; no pair is pulled; the pair is the partner
 but pulled less than 0.9; or it is fully pulled and the robot still cannot close it. Beside each class, the medians
 over its frames of every pair's true and glove gaps (mm) and classifier scores.
 
@@ -36,17 +36,17 @@ def failures(name: str, size: pinch_study.StudySize, cache: Path) -> list[str]:
     r, _ = pinch_study.artifact(name, cache, size, train)
     n_fingers = len(r.hand.fingers)
     r.reset()
-    joints, weights = [], []
+    joints, weights, partners = [], [], []
     for tips in data.tips:
         joints.append(r.retarget(tips))
         weights.append(r._contact_state.weights.copy())
-    w = np.array(weights)
+        partners.append(int(r._contact_state.partner))
+    w, partner = np.array(weights), np.array(partners)
     robot = np.asarray(r.hand.fingertips(np.array(joints)))
     robot_gap = np.linalg.norm(robot[:, 1:] - robot[:, :1], axis=-1)
     true_gap = np.linalg.norm(data.true_tips[:, 1:n_fingers] - data.true_tips[:, :1], axis=-1)
     glove_gap = np.linalg.norm(data.tips[:, 1:n_fingers] - data.tips[:, :1], axis=-1)
     score = r.contact(data.tips)
-    partner = np.where(w.max(-1) > 0, w.argmax(-1), -1)
     lines = [
         f"## {name}",
         "",
