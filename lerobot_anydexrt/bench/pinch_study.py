@@ -25,6 +25,8 @@ import hashlib
 import json
 import os
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -217,15 +219,22 @@ def stream(r):
     return run
 
 
+@contextmanager
+def contact_switched(r, use: bool) -> Iterator[None]:
+    """The retargeter's contact refinement switched on or off inside the block, restored after it."""
+    saved, r.use_contact = r.use_contact, use
+    try:
+        yield
+    finally:
+        r.use_contact = saved
+
+
 def with_contact(r, use: bool):
     """The batch protocol (`step_batch`) with the contact refinement switched on or off for the call."""
 
     def run(x: np.ndarray, state=None):
-        saved, r.use_contact = r.use_contact, use
-        try:
+        with contact_switched(r, use):
             return r.step_batch(x, state)
-        finally:
-            r.use_contact = saved
 
     return run
 
@@ -235,11 +244,8 @@ def evaluate_anydexrt(r, data: Recording, size: StudySize, closable: np.ndarray)
     out: dict[str, Any] = {"closable_pairs": closable.tolist()}
     for label, use in (("on", True), ("off", False)):
         out[label] = {"motion": motion_figures(with_contact(r, use), r.hand, data, rows)}
-        saved, r.use_contact = r.use_contact, use
-        try:
+        with contact_switched(r, use):
             out[label]["pinch"] = pinch_figures(stream(r), r.hand, data, closable)
-        finally:
-            r.use_contact = saved
     out["mapper"] = mapper_lmc(r, data, rows["all"])
     return out
 
@@ -383,11 +389,8 @@ def compare_variants(hand_name: str, variants: list[dict[str, Any]], size: Study
         use = variant.get("contact", True)
         for rec in data:
             motion = motion_figures(with_contact(r, use), r.hand, rec, subsets(r.hand, rec, size))
-            r.use_contact, saved = use, r.use_contact
-            try:
+            with contact_switched(r, use):
                 pinch = pinch_figures(stream(r), r.hand, rec, closable)
-            finally:
-                r.use_contact = saved
             rows.append({"variant": variant, "data": rec.name, "motion": motion, "pinch": pinch})
     r.contact_mode = "refine"
     r.use_solver(SolverConfig())

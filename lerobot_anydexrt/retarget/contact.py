@@ -378,10 +378,8 @@ class PinchTracker:
                 joints = self.solver.own[f]
                 if len(joints) == 0:
                     continue
-                j = jac[:, c][..., joints]  # (n, 3, J)
-                lhs = j.transpose(0, 2, 1) @ j + damping * np.eye(len(joints))
-                step = np.linalg.solve(lhs, j.transpose(0, 2, 1) @ (goal[:, f] - tips[:, c])[..., None])[..., 0]
-                q_rows[:, joints] += scale[:, f, None] * step
+                step = self._step(jac[:, c][..., joints], tips[:, c] - goal[:, f], damping * np.eye(len(joints)))
+                q_rows[:, joints] -= scale[:, f, None] * step
             q_rows = np.clip(q_rows, self.solver.q_low, self.solver.q_high)
         out[rows] = q_rows
         return out
