@@ -97,6 +97,8 @@ def test_bad_settings_are_one_sentence():
         ContactConfig(smoothing=0.0)
     with pytest.raises(AnyDexRTError, match="partner margin be >= 0"):
         ContactConfig(partner_margin=-0.1)
+    with pytest.raises(AnyDexRTError, match="ik_steps >= 0"):
+        ContactConfig(ik_steps=-1)
 
 
 def test_a_pulled_pair_closes_on_the_robot_and_an_unpulled_one_is_untouched(setup):
