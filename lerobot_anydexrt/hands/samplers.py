@@ -37,11 +37,22 @@ def get_sampler(name: str) -> Sampler:
     return SAMPLERS[name]
 
 
-def sample_joints(hand: HandModel, sampler: str, n: int, seed: int = 0) -> np.ndarray:
-    """n joint configurations (n, D) of `hand` drawn by the named sampler, reproducible from `seed`."""
+def sample_joints(hand: HandModel, sampler: str, n: int, seed: int = 0, headroom: float = 0.0) -> np.ndarray:
+    """n joint configurations (n, D) of `hand` drawn by the named sampler, reproducible from `seed`.
+
+    `headroom` in [0, 0.5): each joint's samples are squeezed affinely into the middle of their own range, that
+    fraction of it left free at both ends (a mapper trained on such samples leaves the robot room to follow an
+    operator who moves past their calibration session's range).
+    """
     if n < 1:
         raise AnyDexRTError(f"the number of joint samples must be at least 1, got {n}.")
-    return get_sampler(sampler)(hand, int(n), np.random.default_rng(seed))
+    if not 0 <= headroom < 0.5:
+        raise AnyDexRTError(f"headroom is a fraction of each joint's range in [0, 0.5), got {headroom!r}.")
+    q = get_sampler(sampler)(hand, int(n), np.random.default_rng(seed))
+    if headroom == 0:
+        return q
+    lower, upper = q.min(axis=0), q.max(axis=0)
+    return lower + headroom * (upper - lower) + (1 - 2 * headroom) * (q - lower)
 
 
 def _hold_fixed(hand: HandModel, q: np.ndarray) -> np.ndarray:

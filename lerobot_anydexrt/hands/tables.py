@@ -48,8 +48,8 @@ class SampleTable:
         return len(self.q)
 
 
-def table_key(hand: HandModel, sampler: str, n: int, seed: int) -> str:
-    """Hash of everything a table depends on."""
+def table_key(hand: HandModel, sampler: str, n: int, seed: int, headroom: float = 0.0) -> str:
+    """Hash of everything a table depends on (a table without headroom keeps the key it always had)."""
     parts = {
         "format": TABLE_FORMAT,
         "frame_rule": FRAME_RULE_VERSION,
@@ -58,14 +58,15 @@ def table_key(hand: HandModel, sampler: str, n: int, seed: int) -> str:
         "sampler": sampler,
         "n": n,
         "seed": seed,
-    }
+    } | ({"headroom": headroom} if headroom else {})
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
 
 
-def table_path(hand: HandModel, sampler: str, n: int, seed: int) -> Path:
+def table_path(hand: HandModel, sampler: str, n: int, seed: int, headroom: float = 0.0) -> Path:
     safe_name = re.sub(r"[^\w.-]", "_", hand.name)
-    key = table_key(hand, sampler, n, seed)[:16]
-    return settings.cache_dir() / "hand_tables" / f"{safe_name}-{sampler}-n{n}-s{seed}-{key}.safetensors"
+    key = table_key(hand, sampler, n, seed, headroom)[:16]
+    room = f"-h{headroom:g}" if headroom else ""
+    return settings.cache_dir() / "hand_tables" / f"{safe_name}-{sampler}{room}-n{n}-s{seed}-{key}.safetensors"
 
 
 @contextmanager
@@ -80,14 +81,19 @@ def _torch_threads(threads: int) -> Iterator[None]:
 
 
 def build_table(
-    hand: HandModel, sampler: str = "human_like", n: int = 100_000, seed: int = 0, threads: int = 1
+    hand: HandModel,
+    sampler: str = "human_like",
+    n: int = 100_000,
+    seed: int = 0,
+    threads: int = 1,
+    headroom: float = 0.0,
 ) -> SampleTable:
     """Draw n joint samples and run forward kinematics on them (no cache), with a progress bar.
 
     Batched FK is many small tensor ops, so by default it runs on one torch thread: more threads cost
     more in synchronisation than they save (see docs/bench-hands.md).
     """
-    q = sample_joints(hand, sampler, n, seed).astype(np.float32)
+    q = sample_joints(hand, sampler, n, seed, headroom).astype(np.float32)
     tips = np.empty((n, len(hand.fingers), 3), np.float32)
     frames = np.empty((n, len(hand.fingers), 3, 3), np.float32)
     with (
@@ -102,17 +108,22 @@ def build_table(
 
 
 def sample_table(
-    hand: HandModel, sampler: str = "human_like", n: int = 100_000, seed: int = 0, cache: bool = True
+    hand: HandModel,
+    sampler: str = "human_like",
+    n: int = 100_000,
+    seed: int = 0,
+    cache: bool = True,
+    headroom: float = 0.0,
 ) -> SampleTable:
-    """The fingertip sample table of `hand`, read from the cache when it was built before."""
+    """The fingertip sample table of `hand` (`headroom`: `samplers.sample_joints`), from the cache when built before."""
     get_sampler(sampler)  # unknown names fail before any work
     if not cache:
-        return build_table(hand, sampler, n, seed)
-    path = table_path(hand, sampler, n, seed)
-    key = table_key(hand, sampler, n, seed)
+        return build_table(hand, sampler, n, seed, headroom=headroom)
+    path = table_path(hand, sampler, n, seed, headroom)
+    key = table_key(hand, sampler, n, seed, headroom)
     table = _read(path, key)
     if table is None:
-        table = build_table(hand, sampler, n, seed)
+        table = build_table(hand, sampler, n, seed, headroom=headroom)
         _write(path, table, key)
     return table
 

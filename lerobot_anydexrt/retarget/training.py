@@ -70,6 +70,9 @@ class TrainingConstants:
     # range: trained on the cloud's neighbourhood, the map extrapolates to another operator's tips alike per seed.
     input_jitter: float = 0.12
     robot_sampler: str = "human_like"
+    # Fraction of each joint's range left out at both ends of the mapper's robot samples (`sample_joints`): the
+    # operator's calibrated extremes map inside the robot's reach, so a wider pose later is still followed.
+    robot_headroom: float = 0.1
     # Large batches, so the classifier's boundary (and the frames the pinch snap fires on) does not move with the seed.
     contact_batch: int = 1024
     contact_steps_per_step: int = 4
@@ -102,6 +105,10 @@ class TrainingConstants:
             )
         if not self.global_motion_weight >= 0:
             raise AnyDexRTError(f"global_motion_weight must be >= 0 (0: off), got {self.global_motion_weight}.")
+        if not 0 <= self.robot_headroom < 0.5:
+            raise AnyDexRTError(
+                f"robot_headroom is a fraction of each joint's range in [0, 0.5), got {self.robot_headroom}."
+            )
         if not 0 <= self.input_jitter < 1:
             raise AnyDexRTError(
                 f"input_jitter is a fraction of the finger's half range in [0, 1), got {self.input_jitter}."
@@ -190,10 +197,10 @@ class TrainConfig:
         """A manifest's settings; one written before the split keeps its constants beside the settings."""
         data = dict(data)
         names = {f.name for f in fields(TrainingConstants)}
-        if "constants" in data:
-            constants = dict(data.pop("constants"))
+        if "constants" in data:  # those written before headroom existed trained without it
+            constants = {"robot_headroom": 0.0, **data.pop("constants")}
         else:  # a flat manifest; those written before input jitter existed trained without it
-            constants = {"input_jitter": 0.0, **{k: data.pop(k) for k in names & set(data)}}
+            constants = {"input_jitter": 0.0, "robot_headroom": 0.0, **{k: data.pop(k) for k in names & set(data)}}
         unknown = sorted((set(data) - {f.name for f in fields(cls)}) | (set(constants) - names))
         if unknown:
             raise AnyDexRTError(f"Unknown training setting(s): {', '.join(unknown)}.")
@@ -503,7 +510,8 @@ def train(
 ) -> TrainedRetargeter:
     """Train a retargeter for `hand` on a human recording, with the operator's anchors.
 
-    The robot samples are the hand's cached `config.constants.robot_sampler` table; the robot anchors come from the
+    The robot samples are the hand's cached `config.constants.robot_sampler` table with `robot_headroom` (the solver
+    searches the table without it); the robot anchors come from the
     hand model (`robot_anchors`), paired with the interpolated human anchors by t. `anchors` may be None
     only when the anchor term is ablated. Contact data: `contact_data` (labelled pinch / non-pinch
     poses), else the recording itself when its labels hold both classes for every thumb-finger pair,
@@ -511,7 +519,8 @@ def train(
     """
     config = config or TrainConfig()
     n_f = len(hand.fingers)
-    table = sample_table(hand, sampler=config.constants.robot_sampler, n=config.robot_table_size)
+    constants = config.constants
+    table = sample_table(hand, constants.robot_sampler, config.robot_table_size, headroom=constants.robot_headroom)
     if anchors is None:
         if config.uses("anchor"):
             raise AnyDexRTError(

@@ -104,3 +104,17 @@ def test_registered_samplers_are_found_by_name(hands, monkeypatch):
     np.testing.assert_array_equal(
         sample_joints(hands["leap"], "neutral", 3), np.tile(hands["leap"].neutral_q(), (3, 1))
     )
+
+
+def test_headroom_squeezes_each_joint_into_the_middle_of_its_range(hands):
+    hand = hands["leap"]
+    plain = sample_joints(hand, "human_like", N, seed=5)
+    inner = sample_joints(hand, "human_like", N, seed=5, headroom=0.1)
+    lower, span = plain.min(0), np.ptp(plain, axis=0)
+    np.testing.assert_allclose(inner.min(0), lower + 0.1 * span, atol=1e-12)
+    np.testing.assert_allclose(inner.max(0), lower + 0.9 * span, atol=1e-12)
+    np.testing.assert_array_equal(np.argsort(inner[:, 0]), np.argsort(plain[:, 0]))  # the same poses, squeezed
+    np.testing.assert_array_equal(sample_joints(hand, "human_like", N, seed=5, headroom=0.0), plain)
+    for bad in (-0.1, 0.5):
+        with pytest.raises(AnyDexRTError, match=r"headroom is a fraction of each joint's range in \[0, 0.5\)"):
+            sample_joints(hand, "human_like", 10, headroom=bad)

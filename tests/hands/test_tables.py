@@ -41,13 +41,19 @@ def test_second_call_reads_the_cache(hands, monkeypatch):
         np.testing.assert_array_equal(a, b)
 
 
-def test_cache_key_follows_sampler_n_seed_and_spec(hands, write_spec):
+def test_cache_key_follows_sampler_n_seed_headroom_and_spec(hands, write_spec):
     hand = hands["leap"]
     paths = {
-        table_path(hand, s, n, seed)
-        for s, n, seed in [("human_like", N, 0), ("uniform", N, 0), ("human_like", N + 1, 0), ("human_like", N, 1)]
+        table_path(hand, s, n, seed, room)
+        for s, n, seed, room in [
+            ("human_like", N, 0, 0.0),
+            ("uniform", N, 0, 0.0),
+            ("human_like", N + 1, 0, 0.0),
+            ("human_like", N, 1, 0.0),
+            ("human_like", N, 0, 0.1),
+        ]
     }
-    assert len(paths) == 4
+    assert len(paths) == 5
     assert all(p.parent == settings.cache_dir() / "hand_tables" for p in paths)
     a = sample_table(hand, n=N, seed=0)
     b = sample_table(hand, "uniform", n=N, seed=0)

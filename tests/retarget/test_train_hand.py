@@ -117,3 +117,12 @@ def test_contact_data_falls_back_to_the_simulated_operator(session, monkeypatch)
     assert calls == [3] and trained.contact is not None  # one-class labels cannot train a classifier
     train(hand, contact, anchors, TrainConfig(**TINY))  # a labelled recording with both classes is used as is
     assert calls == [3]
+
+
+def test_robot_headroom_trains_the_mapper_on_a_narrower_robot_range(session):
+    human, anchors, contact = session
+    hand = load_hand("wuji")
+    room = TrainingConstants(anchor_batch=8, distance_group=16, contact_batch=32, robot_headroom=0.25)
+    default = train(hand, human, anchors, TrainConfig(**TINY), contact_data=contact)
+    narrow = train(hand, human, anchors, TrainConfig(**TINY | {"constants": room}), contact_data=contact)
+    assert np.all(narrow.robot_norm.scale < default.robot_norm.scale)  # each finger's robot samples span less

@@ -208,6 +208,14 @@ def test_input_jitter_changes_the_mapper_is_checked_and_old_manifests_read_as_of
     assert TrainConfig.from_dict(written_before).constants.input_jitter == 0.0
 
 
+def test_robot_headroom_is_checked_and_old_manifests_read_as_none():
+    with pytest.raises(AnyDexRTError, match="robot_headroom"):
+        _config(robot_headroom=0.5)
+    written_before = TrainConfig().to_dict()
+    del written_before["constants"]["robot_headroom"]
+    assert TrainConfig.from_dict(written_before).constants.robot_headroom == 0.0
+
+
 def test_manifests_round_trip_and_flat_manifests_written_before_the_split_load():
     config = _config(epochs=4, lr=3e-3, motion_step_m=(0.002, 0.02))
     assert TrainConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config

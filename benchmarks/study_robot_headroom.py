@@ -1,0 +1,88 @@
+"""How much of each joint's range the mapper's robot samples leave free: the measurement behind `robot_headroom`.
+
+Validation data only, two kinds (`TrainingConstants.robot_headroom`; docs/decisions.md, "Robot headroom"):
+- sim: each hand trained on simulated operator 0 (seed 0, the pinch study's training data) and scored on the
+  pinch-heavy validation operators 1-4, as `bench_pinch.py` does;
+- real: the shared real recording's first half (the pinch study's validation half) split in time, trained on its
+  first quarter (anchors approximated from it) and scored on its second quarter, which lies outside the training
+  poses as a later session does. The recording's second half (test data) is not read.
+Per headroom: end-to-end GMC / LMC with the contact refinement on and off (all frames and true pinch frames), the
+mapper's own, pinch success and false closures (100 sampled frames, ε = 5 mm).
+
+    ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_robot_headroom.py \
+        --hands wuji leap --headroom 0 0.1 0.2 --data sim real
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import torch
+
+from lerobot_anydexrt.bench import pinch_study
+from lerobot_anydexrt.hands import load_hand
+from lerobot_anydexrt.human.data import load_human
+from lerobot_anydexrt.human.hand_size import operator_palm_length
+from lerobot_anydexrt.retarget import Retargeter
+from lerobot_anydexrt.retarget.simulated_guidance import approximate_human_anchors
+from lerobot_anydexrt.retarget.training import TrainConfig, TrainingConstants, train
+
+
+def validation(kind: str, size: pinch_study.StudySize):
+    """(training data, scored recording) of one kind of validation data."""
+    if kind == "sim":
+        data = pinch_study.training_data(size)
+        scored = pinch_study.datasets(size, operator_palm_length(data[0].keypoints), None)["validation"][0]
+        return data, scored
+    path = pinch_study.shared_real_recording()
+    if path is None:
+        raise SystemExit("the shared real recording is not there; set ANYDEXRT_HAND_DIR to ../shared/hands.")
+    real = load_human(path)
+    first_half = real.select(slice(0, len(real) // 2))
+    quarter = len(first_half) // 2
+    human, later = first_half.select(slice(0, quarter)), first_half.select(slice(quarter, None))
+    scored = pinch_study.Recording(
+        "real, first half's second quarter", later.fingertips, later.frames, later.fingertips, False
+    )
+    return (human, approximate_human_anchors(human)), scored
+
+
+def _gl(m: dict | None) -> str:
+    return "n/a" if m is None else f"{m['gmc']:.1f} / {m['lmc']:.1f}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--hands", nargs="+", default=["wuji"])
+    parser.add_argument("--headroom", type=float, nargs="+", default=[0.0, 0.1, 0.2])
+    parser.add_argument("--data", nargs="+", choices=("sim", "real"), default=["sim", "real"])
+    parser.add_argument("--samples", type=int, default=100, help="sampled frames per subset")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    size = pinch_study.StudySize(motion_samples=args.samples)
+    print(
+        "| hand | data | headroom | on: all | on: pinch | off: all | off: pinch | mapper | pinch success "
+        "| false closures |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for kind in args.data:
+        data, scored = validation(kind, size)
+        for name in args.hands:
+            hand = load_hand(name)
+            for headroom in args.headroom:
+                config = TrainConfig(
+                    seed=size.seed, progress=False, constants=TrainingConstants(robot_headroom=headroom)
+                )
+                r = Retargeter.from_trained(train(hand, *data, config), hand)
+                res = pinch_study.evaluate_anydexrt(r, scored, size, pinch_study.closable_pairs(r.templates))
+                on, off, pinch = res["on"]["motion"], res["off"]["motion"], res["on"]["pinch"]
+                success = "n/a" if pinch["success"] is None else f"{100 * pinch['success']:.1f} %"
+                print(
+                    f"| {name} | {kind} | {headroom:g} | {_gl(on['all'])} | {_gl(on['pinch'])} | {_gl(off['all'])} | "
+                    f"{_gl(off['pinch'])} | {_gl(res['mapper'])} | {success} | {100 * pinch['false_closure']:.2f} % |",
+                    flush=True,
+                )
+
+
+if __name__ == "__main__":
+    main()
