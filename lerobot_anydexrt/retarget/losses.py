@@ -137,12 +137,14 @@ def local_motion(
     return -(u * w).sum(-1).mean()
 
 
-def global_motion(dx: torch.Tensor, dy: torch.Tensor) -> torch.Tensor:
+def global_motion(dx: torch.Tensor, dy: torch.Tensor, finger_weights: torch.Tensor | None = None) -> torch.Tensor:
     """Negative mean cosine between a human perturbation and the mapped response in the shared wrist frame
-    (dx, dy (F, B, 3)): the direction a finger moves in the hand, which the local-frame term leaves free."""
+    (dx, dy (F, B, 3)): the direction a finger moves in the hand, which the local-frame term leaves free.
+    `finger_weights` (F,) scales each finger's cosines (None: all 1)."""
     u = nnf.normalize(dx, dim=-1, eps=_DIR_EPS)
     w = nnf.normalize(dy, dim=-1, eps=_DIR_EPS)
-    return -(u * w).sum(-1).mean()
+    cosines = (u * w).sum(-1)
+    return -(cosines if finger_weights is None else cosines * finger_weights[:, None]).mean()
 
 
 def anchor_alignment(mapped_anchors: torch.Tensor, robot_anchors: torch.Tensor) -> torch.Tensor:

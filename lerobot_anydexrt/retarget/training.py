@@ -82,6 +82,9 @@ class TrainingConstants:
     # Weight of the hand-frame direction term (`losses.global_motion`, the glove's turn estimated from the
     # anchors taken out) beside the local-frame motion term.
     global_motion_weight: float = 0.5
+    # The thumb's hand-frame term counts this many times another finger's: a robot thumb's tip frame turns
+    # against the human's on many hands (its kinematics differ most), where the local term alone turns its motion.
+    global_motion_thumb_factor: float = 3.0
     # Weight of the mapper's pinch term (GeoRT's L_pinch on the labelled contact data): squared mapped
     # robot thumb-finger distance, in cm^2, on pairs labelled pinching; 0 switches it off.
     pinch_weight: float = 0.0
@@ -105,6 +108,10 @@ class TrainingConstants:
             )
         if not self.global_motion_weight >= 0:
             raise AnyDexRTError(f"global_motion_weight must be >= 0 (0: off), got {self.global_motion_weight}.")
+        if not self.global_motion_thumb_factor > 0:
+            raise AnyDexRTError(
+                f"global_motion_thumb_factor must be > 0 (1: as the fingers), got {self.global_motion_thumb_factor}."
+            )
         if not 0 <= self.robot_headroom < 0.5:
             raise AnyDexRTError(
                 f"robot_headroom is a fraction of each joint's range in [0, 0.5), got {self.robot_headroom}."
@@ -198,9 +205,10 @@ class TrainConfig:
         data = dict(data)
         names = {f.name for f in fields(TrainingConstants)}
         if "constants" in data:  # those written before headroom existed trained without it
-            constants = {"robot_headroom": 0.0, **data.pop("constants")}
+            constants = {"robot_headroom": 0.0, "global_motion_thumb_factor": 1.0, **data.pop("constants")}
         else:  # a flat manifest; those written before input jitter existed trained without it
-            constants = {"input_jitter": 0.0, "robot_headroom": 0.0, **{k: data.pop(k) for k in names & set(data)}}
+            before = {"input_jitter": 0.0, "robot_headroom": 0.0, "global_motion_thumb_factor": 1.0}
+            constants = before | {k: data.pop(k) for k in names & set(data)}
         unknown = sorted((set(data) - {f.name for f in fields(cls)}) | (set(constants) - names))
         if unknown:
             raise AnyDexRTError(f"Unknown training setting(s): {', '.join(unknown)}.")
@@ -364,6 +372,8 @@ class _Trainer:
         # Row vectors d turn from the glove's frame into the hand's as d @ R (R: the glove's rotation).
         rotation = np.eye(3) if data.glove_rotation is None else np.asarray(data.glove_rotation, np.float64)
         self.glove_to_hand = _as_tensor(rotation, self.device)
+        self.global_finger_weights = torch.ones(self.n_f, dtype=torch.float32, device=self.device)
+        self.global_finger_weights[0] = config.constants.global_motion_thumb_factor  # FINGERS[0] is the thumb
         self.gen = torch.Generator().manual_seed(config.seed)
 
     def _randint(self, high: int, shape: tuple[int, ...]) -> torch.Tensor:
@@ -407,7 +417,7 @@ class _Trainer:
             terms["motion"] = losses.local_motion(dx, out[:, b : 2 * b] - y, frames_h, frames_r)
             if cfg.constants.global_motion_weight > 0:
                 terms["global_motion"] = cfg.constants.global_motion_weight * losses.global_motion(
-                    dx @ self.glove_to_hand, out[:, b : 2 * b] - y
+                    dx @ self.glove_to_hand, out[:, b : 2 * b] - y, self.global_finger_weights
                 )
         if self.use_anchor:
             robot_anchor = torch.stack([a[i] for a, i in zip(self.r_anchor, picks)])

@@ -184,3 +184,14 @@ def test_global_motion_compares_directions_in_the_wrist_frame_only():
     assert losses.global_motion(dx, -dx).item() == pytest.approx(1.0, abs=1e-5)
     turned = torch.stack([-dx[..., 1], dx[..., 0], dx[..., 2]], -1)  # 90 degrees about z
     assert abs(losses.global_motion(dx[..., :2], turned[..., :2]).item()) < 1e-5
+
+
+def test_global_motion_weights_each_finger_s_cosines():
+    g = torch.Generator().manual_seed(2)
+    dx = torch.randn(F, B, 3, generator=g)
+    dy = dx.clone()
+    dy[0] = -dx[0]  # the first finger moves against the human, the others with it
+    weights = torch.ones(F)
+    assert losses.global_motion(dx, dy, weights).item() == pytest.approx(losses.global_motion(dx, dy).item(), abs=1e-6)
+    weights[0] = 3.0
+    assert losses.global_motion(dx, dy, weights).item() == pytest.approx((3.0 - (F - 1)) / F, abs=1e-5)

@@ -208,12 +208,24 @@ def test_input_jitter_changes_the_mapper_is_checked_and_old_manifests_read_as_of
     assert TrainConfig.from_dict(written_before).constants.input_jitter == 0.0
 
 
-def test_robot_headroom_is_checked_and_old_manifests_read_as_none():
+def test_robot_headroom_and_thumb_factor_are_checked_and_old_manifests_read_as_before_them():
     with pytest.raises(AnyDexRTError, match="robot_headroom"):
         _config(robot_headroom=0.5)
+    with pytest.raises(AnyDexRTError, match="global_motion_thumb_factor"):
+        _config(global_motion_thumb_factor=0.0)
     written_before = TrainConfig().to_dict()
-    del written_before["constants"]["robot_headroom"]
-    assert TrainConfig.from_dict(written_before).constants.robot_headroom == 0.0
+    del written_before["constants"]["robot_headroom"], written_before["constants"]["global_motion_thumb_factor"]
+    constants = TrainConfig.from_dict(written_before).constants
+    assert constants.robot_headroom == 0.0 and constants.global_motion_thumb_factor == 1.0
+
+
+def test_the_thumb_factor_changes_the_mapper():
+    data = _data()
+    plain, thumb = (
+        fit(data, _config(global_motion_thumb_factor=1.0)),
+        fit(data, _config(global_motion_thumb_factor=4.0)),
+    )
+    assert not torch.equal(plain.mapper.net.w0, thumb.mapper.net.w0)
 
 
 def test_manifests_round_trip_and_flat_manifests_written_before_the_split_load():

@@ -1,21 +1,25 @@
-"""How much of each joint's range the mapper's robot samples leave free: the measurement behind `robot_headroom`.
+"""Training constants compared on validation data: the measurement behind `robot_headroom` and
+`global_motion_thumb_factor` (`TrainingConstants`; docs/decisions.md, "Mapper training").
 
-Validation data only, two kinds (`TrainingConstants.robot_headroom`; docs/decisions.md, "Robot headroom"):
+Validation data only, two kinds:
 - sim: each hand trained on simulated operator 0 (seed 0, the pinch study's training data) and scored on the
   pinch-heavy validation operators 1-4, as `bench_pinch.py` does;
 - real: the shared real recording's first half (the pinch study's validation half) split in time, trained on its
   first quarter (anchors approximated from it) and scored on its second quarter, which lies outside the training
   poses as a later session does. The recording's second half (test data) is not read.
-Per headroom: end-to-end GMC / LMC with the contact refinement on and off (all frames and true pinch frames), the
-mapper's own, pinch success and false closures (100 sampled frames, ε = 5 mm).
+Per variant (`TrainingConstants` fields over the package's defaults): end-to-end GMC / LMC with the contact
+refinement on and off (all frames and true pinch frames), the mapper's own, pinch success and false closures
+(100 sampled frames, ε = 5 mm).
 
-    ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_robot_headroom.py \
-        --hands wuji leap --headroom 0 0.1 0.2 --data sim real
+    ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_training_constants.py \
+        --hands wuji leap --data sim real --variants '[{"robot_headroom": 0}, {}, {"robot_headroom": 0.2}]'
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 
 import torch
 
@@ -54,14 +58,14 @@ def _gl(m: dict | None) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hands", nargs="+", default=["wuji"])
-    parser.add_argument("--headroom", type=float, nargs="+", default=[0.0, 0.1, 0.2])
+    parser.add_argument("--variants", default="[{}]", help="JSON list of TrainingConstants fields; {} is the default")
     parser.add_argument("--data", nargs="+", choices=("sim", "real"), default=["sim", "real"])
     parser.add_argument("--samples", type=int, default=100, help="sampled frames per subset")
     args = parser.parse_args()
     torch.set_num_threads(1)
     size = pinch_study.StudySize(motion_samples=args.samples)
     print(
-        "| hand | data | headroom | on: all | on: pinch | off: all | off: pinch | mapper | pinch success "
+        "| hand | data | variant | on: all | on: pinch | off: all | off: pinch | mapper | pinch success "
         "| false closures |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
@@ -69,17 +73,17 @@ def main() -> None:
         data, scored = validation(kind, size)
         for name in args.hands:
             hand = load_hand(name)
-            for headroom in args.headroom:
-                config = TrainConfig(
-                    seed=size.seed, progress=False, constants=TrainingConstants(robot_headroom=headroom)
-                )
+            for variant in json.loads(args.variants):
+                constants = dataclasses.replace(TrainingConstants(), **variant)
+                config = TrainConfig(seed=size.seed, progress=False, constants=constants)
                 r = Retargeter.from_trained(train(hand, *data, config), hand)
                 res = pinch_study.evaluate_anydexrt(r, scored, size, pinch_study.closable_pairs(r.templates))
                 on, off, pinch = res["on"]["motion"], res["off"]["motion"], res["on"]["pinch"]
                 success = "n/a" if pinch["success"] is None else f"{100 * pinch['success']:.1f} %"
                 print(
-                    f"| {name} | {kind} | {headroom:g} | {_gl(on['all'])} | {_gl(on['pinch'])} | {_gl(off['all'])} | "
-                    f"{_gl(off['pinch'])} | {_gl(res['mapper'])} | {success} | {100 * pinch['false_closure']:.2f} % |",
+                    f"| {name} | {kind} | {json.dumps(variant)} | {_gl(on['all'])} | {_gl(on['pinch'])} | "
+                    f"{_gl(off['all'])} | {_gl(off['pinch'])} | {_gl(res['mapper'])} | {success} | "
+                    f"{100 * pinch['false_closure']:.2f} % |",
                     flush=True,
                 )
 
