@@ -1,14 +1,18 @@
-"""Where end-to-end motion consistency is lost: mapped targets the robot can reach against those it cannot.
+"""Where end-to-end motion consistency is lost: by reach error (targets the robot can reach against those it
+cannot), or by finger beside the vector optimizer.
 
-Per hand, the artifact of the pinch study (`bench.pinch_study.artifact`: simulated operator 0, seed 0, the
-contact refinement off here) is scored on the validation operators 1-4. Each (frame, finger) is binned by
-its reach error: the distance from the solved fingertip (FK of `retarget_batch`) to the mapped target. Per
-bin, mapper and end-to-end GMC / LMC of that finger on those frames (ε = 5 mm, 4 random directions), pooled
-over fingers by their frame counts. A loss confined to the far bins is the mapper sending targets outside
-the robot's reach, not the solver missing reachable ones.
+Per hand, the artifact of the pinch study (`bench.pinch_study.artifact`: simulated operator 0, seed 0) is scored
+on the validation operators 1-4 (ε = 5 mm, 4 random directions).
+- `--by reach` (contact refinement off): each (frame, finger) is binned by its reach error, the distance from the
+  solved fingertip (FK of `retarget_batch`) to the mapped target; per bin, mapper and end-to-end GMC / LMC of that
+  finger on those frames, pooled over fingers by their frame counts. A loss confined to the far bins is the mapper
+  sending targets outside the robot's reach, not the solver missing reachable ones.
+- `--by finger`: per robot finger, end-to-end GMC / LMC with the refinement on and off, the mapper's own and
+  dex-retargeting's vector optimizer's on the same frames, with the share of zero responses. A finger whose GMC and
+  LMC trade against each other between methods has a tip frame that disagrees with the human's.
 
     ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_reachability.py \
-        --hands wuji allegro leap xhand shadow inspire ability --cache /tmp/pinch_cache
+        --hands wuji allegro leap xhand shadow inspire ability --cache /tmp/pinch_cache [--by finger]
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter
 from lerobot_anydexrt.bench import pinch_study
 from lerobot_anydexrt.hands.tables import sample_table
 from lerobot_anydexrt.human.hand_size import operator_palm_length
@@ -58,22 +63,13 @@ def binned(r, tips: np.ndarray, frames: np.ndarray) -> list[dict[str, float]]:
     return rows
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--hands", nargs="+", default=["wuji"])
-    parser.add_argument("--samples", type=int, default=150, help="validation frames scored per hand")
-    parser.add_argument("--cache", default=str(cache_dir() / "pinch_study"), help="the pinch study's artifact cache")
-    args = parser.parse_args()
-    torch.set_num_threads(1)
-    size = pinch_study.StudySize(motion_samples=args.samples)
-    train = pinch_study.training_data(size)
-    val = pinch_study.datasets(size, operator_palm_length(train[0].keypoints), None)["validation"][0]
+def by_reach(names: list[str], cache: Path, size: pinch_study.StudySize, train, val) -> None:
     bins = " | ".join(f"{lo:g}-{hi:g} mm" for lo, hi in BINS_MM[1:])
     print("Each cell: share of (frame, finger) pairs: mapper / e2e GMC, mapper / e2e LMC (%).\n")
     print(f"| hand | all frames | {bins} |")
     print("|---|" + "---|" * len(BINS_MM))
-    for name in args.hands:
-        r, _ = pinch_study.artifact(name, Path(args.cache), size, train)
+    for name in names:
+        r, _ = pinch_study.artifact(name, cache, size, train)
         r.use_contact = False
         pick = pinch_study.subsets(r.hand, val, size)["all"]
         tips, frames = val.tips[pick], val.frames[pick]
@@ -83,6 +79,46 @@ def main() -> None:
             for b in binned(r, tips, frames)
         ]
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
+
+
+def by_finger(names: list[str], cache: Path, size: pinch_study.StudySize, train, val) -> None:
+    print("Each cell: GMC / LMC (%), zero responses end to end in brackets.\n")
+    print("| hand | finger | on | off | mapper | vector |")
+    print("|---|---|---|---|---|---|")
+    for name in names:
+        r, _ = pinch_study.artifact(name, cache, size, train)
+        pick = pinch_study.subsets(r.hand, val, size)["all"]
+        tips, frames = val.tips[pick], val.frames[pick]
+        table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
+        responses = {
+            "on": end_to_end(pinch_study.with_contact(r, True), r.hand),
+            "off": end_to_end(pinch_study.with_contact(r, False), r.hand),
+            "mapper": mapper_level(r.map_fingertips, table.tips, table.frames),
+            "vector": end_to_end(OptimizationRetargeter(r.hand, "vector").retarget, r.hand),
+        }
+        results = {k: motion_consistency(respond, tips, frames) for k, respond in responses.items()}
+        for j, finger in enumerate(r.hand.fingers):
+            cells = []
+            for k, res in results.items():
+                zero = "" if k == "mapper" else f" ({100 * res.zero_response[j]:.0f} %)"
+                cells.append(f"{res.per_finger_gmc[j]:.1f} / {res.per_finger_lmc[j]:.1f}{zero}")
+            print(f"| {name} | {finger} | " + " | ".join(cells) + " |", flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--hands", nargs="+", default=["wuji"])
+    parser.add_argument("--by", choices=("reach", "finger"), default="reach")
+    parser.add_argument("--samples", type=int, help="validation frames scored per hand (150 by reach, 100 by finger)")
+    parser.add_argument("--cache", default=str(cache_dir() / "pinch_study"), help="the pinch study's artifact cache")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    samples = args.samples or (150 if args.by == "reach" else 100)
+    size = pinch_study.StudySize(motion_samples=samples)
+    train = pinch_study.training_data(size)
+    val = pinch_study.datasets(size, operator_palm_length(train[0].keypoints), None)["validation"][0]
+    study = by_reach if args.by == "reach" else by_finger
+    study(args.hands, Path(args.cache), size, train, val)
 
 
 if __name__ == "__main__":
