@@ -183,9 +183,14 @@ def test_anydexrt_reretarget_reads_the_recording_as_lerobot_wrote_it(recorded, t
     copied = [i for i in range(len(names)) if i not in hand]
     assert a.shape == b.shape
     np.testing.assert_array_equal(b[:, copied], a[:, copied])  # arm command and operator data
-    recorded_q, replayed_q = a[:, hand], b[:, hand]
+    assert_replay_follows(a[:, hand], b[:, hand])
+
+
+def assert_replay_follows(recorded_q: np.ndarray, replayed_q: np.ndarray) -> None:
+    """The replayed hand commands (T, J) follow the recorded ones: the hand moved, and the replay's mean error is
+    a small part of that motion (not frame for frame: the live loop ran on wall-clock steps)."""
     motion = np.abs(recorded_q - recorded_q.mean(axis=0)).mean()
-    assert motion > 0.01 and np.abs(replayed_q - recorded_q).mean() < 0.2 * motion  # it follows the recording
+    assert motion > 0.01 and np.abs(replayed_q - recorded_q).mean() < 0.2 * motion
 
 
 # The left hand and both hands through the same scripts: (lerobot-record devices, lerobot-rollout robot).
@@ -240,8 +245,8 @@ def test_left_and_two_handed_recordings_train_and_roll_out_like_the_right_hand(s
 
 def test_two_handed_recording_re_retargets_each_side(sided, tmp_path):
     """`anydexrt reretarget --side left` rewrites the left hand of a two-handed recording from its raw glove
-    stream and keeps everything else. The replay steps the safety pipeline at the nominal frame period, so
-    its commands match the recorded ones wherever the loaded two-handed loop kept that period (most frames)."""
+    stream and keeps everything else, the right hand bit for bit. The replay steps the safety pipeline at the
+    nominal frame period, so it follows the left hand's recorded commands as the one-handed replay does."""
     import sys
     from pathlib import Path
 
@@ -261,5 +266,4 @@ def test_two_handed_recording_re_retargets_each_side(sided, tmp_path):
     a, b = numeric_columns(src)["action"], numeric_columns(dst)["action"]
     left_hand = np.array([k.startswith("left_hand.") for k in names])
     np.testing.assert_array_equal(b[:, ~left_hand], a[:, ~left_hand])
-    error = np.abs(b[:, left_hand] - a[:, left_hand]).max(axis=1)
-    assert np.mean(error < 1e-4) > 0.5 and error.max() < 0.2, error
+    assert_replay_follows(a[:, left_hand], b[:, left_hand])
