@@ -40,10 +40,21 @@ def reach_error(r, tips: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.asarray(solved) - r.map_fingertips(tips), axis=-1)
 
 
+def mapper_response(r):
+    """The mapper-level response of retargeter `r`, robot frames from the solver's own sample table."""
+    table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
+    return mapper_level(r.map_fingertips, table.tips, table.frames)
+
+
+def scored_frames(r, val, size: pinch_study.StudySize) -> tuple[np.ndarray, np.ndarray]:
+    """The validation tips and frames the study scores for `r`'s hand (the pinch study's "all" subset)."""
+    pick = pinch_study.subsets(r.hand, val, size)["all"]
+    return val.tips[pick], val.frames[pick]
+
+
 def binned(r, tips: np.ndarray, frames: np.ndarray) -> list[dict[str, float]]:
     """Per reach-error bin: its share of (frame, finger) pairs and the pooled mapper / end-to-end GMC, LMC."""
-    table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
-    levels = {"mapper": mapper_level(r.map_fingertips, table.tips, table.frames), "e2e": end_to_end(r, r.hand)}
+    levels = {"mapper": mapper_response(r), "e2e": end_to_end(r, r.hand)}
     err_mm = 1000 * reach_error(r, tips)
     rows = []
     for lo, hi in BINS_MM:
@@ -71,8 +82,7 @@ def by_reach(names: list[str], cache: Path, size: pinch_study.StudySize, train, 
     for name in names:
         r, _ = pinch_study.artifact(name, cache, size, train)
         r.use_contact = False
-        pick = pinch_study.subsets(r.hand, val, size)["all"]
-        tips, frames = val.tips[pick], val.frames[pick]
+        tips, frames = scored_frames(r, val, size)
         cells = [
             f"{100 * b['share']:.0f} %: {b['mapper gmc']:.1f} / {b['e2e gmc']:.1f}, {b['mapper lmc']:.1f} / "
             f"{b['e2e lmc']:.1f}"
@@ -87,13 +97,11 @@ def by_finger(names: list[str], cache: Path, size: pinch_study.StudySize, train,
     print("|---|---|---|---|---|---|")
     for name in names:
         r, _ = pinch_study.artifact(name, cache, size, train)
-        pick = pinch_study.subsets(r.hand, val, size)["all"]
-        tips, frames = val.tips[pick], val.frames[pick]
-        table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
+        tips, frames = scored_frames(r, val, size)
         responses = {
             "on": end_to_end(pinch_study.with_contact(r, True), r.hand),
             "off": end_to_end(pinch_study.with_contact(r, False), r.hand),
-            "mapper": mapper_level(r.map_fingertips, table.tips, table.frames),
+            "mapper": mapper_response(r),
             "vector": end_to_end(OptimizationRetargeter(r.hand, "vector").retarget, r.hand),
         }
         results = {k: motion_consistency(respond, tips, frames) for k, respond in responses.items()}
