@@ -25,9 +25,9 @@ import torch
 
 from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter
 from lerobot_anydexrt.bench import pinch_study
-from lerobot_anydexrt.hands.tables import sample_table
 from lerobot_anydexrt.human.hand_size import operator_palm_length
-from lerobot_anydexrt.metrics import end_to_end, mapper_level, motion_consistency
+from lerobot_anydexrt.metrics import end_to_end, motion_consistency
+from lerobot_anydexrt.retarget.evaluation import mapper_response
 from lerobot_anydexrt.settings import cache_dir
 
 BINS_MM = ((0.0, float("inf")), (0.0, 1.0), (1.0, 5.0), (5.0, float("inf")))  # all frames first
@@ -38,12 +38,6 @@ def reach_error(r, tips: np.ndarray) -> np.ndarray:
     """(N, F) distance from each solved fingertip to its mapped target, refinement off (metres)."""
     solved, _ = r.hand.forward(r.retarget_batch(tips))
     return np.linalg.norm(np.asarray(solved) - r.map_fingertips(tips), axis=-1)
-
-
-def mapper_response(r):
-    """The mapper-level response of retargeter `r`, robot frames from the solver's own sample table."""
-    table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
-    return mapper_level(r.map_fingertips, table.tips, table.frames)
 
 
 def scored_frames(r, val, size: pinch_study.StudySize) -> tuple[np.ndarray, np.ndarray]:

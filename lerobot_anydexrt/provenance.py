@@ -26,6 +26,7 @@ _PRESENTATION = (
     "bench/cache.py",
     "bench/geort_page.py",
     "bench/retargeter_page.py",
+    "bench/hyperparameters.py",
 )
 
 

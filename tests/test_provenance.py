@@ -2,7 +2,8 @@
 
 from pathlib import Path
 
-from lerobot_anydexrt.provenance import _code
+import lerobot_anydexrt
+from lerobot_anydexrt.provenance import _PRESENTATION, _code
 
 
 def _source(tmp_path: Path, text: str) -> bytes:
@@ -29,3 +30,9 @@ def test_other_files_count_byte_for_byte(tmp_path):
     first = _code(path)
     path.write_text("a: 1  # other comment\n")
     assert _code(path) != first
+
+
+def test_every_presentation_file_left_out_exists():
+    # A renamed page module would otherwise drop out of the list silently and start keying the caches.
+    root = Path(lerobot_anydexrt.__file__).parent
+    assert all((root / name).is_file() for name in _PRESENTATION)

@@ -11,10 +11,7 @@ they are configured from the hand model). A `Fitted` offers what the metrics nee
 - `map_fingertips(x) -> (..., F, 3)` or None: the method's mapped fingertips before any solver (its
   mapper level); the optimisers have no mapper.
 
-Table 2 counts two kinds of hyper-parameter per method: `per_hand`, what a user must set for each new hand
-(beyond the hand spec every method reads: URDF, fingertip links, finger joint groups), and `tuned`, the
-settings chosen once by tuning and then used on every hand (AnyDexRT's `TrainConfig` fields that this
-project tuned, GeoRT's loss weights and optimiser, dex-retargeting's loss and filter settings).
+What each method asks a user to set (Table 2) is listed apart, in `bench/hyperparameters.py`.
 """
 
 from __future__ import annotations
@@ -26,7 +23,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from lerobot_anydexrt.baselines.geort import LOSS_TERMS as GEORT_LOSS_TERMS
 from lerobot_anydexrt.baselines.geort import GeoRTConfig, train_geort
 from lerobot_anydexrt.baselines.optimization import OptimizationRetargeter
 from lerobot_anydexrt.errors import AnyDexRTError
@@ -38,28 +34,6 @@ if TYPE_CHECKING:
     from lerobot_anydexrt.bench.sizes import BenchSize
     from lerobot_anydexrt.hands.model import HandModel
     from lerobot_anydexrt.retarget.retargeter import Retargeter
-
-# `TrainConfig` fields whose defaults were chosen by measurement (their comments and docs/decisions.md say
-# how); the rest are the paper's values, sizes or switches.
-_ANYDEXRT_TUNED = (
-    "points_per_epoch",
-    "lr",
-    "lr_final_ratio",
-    "input_jitter",
-    "contact_batch",
-    "contact_average",
-    "contact_shift_m",
-    "contact_scale",
-)
-_GEORT_TUNED = (*(f"{t} weight" for t in GEORT_LOSS_TERMS), "lr", "batch")
-_DEX_RETARGETING_PER_HAND = (
-    "scaling_factor",
-    "target_origin_link_names",
-    "target_task_link_names",
-    "target_link_human_indices",
-    "wrist-frame alignment",
-)
-_DEX_RETARGETING_TUNED = ("huber_delta", "normal_delta", "low_pass_alpha")
 
 
 @dataclass
@@ -87,18 +61,12 @@ class FitContext:
 
 @dataclass(frozen=True)
 class Method:
-    """A registered retargeter: how to fit it and what it costs a user to tune."""
+    """A registered retargeter: how to fit it (what it costs a user to tune: `bench/hyperparameters.py`)."""
 
     name: str
     label: str
     stochastic: bool  # its result depends on a training seed
-    per_hand: tuple[str, ...]  # set by a user for each new hand
-    tuned: tuple[str, ...]  # tuned once, the same on every hand
     fit: Callable[..., Fitted]  # (hand, data, seed, size, context, **options) -> Fitted
-
-    @property
-    def hyperparameters(self) -> tuple[str, ...]:
-        return self.per_hand + self.tuned
 
 
 def _anydexrt_runtime(trained: Any, hand: HandModel, context: FitContext) -> Retargeter:
@@ -170,24 +138,10 @@ def _fit_optimizer(kind: str) -> Callable[..., Fitted]:
 METHODS: dict[str, Method] = {
     m.name: m
     for m in (
-        Method("anydexrt", "AnyDexRT", True, (), _ANYDEXRT_TUNED, fit_anydexrt),
-        Method("geort", "GeoRT", True, (), _GEORT_TUNED, fit_geort),
-        Method(
-            "optimization-vector",
-            "Optimization (vector)",
-            False,
-            _DEX_RETARGETING_PER_HAND,
-            _DEX_RETARGETING_TUNED,
-            _fit_optimizer("vector"),
-        ),
-        Method(
-            "dexpilot",
-            "DexPilot",
-            False,
-            _DEX_RETARGETING_PER_HAND,
-            (*_DEX_RETARGETING_TUNED, "project_dist", "escape_dist", "eta1", "eta2"),
-            _fit_optimizer("dexpilot"),
-        ),
+        Method("anydexrt", "AnyDexRT", True, fit_anydexrt),
+        Method("geort", "GeoRT", True, fit_geort),
+        Method("optimization-vector", "Optimization (vector)", False, _fit_optimizer("vector")),
+        Method("dexpilot", "DexPilot", False, _fit_optimizer("dexpilot")),
     )
 }
 

@@ -251,13 +251,10 @@ def evaluate_anydexrt(r, data: Recording, size: StudySize, closable: np.ndarray)
 
 
 def mapper_lmc(r, data: Recording, pick: np.ndarray) -> dict[str, float]:
-    from lerobot_anydexrt.hands.tables import sample_table
-    from lerobot_anydexrt.metrics import mapper_level, motion_consistency
+    from lerobot_anydexrt.metrics import motion_consistency
+    from lerobot_anydexrt.retarget.evaluation import mapper_response
 
-    table = sample_table(r.hand, sampler=r.table.sampler, n=r.table.n, seed=r.table.seed)
-    res = motion_consistency(
-        mapper_level(r.map_fingertips, table.tips, table.frames), data.tips[pick], data.frames[pick]
-    )
+    res = motion_consistency(mapper_response(r), data.tips[pick], data.frames[pick])
     return {"gmc": res.gmc, "lmc": res.lmc}
 
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from lerobot_anydexrt.baselines.geort import GeoRTConfig
 from lerobot_anydexrt.bench import figures
+from lerobot_anydexrt.bench.hyperparameters import PER_HAND, TUNED
 from lerobot_anydexrt.bench.methods import METHODS
 from lerobot_anydexrt.bench.protocol import TRAINING_OPERATOR
 from lerobot_anydexrt.bench.runner import ABLATION_HAND, CALIBRATION_HAND, DEFAULT
@@ -407,9 +408,9 @@ def _table2(page: _Page) -> list[str]:
             [
                 [
                     METHODS[m].label,
-                    str(len(METHODS[m].per_hand)),
-                    str(len(METHODS[m].tuned)),
-                    (", ".join(METHODS[m].per_hand) or "none") + " / " + ", ".join(METHODS[m].tuned),
+                    str(len(PER_HAND[m])),
+                    str(len(TUNED[m])),
+                    (", ".join(PER_HAND[m]) or "none") + " / " + ", ".join(TUNED[m]),
                     _num(t2[m]["hz_median"], 0),
                     _num(t2[m]["hz_p95"], 0),
                     _num(t2[m]["hz_median_all_hands"], 0),

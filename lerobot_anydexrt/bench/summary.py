@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from lerobot_anydexrt.bench.cache import TaskKey
+from lerobot_anydexrt.bench.hyperparameters import hyperparameters
 from lerobot_anydexrt.bench.methods import METHODS
 from lerobot_anydexrt.bench.runner import ABLATION, ABLATION_HAND, CALIBRATION_HAND, DEFAULT, REAL, rotation_variant
 from lerobot_anydexrt.bench.sizes import BenchSize
@@ -122,8 +123,8 @@ def summarise(results: Results, hands: list[str], methods: list[str], size: Benc
         median, p95 = c["latency_median_us"]["mean"], c["latency_p95_us"]["mean"]
         per_hand = [table1[h][m]["latency_median_us"]["mean"] for h in hands]
         table2[m] = {
-            "hyperparameters": list(METHODS[m].hyperparameters),
-            "n_hyperparameters": len(METHODS[m].hyperparameters),
+            "hyperparameters": list(hyperparameters(m)),
+            "n_hyperparameters": len(hyperparameters(m)),
             "hand": speed_hand,
             "hz_median": None if median is None else 1e6 / median,
             "hz_p95": None if p95 is None else 1e6 / p95,

@@ -30,6 +30,13 @@ if TYPE_CHECKING:
 COVERAGE_SAMPLES = 20_000
 
 
+def mapper_response(retargeter: Retargeter):
+    """The retargeter's mapper-level response (`metrics.mapper_level`), robot frames from its solver's sample table."""
+    ref = retargeter.table
+    table = sample_table(retargeter.hand, sampler=ref.sampler, n=ref.n, seed=ref.seed)
+    return mapper_level(retargeter.map_fingertips, table.tips, table.frames)
+
+
 def latency_us(retargeter: Retargeter, tips: np.ndarray, repeat: int = 1) -> dict[str, float]:
     """Median and p95 of the stateful per-frame `retarget` over a sequence of frames (5, 3), microseconds."""
     times = []
@@ -49,10 +56,9 @@ def evaluate(retargeter: Retargeter, human: HumanData, n: int = 500, seed: int =
     rng = np.random.default_rng(seed)
     pick = np.sort(rng.choice(len(human), size=min(n, len(human)), replace=False))
     tips, frames = human.fingertips[pick], human.frames[pick]
-    hand, ref = retargeter.hand, retargeter.table
-    table = sample_table(hand, sampler=ref.sampler, n=ref.n, seed=ref.seed)
+    hand = retargeter.hand
     e2e = end_to_end(retargeter.step_batch, hand)
-    mapper = mapper_level(retargeter.map_fingertips, table.tips, table.frames)
+    mapper = mapper_response(retargeter)
     end, mapped = motion_consistency(e2e, tips, frames, seed=seed), motion_consistency(mapper, tips, frames, seed=seed)
     robot_tips = respond_tips(e2e, tips)
     uniform = sample_table(hand, sampler="uniform", n=COVERAGE_SAMPLES, seed=seed)

@@ -136,6 +136,10 @@ class TrainingConstants:
             )
 
 
+# Constants added after manifests were first written, at the values those older artifacts trained with.
+_TRAINED_BEFORE = {"input_jitter": 0.0, "robot_headroom": 0.0, "global_motion_thumb_factor": 1.0}
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """The settings of a training run; with `constants`, everything that decides it (stored in the manifest)."""
@@ -204,11 +208,10 @@ class TrainConfig:
         """A manifest's settings; one written before the split keeps its constants beside the settings."""
         data = dict(data)
         names = {f.name for f in fields(TrainingConstants)}
-        if "constants" in data:  # those written before headroom existed trained without it
-            constants = {"robot_headroom": 0.0, "global_motion_thumb_factor": 1.0, **data.pop("constants")}
-        else:  # a flat manifest; those written before input jitter existed trained without it
-            before = {"input_jitter": 0.0, "robot_headroom": 0.0, "global_motion_thumb_factor": 1.0}
-            constants = before | {k: data.pop(k) for k in names & set(data)}
+        if "constants" in data:
+            constants = _TRAINED_BEFORE | data.pop("constants")
+        else:  # a flat manifest
+            constants = _TRAINED_BEFORE | {k: data.pop(k) for k in names & set(data)}
         unknown = sorted((set(data) - {f.name for f in fields(cls)}) | (set(constants) - names))
         if unknown:
             raise AnyDexRTError(f"Unknown training setting(s): {', '.join(unknown)}.")
