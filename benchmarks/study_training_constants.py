@@ -1,5 +1,6 @@
 """Training constants compared on validation data: the measurement behind `robot_headroom` and
-`global_motion_thumb_factor` (`TrainingConstants`; docs/decisions.md, "Mapper training").
+`global_motion_thumb_factor` (`TrainingConstants`; docs/decisions.md, "Mapper training"), and solver settings
+on the same artifacts (`--solver-variants`: `SolverConfig` fields, each scored with every training variant).
 
 Validation data only, two kinds:
 - sim: each hand trained on simulated operator 0 (seed 0, the pinch study's training data) and scored on the
@@ -13,6 +14,8 @@ refinement on and off (all frames and true pinch frames), the mapper's own, pinc
 
     ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_training_constants.py \
         --hands wuji leap --data sim real --variants '[{"robot_headroom": 0}, {}, {"robot_headroom": 0.2}]'
+    ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_training_constants.py \
+        --hands wuji --data real --solver-variants '[{}, {"ik_iters": 1}, {"ik_iters": 3}]'
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from lerobot_anydexrt.human.data import load_human
 from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.retarget import Retargeter
 from lerobot_anydexrt.retarget.simulated_guidance import approximate_human_anchors
+from lerobot_anydexrt.retarget.solver import SolverConfig
 from lerobot_anydexrt.retarget.training import TrainConfig, TrainingConstants, train
 
 
@@ -59,16 +63,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hands", nargs="+", default=["wuji"])
     parser.add_argument("--variants", default="[{}]", help="JSON list of TrainingConstants fields; {} is the default")
+    parser.add_argument("--solver-variants", default="[{}]", help="JSON list of SolverConfig fields; {}: default")
     parser.add_argument("--data", nargs="+", choices=("sim", "real"), default=["sim", "real"])
     parser.add_argument("--samples", type=int, default=100, help="sampled frames per subset")
     args = parser.parse_args()
     torch.set_num_threads(1)
     size = pinch_study.StudySize(motion_samples=args.samples)
     print(
-        "| hand | data | variant | on: all | on: pinch | off: all | off: pinch | mapper | pinch success "
+        "| hand | data | variant | solver | on: all | on: pinch | off: all | off: pinch | mapper | pinch success "
         "| false closures |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for kind in args.data:
         data, scored = validation(kind, size)
         for name in args.hands:
@@ -77,15 +82,17 @@ def main() -> None:
                 constants = dataclasses.replace(TrainingConstants(), **variant)
                 config = TrainConfig(seed=size.seed, progress=False, constants=constants)
                 r = Retargeter.from_trained(train(hand, *data, config), hand)
-                res = pinch_study.evaluate_anydexrt(r, scored, size, pinch_study.closable_pairs(r.templates))
-                on, off, pinch = res["on"]["motion"], res["off"]["motion"], res["on"]["pinch"]
-                success = "n/a" if pinch["success"] is None else f"{100 * pinch['success']:.1f} %"
-                print(
-                    f"| {name} | {kind} | {json.dumps(variant)} | {_gl(on['all'])} | {_gl(on['pinch'])} | "
-                    f"{_gl(off['all'])} | {_gl(off['pinch'])} | {_gl(res['mapper'])} | {success} | "
-                    f"{100 * pinch['false_closure']:.2f} % |",
-                    flush=True,
-                )
+                for solver in json.loads(args.solver_variants):
+                    r.use_solver(dataclasses.replace(SolverConfig(), **solver))
+                    res = pinch_study.evaluate_anydexrt(r, scored, size, pinch_study.closable_pairs(r.templates))
+                    on, off, pinch = res["on"]["motion"], res["off"]["motion"], res["on"]["pinch"]
+                    success = "n/a" if pinch["success"] is None else f"{100 * pinch['success']:.1f} %"
+                    print(
+                        f"| {name} | {kind} | {json.dumps(variant)} | {json.dumps(solver)} | {_gl(on['all'])} | "
+                        f"{_gl(on['pinch'])} | {_gl(off['all'])} | {_gl(off['pinch'])} | {_gl(res['mapper'])} | "
+                        f"{success} | {100 * pinch['false_closure']:.2f} % |",
+                        flush=True,
+                    )
 
 
 if __name__ == "__main__":
