@@ -122,9 +122,10 @@ def summarise(results: Results, hands: list[str], methods: list[str], size: Benc
         c = table1[speed_hand][m]
         median, p95 = c["latency_median_us"]["mean"], c["latency_p95_us"]["mean"]
         per_hand = [table1[h][m]["latency_median_us"]["mean"] for h in hands]
+        settings = hyperparameters(m)
         table2[m] = {
-            "hyperparameters": list(hyperparameters(m)),
-            "n_hyperparameters": len(hyperparameters(m)),
+            "hyperparameters": list(settings),
+            "n_hyperparameters": len(settings),
             "hand": speed_hand,
             "hz_median": None if median is None else 1e6 / median,
             "hz_p95": None if p95 is None else 1e6 / p95,
