@@ -388,6 +388,7 @@ def synthetic_recording(root: Any, glove_fault: float | None = None, state_fault
     written into 30 frames of episode 1's glove slots / first robot slot."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
+    from lerobot_anydexrt.datasets.local import video_backend
     from lerobot_anydexrt.hands import load_hand
 
     hand = load_hand("wuji")
@@ -397,7 +398,15 @@ def synthetic_recording(root: Any, glove_fault: float | None = None, state_fault
         "action": {"dtype": "float32", "shape": (len(action_names),), "names": action_names},
         "observation.state": {"dtype": "float32", "shape": (len(state_names),), "names": state_names},
     }
-    ds = LeRobotDataset.create("local/tools", 30, feats, root=root, robot_type="anydexrt_flexiv_wuji", use_videos=False)
+    ds = LeRobotDataset.create(
+        "local/tools",
+        30,
+        feats,
+        root=root,
+        robot_type="anydexrt_flexiv_wuji",
+        use_videos=False,
+        video_backend=video_backend(),
+    )
     rng = np.random.default_rng(0)
     glove = [action_names.index(k) for k in features.glove_keys()]
     palm = action_names.index(features.PALM_KEY)

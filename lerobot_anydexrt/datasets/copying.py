@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from lerobot_anydexrt.datasets.local import open_local, read_info
+from lerobot_anydexrt.datasets.local import open_local, read_info, video_backend
 from lerobot_anydexrt.datasets.validation import check_values
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.robots.anydexrt_flexiv_wuji import features as keys
@@ -122,7 +122,13 @@ def write_copy(
     def create(root: Path) -> LeRobotDataset:
         meta = src.meta
         return LeRobotDataset.create(
-            repo_id, src.fps, features, root=root, robot_type=meta.robot_type, use_videos=bool(meta.video_keys)
+            repo_id,
+            src.fps,
+            features,
+            root=root,
+            robot_type=meta.robot_type,
+            use_videos=bool(meta.video_keys),
+            video_backend=video_backend(),
         )
 
     def fill(dst: LeRobotDataset) -> None:

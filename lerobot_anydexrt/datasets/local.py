@@ -64,6 +64,16 @@ def check_complete(root: Path) -> dict[str, Any]:
     return info
 
 
+def video_backend() -> str:
+    """LeRobot's video decoder for this machine, chosen quietly: torchcodec where its FFmpeg libraries load, else
+    pyav (left to choose, LeRobot logs torchcodec's whole loading traceback where they are missing)."""
+    try:
+        import torchcodec  # noqa: F401
+    except (ImportError, OSError, RuntimeError):
+        return "pyav"
+    return "torchcodec"
+
+
 def open_local(root: str | Path, **kwargs: Any) -> LeRobotDataset:
     """`LeRobotDataset` of the complete local dataset at `root` (never downloaded; `kwargs`: e.g. episodes)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -71,6 +81,8 @@ def open_local(root: str | Path, **kwargs: Any) -> LeRobotDataset:
     root = Path(root).expanduser()
     info = check_complete(root)
     try:
-        return LeRobotDataset(info.get("repo_id") or "local/dataset", root=root, **kwargs)
+        return LeRobotDataset(
+            info.get("repo_id") or "local/dataset", root=root, **{"video_backend": video_backend(), **kwargs}
+        )
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise DatasetError(f"The dataset {root} cannot be read ({type(exc).__name__}: {exc}); it is damaged.") from None

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from lerobot_anydexrt.datasets.copying import write_atomically
-from lerobot_anydexrt.datasets.local import DatasetError, check_complete, read_info
+from lerobot_anydexrt.datasets.local import DatasetError, check_complete, read_info, video_backend
 from lerobot_anydexrt.datasets.parquet_footer import FooterError, repair
 
 
@@ -139,7 +139,13 @@ def recover_dataset(root: str | Path, out: str | Path | None = None) -> RecoverR
     def create(tmp: Path) -> LeRobotDataset:
         repo_id = info.get("repo_id") or "local/recovered"
         return LeRobotDataset.create(
-            repo_id, info["fps"], kept, root=tmp, robot_type=info.get("robot_type"), use_videos=False
+            repo_id,
+            info["fps"],
+            kept,
+            root=tmp,
+            robot_type=info.get("robot_type"),
+            use_videos=False,
+            video_backend=video_backend(),
         )
 
     def fill(dst: LeRobotDataset) -> None:

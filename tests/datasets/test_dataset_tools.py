@@ -104,3 +104,16 @@ def test_reretarget_refuses_bad_glove_before_replaying(tmp_path):
     src = make_recording(tmp_path / "src", glove_fault=1e6)
     with pytest.raises(DatasetError, match="beyond 0.45 m"):
         reretarget_dataset(src, "wuji", tmp_path / "out", progress=False)
+
+
+def test_the_tools_choose_a_video_decoder_quietly_where_ffmpeg_is_missing(tmp_path, monkeypatch, caplog):
+    import sys
+
+    from lerobot_anydexrt.datasets.local import open_local, video_backend
+
+    src = make_recording(tmp_path / "src")
+    monkeypatch.setitem(sys.modules, "torchcodec", None)  # its import fails, as without FFmpeg's libraries
+    assert video_backend() == "pyav"
+    with caplog.at_level("WARNING"):
+        assert len(open_local(src)) == N_EPISODES * N_FRAMES
+    assert not [r for r in caplog.records if "torchcodec" in r.getMessage()]

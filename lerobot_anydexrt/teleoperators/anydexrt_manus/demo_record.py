@@ -8,7 +8,6 @@ train on the result), then the dataset loaded with `LeRobotDataset`.
 
 from __future__ import annotations
 
-import logging
 import os
 import shutil
 import subprocess
@@ -118,11 +117,11 @@ def numeric_columns(ds: Any) -> dict[str, np.ndarray]:
 
 def summarize(root: Path, repo_id: str) -> dict[str, Any]:
     """Episodes, frames, feature shapes and retargeting figures of a dataset recorded with `anydexrt_manus`."""
-    # Nothing here decodes video, so LeRobot's warning about a missing FFmpeg video decoder does not apply.
-    logging.getLogger("lerobot.utils.import_utils").setLevel(logging.ERROR)
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    ds = LeRobotDataset(repo_id, root=root)
+    from lerobot_anydexrt.datasets.local import video_backend
+
+    ds = LeRobotDataset(repo_id, root=root, video_backend=video_backend())
     table = numeric_columns(ds)
     action_names = ds.meta.features["action"]["names"]
     # One hand's keys, or both with their `left_` / `right_` prefixes.
