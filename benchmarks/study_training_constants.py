@@ -1,6 +1,7 @@
 """Training constants compared on validation data: the measurement behind `robot_headroom` and
-`global_motion_thumb_factor` (`TrainingConstants`; docs/decisions.md, "Mapper training"), and solver settings
-on the same artifacts (`--solver-variants`: `SolverConfig` fields, each scored with every training variant).
+`global_motion_thumb_factor` (`TrainingConstants`; docs/decisions.md, "Mapper training"), solver settings
+on the same artifacts (`--solver-variants`: `SolverConfig` fields, each scored with every training variant),
+and the approximated anchors' spread on the real data (`--anchor-spreads`, `simulated_guidance.ANCHOR_SPREAD`).
 
 Validation data only, two kinds:
 - sim: each hand trained on simulated operator 0 (seed 0, the pinch study's training data) and scored on the
@@ -16,6 +17,8 @@ refinement on and off (all frames and true pinch frames), the mapper's own, pinc
         --hands wuji leap --data sim real --variants '[{"robot_headroom": 0}, {}, {"robot_headroom": 0.2}]'
     ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_training_constants.py \
         --hands wuji --data real --solver-variants '[{}, {"ik_iters": 1}, {"ik_iters": 3}]'
+    ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_training_constants.py \
+        --hands wuji --data real --anchor-spreads 1 1.5 2
 """
 
 from __future__ import annotations
@@ -31,13 +34,14 @@ from lerobot_anydexrt.hands import load_hand
 from lerobot_anydexrt.human.data import load_human
 from lerobot_anydexrt.human.hand_size import operator_palm_length
 from lerobot_anydexrt.retarget import Retargeter
-from lerobot_anydexrt.retarget.simulated_guidance import approximate_human_anchors
+from lerobot_anydexrt.retarget.simulated_guidance import ANCHOR_SPREAD, approximate_human_anchors
 from lerobot_anydexrt.retarget.solver import SolverConfig
 from lerobot_anydexrt.retarget.training import TrainConfig, TrainingConstants, train
 
 
-def validation(kind: str, size: pinch_study.StudySize):
-    """(training data, scored recording) of one kind of validation data."""
+def validation(kind: str, size: pinch_study.StudySize, anchor_spread: float = ANCHOR_SPREAD):
+    """(training data, scored recording) of one kind of validation data; the real data's anchors are approximated
+    (`approximate_human_anchors`, its box widened `anchor_spread` times)."""
     if kind == "sim":
         data = pinch_study.training_data(size)
         scored = pinch_study.datasets(size, operator_palm_length(data[0].keypoints), None)["validation"][0]
@@ -52,7 +56,7 @@ def validation(kind: str, size: pinch_study.StudySize):
     scored = pinch_study.Recording(
         "real, first half's second quarter", later.fingertips, later.frames, later.fingertips, False
     )
-    return (human, approximate_human_anchors(human)), scored
+    return (human, approximate_human_anchors(human, spread=anchor_spread)), scored
 
 
 def _gl(m: dict | None) -> str:
@@ -66,6 +70,13 @@ def main() -> None:
     parser.add_argument("--solver-variants", default="[{}]", help="JSON list of SolverConfig fields; {}: default")
     parser.add_argument("--data", nargs="+", choices=("sim", "real"), default=["sim", "real"])
     parser.add_argument("--samples", type=int, default=100, help="sampled frames per subset")
+    parser.add_argument(
+        "--anchor-spreads",
+        type=float,
+        nargs="+",
+        default=[ANCHOR_SPREAD],
+        help="real data: approximated anchors' spread",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     size = pinch_study.StudySize(motion_samples=args.samples)
@@ -74,21 +85,23 @@ def main() -> None:
         "| false closures |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for kind in args.data:
-        data, scored = validation(kind, size)
+    runs = [(kind, spread) for kind in args.data for spread in (args.anchor_spreads if kind == "real" else [None])]
+    for kind, spread in runs:
+        data, scored = validation(kind, size, ANCHOR_SPREAD if spread is None else spread)
         for name in args.hands:
             hand = load_hand(name)
             for variant in json.loads(args.variants):
                 constants = dataclasses.replace(TrainingConstants(), **variant)
                 config = TrainConfig(seed=size.seed, progress=False, constants=constants)
                 r = Retargeter.from_trained(train(hand, *data, config), hand)
+                label = variant if spread is None else {**variant, "anchor_spread": spread}
                 for solver in json.loads(args.solver_variants):
                     r.use_solver(dataclasses.replace(SolverConfig(), **solver))
                     res = pinch_study.evaluate_anydexrt(r, scored, size, pinch_study.closable_pairs(r.templates))
                     on, off, pinch = res["on"]["motion"], res["off"]["motion"], res["on"]["pinch"]
                     success = "n/a" if pinch["success"] is None else f"{100 * pinch['success']:.1f} %"
                     print(
-                        f"| {name} | {kind} | {json.dumps(variant)} | {json.dumps(solver)} | {_gl(on['all'])} | "
+                        f"| {name} | {kind} | {json.dumps(label)} | {json.dumps(solver)} | {_gl(on['all'])} | "
                         f"{_gl(on['pinch'])} | {_gl(off['all'])} | {_gl(off['pinch'])} | {_gl(res['mapper'])} | "
                         f"{success} | {100 * pinch['false_closure']:.2f} % |",
                         flush=True,

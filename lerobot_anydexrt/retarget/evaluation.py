@@ -24,13 +24,14 @@ from lerobot_anydexrt.metrics import (
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.human.data import HumanData
+    from lerobot_anydexrt.metrics.response import Respond
     from lerobot_anydexrt.retarget.retargeter import Retargeter
 
 # Uniform joint samples for the coverage workspace (the paper's protocol: >= 20k).
 COVERAGE_SAMPLES = 20_000
 
 
-def mapper_response(retargeter: Retargeter):
+def mapper_response(retargeter: Retargeter) -> Respond:
     """The retargeter's mapper-level response (`metrics.mapper_level`), robot frames from its solver's sample table."""
     ref = retargeter.table
     table = sample_table(retargeter.hand, sampler=ref.sampler, n=ref.n, seed=ref.seed)

@@ -25,6 +25,9 @@ from lerobot_anydexrt.retarget.normalization import Normalizer
 # Poses of the simulated operator's free-motion cloud that fixes its normaliser.
 CLOUD_POSES = 3000
 CONTACT_POSES = 2000
+# The approximated anchors are carried into the user's box widened this many times about its centre: a task
+# recording spans less than the operator's range, so its box's edges are no anchor extremes (docs/decisions.md).
+ANCHOR_SPREAD = 1.5
 
 
 def simulated_free_motion(op: SimulatedOperator, glove: SimulatedGlove, n: int, rng: np.random.Generator) -> HumanData:
@@ -34,8 +37,9 @@ def simulated_free_motion(op: SimulatedOperator, glove: SimulatedGlove, n: int, 
     return glove.measure(q).measured
 
 
-def transfer(points: np.ndarray, source_cloud: np.ndarray, target_cloud: np.ndarray) -> np.ndarray:
-    """Fingertips (..., F, 3) from the space of `source_cloud` (N, F, 3) into that of `target_cloud` (M, F, 3).
+def transfer(points: np.ndarray, source_cloud: np.ndarray, target_cloud: np.ndarray, spread: float = 1.0) -> np.ndarray:
+    """Fingertips (..., F, 3) from the space of `source_cloud` (N, F, 3) into that of `target_cloud` (M, F, 3),
+    whose box is widened `spread` times about its centre.
 
     Boxes along the wrist frame's axes, not the principal axes the mapper's normalisation uses: two
     differently shaped clouds share the wrist-frame convention, not their principal axes (the real-data
@@ -43,7 +47,7 @@ def transfer(points: np.ndarray, source_cloud: np.ndarray, target_cloud: np.ndar
     end-to-end LMC 64.1 this way, 61.5 with principal axes, 2026-12-18).
     """
     source, target = (Normalizer.fit(c, principal_axes=False) for c in (source_cloud, target_cloud))
-    return target.denormalize(source.normalize(points))
+    return target.denormalize(spread * source.normalize(points))
 
 
 def _operator_and_cloud(seed: int) -> tuple[SimulatedOperator, SimulatedGlove, HumanData, np.random.Generator]:
@@ -53,11 +57,14 @@ def _operator_and_cloud(seed: int) -> tuple[SimulatedOperator, SimulatedGlove, H
     return op, glove, simulated_free_motion(op, glove, CLOUD_POSES, rng), rng
 
 
-def approximate_human_anchors(human: HumanData, seed: int = 0) -> AnchorSet:
-    """The simulated operator's anchors, measured by the simulated glove, carried into `human`'s space."""
+def approximate_human_anchors(human: HumanData, seed: int = 0, spread: float = ANCHOR_SPREAD) -> AnchorSet:
+    """The simulated operator's anchors, measured by the simulated glove, carried into `human`'s space (its box
+    widened `spread` times)."""
     op, glove, cloud, rng = _operator_and_cloud(seed)
     anchors = human_anchors(op, rng, measure=glove.keypoints)
-    moved = {kind: transfer(tips, cloud.fingertips, human.fingertips) for kind, tips in anchors.hand_tips.items()}
+    moved = {
+        kind: transfer(tips, cloud.fingertips, human.fingertips, spread) for kind, tips in anchors.hand_tips.items()
+    }
     return AnchorSet(
         moved, dict(anchors.t), {**anchors.meta, "approximated_for": human.meta.get("source", "the human data")}
     )

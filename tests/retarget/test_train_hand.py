@@ -90,10 +90,25 @@ def test_transfer_matches_the_clouds_boxes_in_the_wrist_frame():
     )
 
 
+def test_transfer_widens_the_target_box_about_its_centre():
+    from lerobot_anydexrt.retarget.normalization import bounding_box
+
+    rng = np.random.default_rng(2)
+    source = rng.uniform(-1, 1, (500, 5, 3)) * 0.02
+    target = rng.uniform(-1, 1, (800, 5, 3)) * [0.03, 0.02, 0.04] + 0.1
+    centre, _ = bounding_box(target, principal_axes=False)
+    points = source[:10]
+    np.testing.assert_allclose(
+        transfer(points, source, target, spread=1.5) - centre, 1.5 * (transfer(points, source, target) - centre)
+    )
+
+
 def test_simulated_guidance_lands_in_the_users_space(session):
+    from lerobot_anydexrt.retarget.simulated_guidance import ANCHOR_SPREAD
+
     human = session[0]
     lo, hi = human.fingertips.min(0), human.fingertips.max(0)
-    margin = 0.25 * (hi - lo)
+    margin = (0.25 + (ANCHOR_SPREAD - 1) / 2) * (hi - lo)  # the user's box, widened by the spread
     anchors = approximate_human_anchors(human, seed=0)
     for kind in ("lateral", "bending"):
         tips = anchors.tips(kind)  # (5, K0, 3): each digit's own tip
