@@ -37,13 +37,19 @@ def principal_box(tips: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     return mean, axes, (lo + hi) / 2, np.maximum((hi - lo) / 2, 1e-4)
 
 
+def box_coordinates(x: np.ndarray, box) -> np.ndarray:
+    """Human tips (B, 5, 3) of the box's F fingers in its axes, in half ranges from its centre (B, F, 3)."""
+    mean, axes, centre, half = box
+    return (np.einsum("nfi,fij->nfj", x[:, : len(mean)] - mean, axes) - centre) / half
+
+
 def bounded(map_fn: Callable[[np.ndarray], np.ndarray], box, softness: float) -> Callable[[np.ndarray], np.ndarray]:
     """`map_fn` (human tips (B, 5, 3) -> mapped targets) reading each of the box's F fingers squashed softly into it."""
     mean, axes, centre, half = box
     n_fingers = len(mean)
 
     def run(x: np.ndarray) -> np.ndarray:
-        u = (np.einsum("nfi,fij->nfj", x[:, :n_fingers] - mean, axes) - centre) / half
+        u = box_coordinates(x, box)
         size = np.abs(u)
         u = np.sign(u) * np.where(size > 1, 1 + softness * np.tanh((size - 1) / softness), size)
         x = np.array(x, dtype=np.float64, copy=True)
@@ -70,9 +76,8 @@ def main() -> None:
             hand = load_hand(name)
             r = Retargeter.from_trained(train(hand, *data, TrainConfig(seed=size.seed, progress=False)), hand)
             box = principal_box(np.asarray(data[0].fingertips)[:, : r.n_fingers])
-            mean, axes, centre, half = box
-            u = (np.einsum("nfi,fij->nfj", scored.tips[:, : r.n_fingers] - mean, axes) - centre) / half
-            past = " ".join(f"{100 * v:.0f} %" for v in (np.abs(u).max(-1) > 1).mean(0))
+            outside = np.abs(box_coordinates(scored.tips, box)).max(-1) > 1
+            past = " ".join(f"{100 * v:.0f} %" for v in outside.mean(0))
             unbounded = r._map
             for k in args.softness:
                 r._map = bounded(unbounded, box, k) if k > 0 else unbounded

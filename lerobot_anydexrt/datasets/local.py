@@ -82,7 +82,7 @@ def open_local(root: str | Path, **kwargs: Any) -> LeRobotDataset:
     info = check_complete(root)
     try:
         return LeRobotDataset(
-            info.get("repo_id") or "local/dataset", root=root, **{"video_backend": video_backend(), **kwargs}
+            info.get("repo_id") or "local/dataset", root=root, video_backend=video_backend(), **kwargs
         )
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise DatasetError(f"The dataset {root} cannot be read ({type(exc).__name__}: {exc}); it is damaged.") from None
