@@ -35,6 +35,7 @@ _ANYDEXRT_TUNED = (
     "far_gap_m",
     "touch_gap_m",
     "touch_fade_m",
+    "hold_open_m",
     "neighbours",
     "frame_weight_m",
     "smoothing",

@@ -34,6 +34,10 @@ frames; the joint step stays below the teleop's rate limit). A pair pulled for t
 that changes partner) takes this frame's offsets. Without a previous frame (a frame held still) both
 are this frame's values.
 
+The other way round (`hold_open`, every frame): a finger whose human pair the glove reads open (its gap past
+open_gap_m..far_gap_m) is moved away from the thumb's target until the pair is `hold_open_m` apart, so neither the
+mapper nor a partial pull closes on the robot a pair the operator holds centimetres apart.
+
 After the solver (`PinchTracker.follow`, `ik_steps`): a damped least-squares step on the thumb's and each pulled
 finger's own joints toward its refined target, scaled by its pull, where the table's samples leave a refined
 target (a pair closing) a millimetre or so off.
@@ -76,9 +80,10 @@ class ContactConfig:
     low: float = 0.2  # classifier score at which a pair starts to be pulled closed
     high: float = 0.5  # score at which it is fully closed
     open_gap_m: float = 0.025  # a human pair (glove tips, training-hand size) farther apart is pulled less ...
-    far_gap_m: float = 0.035  # ... and from here on not at all, whatever the classifier says
+    far_gap_m: float = 0.032  # ... and from here on not at all, whatever the classifier says
     touch_gap_m: float = 0.010  # a human pair this close is pulled fully, whatever the classifier says ...
     touch_fade_m: float = 0.012  # ... and from here on only as the classifier says (0: no touch rule)
+    hold_open_m: float = 0.010  # a robot pair the glove reads open (past open_gap_m..far_gap_m) is kept this far apart
     neighbours: int = 4  # pinch templates blended into the contact
     frame_weight_m: float = 0.05  # template look-up: metres a unit of tip-frame axis difference counts as
     smoothing: float = 0.2  # per frame, fraction of the way the weights and the contact offsets move to this frame's
@@ -106,6 +111,8 @@ class ContactConfig:
                 "The touch rule needs 0 <= touch_gap_m < touch_fade_m <= open_gap_m (touch_fade_m = 0 switches it "
                 f"off), got {self.touch_gap_m}, {self.touch_fade_m} and {self.open_gap_m}."
             )
+        if self.hold_open_m < 0:
+            raise AnyDexRTError(f"hold_open_m is a distance >= 0 (0: off), got {self.hold_open_m}.")
         if self.contact_gain < 0 or self.track_steps < 1 or not 0.0 <= self.track_from < 1.0 or self.ik_steps < 0:
             raise AnyDexRTError(
                 "The pinch tracking needs a contact gain >= 0, at least one step, track_from in [0, 1) and ik_steps "
@@ -143,6 +150,27 @@ def contact_weights(scores: np.ndarray, gaps: np.ndarray, config: ContactConfig)
         score = np.maximum(score, touch)
     gate = 1.0 - _smoothstep((gaps - config.open_gap_m) / (config.far_gap_m - config.open_gap_m))
     return score * gate
+
+
+def hold_open(targets: np.ndarray, gaps: np.ndarray, config: ContactConfig) -> np.ndarray:
+    """Targets (..., F, 3) with each finger moved away from the thumb, along the pair's own direction, to at least
+    `hold_open_m` times the release of its human pair's gap (..., F - 1) over open_gap_m..far_gap_m: a pair the glove
+    reads centimetres apart does not close on the robot, whether the mapper or a partial pull brought it there."""
+    if config.hold_open_m == 0:
+        return targets
+    between = targets[..., 1:, :] - targets[..., :1, :]
+    distance = np.linalg.norm(between, axis=-1)
+    if distance.min() >= config.hold_open_m:  # the hot path: no pair closer than any floor
+        return targets
+    fade = config.far_gap_m - config.open_gap_m
+    release = _smoothstep((np.asarray(gaps, dtype=np.float64) - config.open_gap_m) / fade)
+    short = release * config.hold_open_m - distance
+    if not (short > 0).any():
+        return targets
+    push = np.where(short > 0, short / np.maximum(distance, 1e-9), 0.0)  # coincident tips: no direction, no push
+    out = np.array(targets, dtype=np.float64, copy=True)
+    out[..., 1:, :] += push[..., None] * between
+    return out
 
 
 def human_gaps(tips: np.ndarray, n_fingers: int, scale: float = 1.0) -> np.ndarray:

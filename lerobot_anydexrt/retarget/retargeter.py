@@ -40,6 +40,7 @@ from lerobot_anydexrt.retarget.contact import (
     ContactRefinement,
     ContactState,
     PinchTracker,
+    hold_open,
     human_gaps,
 )
 from lerobot_anydexrt.retarget.normalization import Normalizer
@@ -374,6 +375,8 @@ class Retargeter:
             was_pulled = state.active
             scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
             mapped = state.step(scores, gaps, mapped, self.refinement)
+        if logits and self.contact_mode != "snap":
+            mapped = hold_open(mapped, gaps, self.refinement.config)
         q = self.solver.solve_one(mapped, self._last)
         if pulled and state.weights.any() and self.contact_mode == "track":
             warm = was_pulled and self._last is not None  # continuity: the solver may switch branch in a pinch
@@ -397,6 +400,7 @@ class Retargeter:
             gaps = human_gaps(array, self.n_fingers, self.operator_scale)
             previous = (None, None, None) if state is None else (state.weights, state.offsets, state.partner)
             mapped, weights, offsets, partner = self.refinement.step(mapped, self._contact(array), gaps, *previous)
+            mapped = hold_open(mapped, gaps, self.refinement.config)
         q_init = None if state is None else state.q
         q = self.solver.solve(mapped, q_init)
         if weights is not None and self.contact_mode == "track":

@@ -10,6 +10,7 @@ from lerobot_anydexrt.retarget.contact import (
     ContactConfig,
     ContactRefinement,
     contact_weights,
+    hold_open,
     next_offsets,
     next_partner,
     next_weights,
@@ -43,7 +44,7 @@ def test_weights_are_graded_between_low_and_high():
 def test_a_pair_whose_human_fingers_are_far_apart_is_never_pulled():
     from tests.retarget._fixtures import human_frames, untrained_retargeter
 
-    w = contact_weights(np.ones(5), np.array([0.0, 0.025, 0.03, 0.035, 0.06]), ContactConfig())
+    w = contact_weights(np.ones(5), np.array([0.0, 0.025, 0.03, 0.032, 0.06]), ContactConfig())
     assert w[0] == w[1] == 1.0 and 0.0 < w[2] < 1.0 and w[3] == w[4] == 0.0
     r, _ = untrained_retargeter()
     _confident(r, 20.0)  # the classifier is sure the thumb and index pinch ...
@@ -75,6 +76,33 @@ def test_a_pair_the_glove_reads_touching_is_pulled_whatever_the_classifier_says(
     np.testing.assert_array_equal(state.weights[0], r._contact_state.weights)
 
 
+def test_a_pair_the_glove_reads_open_is_held_open_by_its_finger():
+    config = ContactConfig(hold_open_m=0.015)
+    targets = np.zeros((1, 5, 3))
+    targets[0, 1:] = [[0.004, 0, 0], [0, 0.002, 0], [0.04, 0, 0], [0, 0, 0.004]]
+    gaps = np.array([[0.06, 0.005, 0.06, 0.029]])  # index open, middle pinching, ring apart already, pinky fading
+    out = hold_open(targets, gaps, config)
+    np.testing.assert_allclose(out[0, 1], [0.015, 0, 0])  # pushed along its own direction to the floor
+    np.testing.assert_array_equal(out[0, [0, 2, 3]], targets[0, [0, 2, 3]])  # thumb, a pinch and an open pair stay
+    assert 0.004 < np.linalg.norm(out[0, 4]) < 0.015 and out[0, 4, :2].tolist() == [0, 0]
+    assert hold_open(targets, gaps, ContactConfig(hold_open_m=0.0)) is targets  # off: not even a copy
+
+
+def test_the_retargeter_holds_a_pair_the_glove_reads_open_apart():
+    from tests.retarget._fixtures import human_frames, untrained_retargeter
+
+    r, _ = untrained_retargeter()
+    _confident(r, -20.0)  # no pair pulled: the floor alone acts
+    frame = human_frames(1, seed=4)[0]
+    frame[1] = frame[0] + [0.0, 0.06, 0.0]
+    r.use_contact_config(ContactConfig(hold_open_m=0.0))
+    gap = np.linalg.norm(np.diff(r.hand.fingertips(r.retarget(frame))[:2], axis=0))
+    r.use_contact_config(ContactConfig(hold_open_m=float(gap) + 0.02))
+    q = r.retarget(frame)
+    assert np.linalg.norm(np.diff(r.hand.fingertips(q)[:2], axis=0)) > gap + 0.005
+    np.testing.assert_allclose(r.step_batch(frame[None])[0][0], q, atol=1e-5)
+
+
 def test_the_thumb_goes_to_the_best_scored_of_the_pairs_pulled_most_and_stays_within_the_margin():
     tied = np.array([1.0, 0.0, 1.0])  # thumb-index and thumb-ring both fully pulled
     assert next_partner(None, tied, np.array([0.74, 0.0, 0.78]), 0.1) == 2  # the ring scores higher
@@ -99,6 +127,8 @@ def test_bad_settings_are_one_sentence():
         ContactConfig(partner_margin=-0.1)
     with pytest.raises(AnyDexRTError, match="ik_steps >= 0"):
         ContactConfig(ik_steps=-1)
+    with pytest.raises(AnyDexRTError, match="hold_open_m is a distance"):
+        ContactConfig(hold_open_m=-0.01)
 
 
 def test_a_pulled_pair_closes_on_the_robot_and_an_unpulled_one_is_untouched(setup):
