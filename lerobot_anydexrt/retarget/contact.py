@@ -158,12 +158,13 @@ def hold_open(targets: np.ndarray, gaps: np.ndarray, config: ContactConfig) -> n
     reads centimetres apart does not close on the robot, whether the mapper or a partial pull brought it there."""
     if config.hold_open_m == 0:
         return targets
+    gaps = np.asarray(gaps, dtype=np.float64)
     between = targets[..., 1:, :] - targets[..., :1, :]
-    distance = np.linalg.norm(between, axis=-1)
-    if distance.min() >= config.hold_open_m:  # the hot path: no pair closer than any floor
+    square = np.einsum("...i,...i->...", between, between)
+    if not ((square < config.hold_open_m**2) & (gaps > config.open_gap_m)).any():  # the hot path: none to hold
         return targets
-    fade = config.far_gap_m - config.open_gap_m
-    release = _smoothstep((np.asarray(gaps, dtype=np.float64) - config.open_gap_m) / fade)
+    distance = np.sqrt(square)
+    release = _smoothstep((gaps - config.open_gap_m) / (config.far_gap_m - config.open_gap_m))
     short = release * config.hold_open_m - distance
     if not (short > 0).any():
         return targets
