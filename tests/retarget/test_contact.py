@@ -88,6 +88,16 @@ def test_a_pair_the_glove_reads_open_is_held_open_by_its_finger():
     assert hold_open(targets, gaps, ContactConfig(hold_open_m=0.0)) is targets  # off: not even a copy
 
 
+def test_a_pair_opening_past_the_gate_is_pushed_apart_gradually():
+    config = ContactConfig()
+    targets = np.zeros((1, 5, 3))
+    targets[0, 1:] = [[0.002, 0, 0], [0, 0.05, 0], [0, 0.06, 0], [0, 0.07, 0]]  # only the index mapped close
+    gaps = np.linspace(0.02, 0.04, 81)  # the glove opens the thumb and index by 0.25 mm a frame
+    index = [hold_open(targets, np.array([[g, 0.05, 0.06, 0.07]]), config)[0, 1, 0] for g in gaps]
+    assert index[0] == 0.002 and index[-1] == pytest.approx(config.hold_open_m)
+    assert (np.diff(index) >= 0).all() and np.abs(np.diff(index)).max() < 0.001
+
+
 def test_the_retargeter_holds_a_pair_the_glove_reads_open_apart():
     from tests.retarget._fixtures import human_frames, untrained_retargeter
 
