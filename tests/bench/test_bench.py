@@ -215,7 +215,7 @@ def test_tiny_study_writes_the_page_and_resumes_from_the_cache(tmp_path):
     assert t1["geort"]["stability_mm"] > 0
     speed = data["summary"]["table2"]
     assert speed["anydexrt"]["hz_median"] > 0
-    assert "| AnyDexRT | 0 | 32 | none / points_per_epoch" in page  # none set per hand, 32 tuned once
+    assert "| AnyDexRT | 0 | 33 | none / points_per_epoch" in page  # none set per hand, 33 tuned once
     assert f"the mean over their {TINY.seeds} seed(s)" in page
     curve = data["summary"]["calibration"]["y"]["dexpilot"]["end_to_end"]
     assert set(curve) == {"0.0", "90.0"} and None not in curve.values()
