@@ -3,7 +3,8 @@
 Per frame (`retarget`): map the human tips with the per-finger MLPs and score the thumb-finger pairs with
 the contact classifier in one numpy pass (`numpy_mlp.FrameNet`), pull the targets of pinching pairs onto a
 closed robot pinch around the mapped pair's midpoint (`contact.ContactRefinement`, graded by the score; its
-weight and contact offsets smoothed from frame to frame, so each frame's motion passes on), then search each finger's
+weight and contact offsets smoothed from frame to frame, so each frame's motion passes on), hold apart a pair the glove
+reads open (`contact.hold_open`), then search each finger's
 table (one stacked kd-tree query over the human-like samples and those beyond their reach; continuity from the
 last configuration when the solver is configured for it), and step the pulled fingers' joints onto their refined
 targets (`contact.PinchTracker.follow`). `step_batch` is the same step over N frames, each from its own previous
