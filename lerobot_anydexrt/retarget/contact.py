@@ -41,6 +41,8 @@ mapper nor a partial pull closes on the robot a pair the operator holds centimet
 After the solver (`PinchTracker.follow`, `ik_steps`): a damped least-squares step on the thumb's and each pulled
 finger's own joints toward its refined target, scaled by its pull, where the table's samples leave a refined
 target (a pair closing) a millimetre or so off.
+The same kind of step holds a held-open pair open on the robot (`PinchTracker.keep_open`), where the solved
+finger lands inside the floor its target was held to.
 
 Tracking (`PinchTracker.track`, the retargeter's `contact_mode = "track"`): after the solver, a few damped
 Gauss-Newton steps on the pulled pairs' own joints close each pair exactly about the refined targets'
@@ -71,6 +73,8 @@ _REMOVED_SETTINGS = ("follow",)
 MIN_WEIGHT_STEP = 0.01
 # Pairs pulled within this of the most pulled one tie for the thumb (the classifier's score picks among them).
 PARTNER_TIE = MIN_WEIGHT_STEP
+# A held-open pair whose targets are fewer floors apart than this is checked on the solved tips (`keep_open`).
+_CHECK_FLOORS = 2.0
 
 
 @dataclass(frozen=True)
@@ -83,14 +87,14 @@ class ContactConfig:
     far_gap_m: float = 0.032  # ... and from here on not at all, whatever the classifier says
     touch_gap_m: float = 0.010  # a human pair this close is pulled fully, whatever the classifier says ...
     touch_fade_m: float = 0.012  # ... and from here on only as the classifier says (0: no touch rule)
-    hold_open_m: float = 0.010  # a robot pair the glove reads open (past open_gap_m..far_gap_m) is kept this far apart
+    hold_open_m: float = 0.012  # a robot pair the glove reads open (past open_gap_m..far_gap_m) is kept this far apart
     neighbours: int = 4  # pinch templates blended into the contact
     frame_weight_m: float = 0.05  # template look-up: metres a unit of tip-frame axis difference counts as
     smoothing: float = 0.2  # per frame, fraction of the way the weights and the contact offsets move to this frame's
     max_weight_step: float = 0.15  # per frame, the most a weight changes
     partner_margin: float = 0.3  # score by which another tied pair must beat the thumb's partner to take the thumb
     contact_gain: float = 0.3  # tracking: weight of the contact point's term against the closed gap's (lambda)
-    ik_steps: int = 1  # damped least-squares steps of the pulled fingers toward their refined targets (0: none)
+    ik_steps: int = 1  # damped least-squares steps after the solver (pulled fingers in, held-open ones out; 0: none)
     track_steps: int = 3  # tracking: damped Gauss-Newton steps per pinching frame
     track_from: float = 0.5  # tracking: pairs pulled by at most this weight are left to the refined targets
     warm_start: bool = False  # tracking, batch protocol: start from q_init (the stateful runtime always continues)
@@ -138,6 +142,13 @@ def _smoothstep(t: np.ndarray) -> np.ndarray:
     return t * t * (3.0 - 2.0 * t)
 
 
+def release(gaps: np.ndarray, config: ContactConfig) -> np.ndarray:
+    """How far (0..1, smoothstep) each human pair's gap (...) in metres is past open_gap_m toward far_gap_m: the
+    pull fades out by it, and the hold-open floor grows by it."""
+    past = np.asarray(gaps, dtype=np.float64) - config.open_gap_m
+    return _smoothstep(past / (config.far_gap_m - config.open_gap_m))
+
+
 def contact_weights(scores: np.ndarray, gaps: np.ndarray, config: ContactConfig) -> np.ndarray:
     """Pull weight in [0, 1] per pair (..., P) from classifier scores and the human pairs' gaps in metres
     (..., P): smoothstep over low..high of the score, raised to one fading out over touch_gap_m..touch_fade_m
@@ -148,8 +159,7 @@ def contact_weights(scores: np.ndarray, gaps: np.ndarray, config: ContactConfig)
     if config.touch_fade_m > 0:
         touch = 1.0 - _smoothstep((gaps - config.touch_gap_m) / (config.touch_fade_m - config.touch_gap_m))
         score = np.maximum(score, touch)
-    gate = 1.0 - _smoothstep((gaps - config.open_gap_m) / (config.far_gap_m - config.open_gap_m))
-    return score * gate
+    return score * (1.0 - release(gaps, config))
 
 
 def hold_open(targets: np.ndarray, gaps: np.ndarray, config: ContactConfig) -> np.ndarray:
@@ -164,8 +174,7 @@ def hold_open(targets: np.ndarray, gaps: np.ndarray, config: ContactConfig) -> n
     if not ((square < config.hold_open_m**2) & (gaps > config.open_gap_m)).any():  # the hot path: none to hold
         return targets
     distance = np.sqrt(square)
-    release = _smoothstep((gaps - config.open_gap_m) / (config.far_gap_m - config.open_gap_m))
-    short = release * config.hold_open_m - distance
+    short = release(gaps, config) * config.hold_open_m - distance
     if not (short > 0).any():
         return targets
     push = np.where(short > 0, short / np.maximum(distance, 1e-9), 0.0)  # coincident tips: no direction, no push
@@ -410,6 +419,45 @@ class PinchTracker:
                 step = self._step(jac[:, c][..., joints], tips[:, c] - goal[:, f], damping * np.eye(len(joints)))
                 q_rows[:, joints] -= scale[:, f, None] * step
             q_rows = np.clip(q_rows, self.solver.q_low, self.solver.q_high)
+        out[rows] = q_rows
+        return out
+
+    def keep_open(self, q: np.ndarray, targets: np.ndarray, gaps: np.ndarray) -> np.ndarray:
+        """Joints (N, D) from solved joints q (N, D) with each held-open pair kept open on the robot: where a
+        finger's solved tip lies nearer the solved thumb's than the floor `hold_open` holds its target (N, F, 3) to
+        (human gaps (N, F - 1)), `ik_steps` damped least-squares steps of the finger's own joints move it out along
+        the pair to the floor (the table's samples can leave a held target a few millimetres inside it)."""
+        config = self.config
+        if config.hold_open_m == 0 or config.ik_steps == 0:
+            return q
+        between = targets[:, 1:] - targets[:, :1]
+        square = np.einsum("...i,...i->...", between, between)
+        near = (square < (_CHECK_FLOORS * config.hold_open_m) ** 2) & (gaps > config.open_gap_m)
+        if not near.any():  # the hot path: no held pair's targets near the floor
+            return q
+        floor = config.hold_open_m * release(gaps, config)  # (N, P)
+        near &= square < (_CHECK_FLOORS * floor) ** 2
+        rows = np.flatnonzero(near.any(-1))
+        if len(rows) == 0:
+            return q
+        out = np.array(q, dtype=np.float64, copy=True)
+        pairs = np.flatnonzero(near[rows].any(0))
+        fingers = np.concatenate([[0], pairs + 1])
+        q_rows, floor, near = out[rows], floor[rows][:, pairs], near[rows][:, pairs]
+        damping = self.solver.config.ik_damping
+        for _ in range(config.ik_steps):
+            tips, jac = self.kinematics.tips_and_jacobians(q_rows, fingers)
+            apart = tips[:, 1:] - tips[:, :1]  # (n, C - 1, 3)
+            distance = np.maximum(np.linalg.norm(apart, axis=-1), 1e-9)
+            short = np.where(near, floor - distance, 0.0)
+            for c, f in enumerate(fingers[1:]):
+                joints = self.solver.own[f]
+                if len(joints) == 0 or not (short[:, c] > 0).any():
+                    continue
+                residual = -(np.maximum(short[:, c], 0.0) / distance[:, c])[:, None] * apart[:, c]  # tip - goal
+                step = self._step(jac[:, c + 1][..., joints], residual, damping * np.eye(len(joints)))
+                low, high = self.solver.q_low[joints], self.solver.q_high[joints]
+                q_rows[:, joints] = np.clip(q_rows[:, joints] - step, low, high)
         out[rows] = q_rows
         return out
 

@@ -3,12 +3,13 @@
 Per frame (`retarget`): map the human tips with the per-finger MLPs and score the thumb-finger pairs with
 the contact classifier in one numpy pass (`numpy_mlp.FrameNet`), pull the targets of pinching pairs onto a
 closed robot pinch around the mapped pair's midpoint (`contact.ContactRefinement`, graded by the score; its
-weight and contact offsets smoothed from frame to frame, so each frame's motion passes on), hold apart a pair the glove
-reads open (`contact.hold_open`), then search each finger's
-table (one stacked kd-tree query over the human-like samples and those beyond their reach; continuity from the
-last configuration when the solver is configured for it), and step the pulled fingers' joints onto their refined
-targets (`contact.PinchTracker.follow`). `step_batch` is the same step over N frames, each from its own previous
-state (`BatchState`), the protocol the motion metrics score; `retarget_batch` takes every frame as held still.
+weight and contact offsets smoothed from frame to frame, so each frame's motion passes on), hold apart a pair the
+glove reads open (`contact.hold_open`), then search each finger's table (one stacked kd-tree query over the
+human-like samples and those beyond their reach; continuity from the last configuration when the solver is
+configured for it), step the pulled fingers' joints onto their refined targets (`contact.PinchTracker.follow`)
+and a held-open finger solved inside its floor back out to it (`contact.PinchTracker.keep_open`).
+`step_batch` is the same step over N frames, each from its own previous state (`BatchState`), the protocol
+the motion metrics score; `retarget_batch` takes every frame as held still.
 `contact_mode = "track"` replaces that step: a few damped Gauss-Newton steps on the pulled pairs' joints close
 each pair about its refined contact point (`contact.PinchTracker.track`).
 `contact_mode = "snap"` is the paper's inference instead: the solved joints of a pair scoring > 0.5 replaced
@@ -368,15 +369,15 @@ class Retargeter:
         mapped = out[: self.n_fingers]
         logits = out[self.n_fingers :, 0].tolist() if self.use_contact else None  # a list: max() costs < 1 us
         state = self._contact_state
-        pulled = False
-        if logits and self.contact_mode != "snap":
+        refined = bool(logits) and self.contact_mode != "snap"
+        pulled = was_pulled = False
+        if refined:
             gaps = human_gaps(frame, self.n_fingers, self.operator_scale)
             pulled = max(logits) > self._pull_logit or state.active or gaps.min() < self._touch_m
-        if pulled:
-            was_pulled = state.active
-            scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
-            mapped = state.step(scores, gaps, mapped, self.refinement)
-        if logits and self.contact_mode != "snap":
+            if pulled:
+                was_pulled = state.active
+                scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
+                mapped = state.step(scores, gaps, mapped, self.refinement)
             mapped = hold_open(mapped, gaps, self.refinement.config)
         q = self.solver.solve_one(mapped, self._last)
         if pulled and state.weights.any() and self.contact_mode == "track":
@@ -384,6 +385,8 @@ class Retargeter:
             q = self.tracker.track(q[None], mapped[None], state.weights[None], self._last[None] if warm else None)[0]
         elif pulled and state.weights.any():
             q = self.tracker.follow(q[None], mapped[None], state.weights[None])[0]
+        if refined:
+            q = self.tracker.keep_open(q[None], mapped[None], gaps[None])[0]
         if logits and self.contact_mode == "snap" and max(logits) > 0.0:
             scores = 1.0 / (1.0 + np.exp(-np.array(logits)))
             q = self.templates.snap_one(q, mapped, scores, self.solver, CONTACT_THRESHOLD)
@@ -408,6 +411,8 @@ class Retargeter:
             q = self.tracker.track(q, mapped, weights, q_init if self.tracker.config.warm_start else None)
         elif weights is not None:
             q = self.tracker.follow(q, mapped, weights)
+        if weights is not None:
+            q = self.tracker.keep_open(q, mapped, gaps)
         if self.use_contact and self.contact_mode == "snap":
             q = self.templates.snap(q, mapped, self._contact(array), self.solver, CONTACT_THRESHOLD)
         q = np.clip(q, self.hand.lower, self.hand.upper)

@@ -466,6 +466,22 @@ def test_the_pulled_fingers_step_onto_their_refined_targets_by_their_pull(setup)
     np.testing.assert_array_equal(_tracker(setup, ik_steps=0).follow(q, targets, weights), q)
 
 
+def test_a_held_open_finger_solved_inside_its_floor_steps_back_out(setup):
+    hand, solver, _ = setup
+    q, tips = _closed_pinch(setup)  # the solver landed a held thumb-index pair closed
+    gaps = np.full((1, len(hand.fingers) - 1), 0.01)
+    gaps[0, 0] = 0.06  # the glove reads the thumb and index open, the others touching it
+    keep = _tracker(setup, hold_open_m=0.012, ik_steps=2)
+    targets = hold_open(tips, gaps, keep.config)
+    out = keep.keep_open(q, targets, gaps)
+    assert _gap_and_contact(hand, q)[0][0] < 0.005 and _gap_and_contact(hand, out)[0][0] > 0.0115
+    others = np.setdiff1d(np.arange(hand.dof), solver.own[1])
+    np.testing.assert_array_equal(out[:, others], q[:, others])  # the index alone moves, as its target did
+    gaps[0, 0] = 0.01  # the glove reads the pair pinching: the closed pair stays
+    np.testing.assert_array_equal(keep.keep_open(q, hold_open(tips, gaps, keep.config), gaps), q)
+    np.testing.assert_array_equal(_tracker(setup, hold_open_m=0.0).keep_open(q, tips, np.full_like(gaps, 0.06)), q)
+
+
 def test_entering_and_leaving_a_tracked_pinch_moves_the_joints_in_bounded_steps():
     from tests.retarget._fixtures import human_frames, untrained_retargeter
 
