@@ -14,6 +14,7 @@ from lerobot_anydexrt.retarget.contact import (
     next_offsets,
     next_partner,
     next_weights,
+    release,
 )
 from tests.retarget._fixtures import wuji_pinch_setup
 
@@ -74,6 +75,15 @@ def test_a_pair_the_glove_reads_touching_is_pulled_whatever_the_classifier_says(
     assert r._contact_state.weights[0] == 1.0 and not r._contact_state.weights[1:].any()
     _, state = r.step_batch(frame[None])
     np.testing.assert_array_equal(state.weights[0], r._contact_state.weights)
+
+
+def test_the_hold_open_floor_grows_as_the_pull_fades():
+    config = ContactConfig(touch_fade_m=0.0)
+    gaps = np.linspace(0.0, 0.05, 201)
+    grown = release(gaps, config)
+    assert grown[gaps <= config.open_gap_m].max() == 0 and grown[gaps >= config.far_gap_m].min() == 1
+    assert (np.diff(grown) >= 0).all()
+    np.testing.assert_allclose(contact_weights(np.ones_like(gaps), gaps, config) + grown, 1.0)
 
 
 def test_a_pair_the_glove_reads_open_is_held_open_by_its_finger():
