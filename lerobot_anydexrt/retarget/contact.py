@@ -409,16 +409,10 @@ class PinchTracker:
         scale = np.concatenate([weights[rows].max(-1, keepdims=True), weights[rows]], axis=-1)  # (n, F)
         fingers = np.flatnonzero(scale.any(0))
         q_rows, goal = out[rows], np.asarray(targets, dtype=np.float64)[rows]
-        damping = self.solver.config.ik_damping
         for _ in range(self.config.ik_steps):
             tips, jac = self.kinematics.tips_and_jacobians(q_rows, fingers)
             for c, f in enumerate(fingers):
-                joints = self.solver.own[f]
-                if len(joints) == 0:
-                    continue
-                step = self._step(jac[:, c][..., joints], tips[:, c] - goal[:, f], damping * np.eye(len(joints)))
-                q_rows[:, joints] -= scale[:, f, None] * step
-            q_rows = np.clip(q_rows, self.solver.q_low, self.solver.q_high)
+                self._own_step(q_rows, jac[:, c], tips[:, c] - goal[:, f], f, scale[:, f])
         out[rows] = q_rows
         return out
 
@@ -444,22 +438,31 @@ class PinchTracker:
         pairs = np.flatnonzero(near[rows].any(0))
         fingers = np.concatenate([[0], pairs + 1])
         q_rows, floor, near = out[rows], floor[rows][:, pairs], near[rows][:, pairs]
-        damping = self.solver.config.ik_damping
         for _ in range(config.ik_steps):
             tips, jac = self.kinematics.tips_and_jacobians(q_rows, fingers)
             apart = tips[:, 1:] - tips[:, :1]  # (n, C - 1, 3)
             distance = np.maximum(np.linalg.norm(apart, axis=-1), 1e-9)
-            short = np.where(near, floor - distance, 0.0)
+            short = np.where(near, np.maximum(floor - distance, 0.0), 0.0)
             for c, f in enumerate(fingers[1:]):
-                joints = self.solver.own[f]
-                if len(joints) == 0 or not (short[:, c] > 0).any():
-                    continue
-                residual = -(np.maximum(short[:, c], 0.0) / distance[:, c])[:, None] * apart[:, c]  # tip - goal
-                step = self._step(jac[:, c + 1][..., joints], residual, damping * np.eye(len(joints)))
-                low, high = self.solver.q_low[joints], self.solver.q_high[joints]
-                q_rows[:, joints] = np.clip(q_rows[:, joints] - step, low, high)
+                if (short[:, c] > 0).any():
+                    residual = -(short[:, c] / distance[:, c])[:, None] * apart[:, c]  # tip - goal
+                    self._own_step(q_rows, jac[:, c + 1], residual, f)
         out[rows] = q_rows
         return out
+
+    def _own_step(
+        self, q: np.ndarray, jac: np.ndarray, residual: np.ndarray, finger: int, scale: np.ndarray | None = None
+    ) -> None:
+        """In place on q (n, D): one damped least-squares step of `finger`'s own joints against its tip's residual
+        (tip - goal, (n, 3)) with the tip's Jacobian (n, 3, D), times `scale` (n,) where given, those joints clipped
+        to the table's range (the other joints are left as they are)."""
+        joints = self.solver.own[finger]
+        if len(joints) == 0:
+            return
+        step = self._step(jac[..., joints], residual, self.solver.config.ik_damping * np.eye(len(joints)))
+        if scale is not None:
+            step = scale[:, None] * step
+        q[:, joints] = np.clip(q[:, joints] - step, self.solver.q_low[joints], self.solver.q_high[joints])
 
     def track(
         self, q: np.ndarray, mapped: np.ndarray, weights: np.ndarray, start: np.ndarray | None = None
