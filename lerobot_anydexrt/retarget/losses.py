@@ -4,14 +4,9 @@ Every term works in the normalised spaces of `normalization.py` and is averaged 
 fingers (equal batch sizes per finger make that one mean). Norms use `torch.linalg.norm`, whose gradient
 is zero (not NaN) at a zero vector: resting-hand recordings hold many exact duplicate frames.
 
-The nearest robot sample of a mapped point (for the Chamfer terms, and for the robot frame and the reach of
-the motion terms) comes from a `RobotIndex` (one kd-tree per finger, built once): the gradient of
-min_k ||f(x) - y_k|| only needs the index k, so no dense N x 100k distance matrix is ever formed.
-
-A sample's *reach* is the projector onto the directions its finger's samples spread along around it: the
-identity inside a volume, the tangent of a one-DoF finger's curve or of a two-DoF finger's surface. The solver
-can answer only that part of a mapped motion, so the motion terms can score a response against the part of the
-human motion the robot finger can follow (`followable`).
+The nearest robot sample of a mapped point (for the Chamfer terms and for the robot frame of the motion
+loss) comes from a `RobotIndex` (one kd-tree per finger, built once): the gradient of min_k ||f(x) - y_k||
+only needs the index k, so no dense N x 100k distance matrix is ever formed.
 """
 
 from __future__ import annotations
@@ -30,10 +25,6 @@ from lerobot_anydexrt.errors import AnyDexRTError
 DEDUP_VOXEL = 2e-3
 # Directions of displacements shorter than this (normalised units) are treated as zero.
 _DIR_EPS = 1e-9
-# Neighbours whose spread gives a sample's reach, and the share of the widest spread a direction needs to count:
-# a curve's or a surface's samples spread a few percent of it off their tangent, a volume's alike on all three.
-REACH_NEIGHBOURS = 16
-_REACH_SPREAD = 0.2
 
 
 def _dedup(points: np.ndarray, voxel: float) -> np.ndarray:
@@ -43,20 +34,6 @@ def _dedup(points: np.ndarray, voxel: float) -> np.ndarray:
     keys = np.ravel_multi_index(cells.T, cells.max(axis=0) + 1)  # one integer per voxel: a fast 1-D unique
     _, first = np.unique(keys, return_index=True)
     return np.sort(first)
-
-
-def _reach(points: np.ndarray, tree: KDTree) -> np.ndarray:
-    """Projectors (N, 3, 3) onto the directions each sample's REACH_NEIGHBOURS nearest samples (points (N, 3),
-    indexed by `tree`) spread along by at least _REACH_SPREAD of their widest spread; exactly the identity where
-    all three do (a volume)."""
-    k = min(REACH_NEIGHBOURS, len(points))
-    near = points[tree.query(np.ascontiguousarray(points), k=k)[1].astype(np.int64).reshape(len(points), k)]
-    spread = near - near.mean(1, keepdims=True)
-    values, vectors = np.linalg.eigh(spread.transpose(0, 2, 1) @ spread)  # ascending
-    kept = values >= _REACH_SPREAD**2 * values[:, -1:]
-    reach = np.einsum("nik,njk->nij", vectors * kept[:, None], vectors)
-    reach[kept.all(-1)] = np.eye(3)
-    return reach
 
 
 class RobotIndex:
@@ -75,18 +52,15 @@ class RobotIndex:
         self.trees: list[KDTree] = []
         self.points: list[torch.Tensor] = []
         self.frames: list[torch.Tensor] = []
-        self.reach: list[torch.Tensor] = []
         for f in range(self.n_fingers):
             keep = _dedup(points[:, f], voxel)
             self.trees.append(KDTree(np.ascontiguousarray(points[keep, f])))
             self.points.append(torch.as_tensor(points[keep, f], dtype=torch.float32))
             self.frames.append(torch.as_tensor(frames[keep, f]))
-            self.reach.append(torch.as_tensor(_reach(points[keep, f], self.trees[f]), dtype=torch.float32))
 
     def to(self, device: torch.device | str) -> RobotIndex:
         self.points = [p.to(device) for p in self.points]
         self.frames = [r.to(device) for r in self.frames]
-        self.reach = [r.to(device) for r in self.reach]
         return self
 
     def sizes(self) -> list[int]:
@@ -98,14 +72,12 @@ class RobotIndex:
         arr = y.detach().to("cpu", torch.float64).numpy()
         return [self.trees[f].query(np.ascontiguousarray(arr[f]))[1].astype(np.int64) for f in range(self.n_fingers)]
 
-    def nearest(self, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Nearest robot samples (F, B, 3), their frames (F, B, 3, 3) and reach projectors (F, B, 3, 3) for mapped
-        points y (F, B, 3), no gradient."""
-        idx = [torch.as_tensor(i, device=self.points[0].device) for i in self.query(y)]
-        return tuple(
-            torch.stack([values[f][i] for f, i in enumerate(idx)]).to(y.dtype)
-            for values in (self.points, self.frames, self.reach)
-        )
+    def nearest(self, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Nearest robot samples (F, B, 3) and their frames (F, B, 3, 3) for mapped points y (F, B, 3), no gradient."""
+        idx = self.query(y)
+        pos = torch.stack([self.points[f][torch.as_tensor(i, device=self.points[f].device)] for f, i in enumerate(idx)])
+        rot = torch.stack([self.frames[f][torch.as_tensor(i, device=self.frames[f].device)] for f, i in enumerate(idx)])
+        return pos.to(y.dtype), rot.to(y.dtype)
 
 
 def partial_chamfer(mapped: torch.Tensor, nearest_robot: torch.Tensor) -> torch.Tensor:
@@ -151,49 +123,25 @@ def to_local(frames: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
     return (frames * v[..., :, None]).sum(-2)
 
 
-def followable(u: torch.Tensor, reach: torch.Tensor | None, share: float) -> torch.Tensor:
-    """Directions u (..., 3) with `share` of each replaced by its projection onto the robot sample's reach
-    (..., 3, 3), the part of it the robot finger can follow (None or 0: u as it is)."""
-    if reach is None or share == 0:
-        return u
-    return u + share * ((reach.detach() @ u[..., None])[..., 0] - u)
-
-
 def local_motion(
-    dx: torch.Tensor,
-    dy: torch.Tensor,
-    frames_human: torch.Tensor,
-    frames_robot: torch.Tensor,
-    reach: torch.Tensor | None = None,
-    share: float = 0.0,
+    dx: torch.Tensor, dy: torch.Tensor, frames_human: torch.Tensor, frames_robot: torch.Tensor
 ) -> torch.Tensor:
     """Negative mean cosine between a human perturbation and the mapped response, each in its local frame.
 
     dx: human perturbations (F, B, 3); dy = f(x + dx) - f(x) (F, B, 3); frames_human: the human sample's
     fingertip frame; frames_robot: the frame of the mapped point's nearest robot sample (both (F, B, 3, 3)).
-    A zero response contributes cosine 0. `reach`, `share`: the human direction, carried into the robot's frame,
-    is scored by the part the robot finger can follow (`followable`).
+    A zero response contributes cosine 0.
     """
     u = nnf.normalize(to_local(frames_human, dx), dim=-1, eps=_DIR_EPS)
-    frames_robot = frames_robot.detach()
-    if reach is not None and share != 0:  # only the change is turned back: where the reach is a volume, u stays exact
-        v = (frames_robot @ u[..., None])[..., 0]
-        u = u + to_local(frames_robot, followable(v, reach, share) - v)
-    w = nnf.normalize(to_local(frames_robot, dy), dim=-1, eps=_DIR_EPS)
+    w = nnf.normalize(to_local(frames_robot.detach(), dy), dim=-1, eps=_DIR_EPS)
     return -(u * w).sum(-1).mean()
 
 
-def global_motion(
-    dx: torch.Tensor,
-    dy: torch.Tensor,
-    finger_weights: torch.Tensor | None = None,
-    reach: torch.Tensor | None = None,
-    share: float = 0.0,
-) -> torch.Tensor:
+def global_motion(dx: torch.Tensor, dy: torch.Tensor, finger_weights: torch.Tensor | None = None) -> torch.Tensor:
     """Negative mean cosine between a human perturbation and the mapped response in the shared wrist frame
     (dx, dy (F, B, 3)): the direction a finger moves in the hand, which the local-frame term leaves free.
-    `finger_weights` (F,) scales each finger's cosines (None: all 1); `reach`, `share`: as `local_motion`."""
-    u = followable(nnf.normalize(dx, dim=-1, eps=_DIR_EPS), reach, share)
+    `finger_weights` (F,) scales each finger's cosines (None: all 1)."""
+    u = nnf.normalize(dx, dim=-1, eps=_DIR_EPS)
     w = nnf.normalize(dy, dim=-1, eps=_DIR_EPS)
     cosines = (u * w).sum(-1)
     return -(cosines if finger_weights is None else cosines * finger_weights[:, None]).mean()

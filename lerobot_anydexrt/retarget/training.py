@@ -85,10 +85,6 @@ class TrainingConstants:
     # The thumb's hand-frame term counts this many times another finger's: a robot thumb's tip frame turns
     # against the human's on many hands (its kinematics differ most), where the local term alone turns its motion.
     global_motion_thumb_factor: float = 3.0
-    # Share of each motion term's human direction replaced by the part the robot finger can follow where its
-    # mapped point lands (`losses.followable`: a one-DoF finger's curve, a two-DoF finger's surface; the solver
-    # answers no other part); 0: the human direction as it is. Volumes (most fingers) are not changed.
-    followable_share: float = 0.0
     # Weight of the mapper's pinch term (GeoRT's L_pinch on the labelled contact data): squared mapped
     # robot thumb-finger distance, in cm^2, on pairs labelled pinching; 0 switches it off.
     pinch_weight: float = 0.0
@@ -112,8 +108,6 @@ class TrainingConstants:
             )
         if not self.global_motion_weight >= 0:
             raise AnyDexRTError(f"global_motion_weight must be >= 0 (0: off), got {self.global_motion_weight}.")
-        if not 0 <= self.followable_share <= 1:
-            raise AnyDexRTError(f"followable_share is a share in [0, 1], got {self.followable_share}.")
         if not self.global_motion_thumb_factor > 0:
             raise AnyDexRTError(
                 f"global_motion_thumb_factor must be > 0 (1: as the fingers), got {self.global_motion_thumb_factor}."
@@ -143,12 +137,7 @@ class TrainingConstants:
 
 
 # Constants added after manifests were first written, at the values those older artifacts trained with.
-_TRAINED_BEFORE = {
-    "input_jitter": 0.0,
-    "robot_headroom": 0.0,
-    "global_motion_thumb_factor": 1.0,
-    "followable_share": 0.0,
-}
+_TRAINED_BEFORE = {"input_jitter": 0.0, "robot_headroom": 0.0, "global_motion_thumb_factor": 1.0}
 
 
 @dataclass(frozen=True)
@@ -419,8 +408,7 @@ class _Trainer:
         y = out[:, :b]
         terms: dict[str, torch.Tensor] = {}
         need_nearest = cfg.uses("chamfer") or cfg.uses("motion")
-        nearest, frames_r, reach = self.index.nearest(y) if need_nearest else (None, None, None)
-        share = cfg.constants.followable_share
+        nearest, frames_r = self.index.nearest(y) if need_nearest else (None, None)
         if cfg.uses("chamfer"):
             terms["chamfer"] = losses.partial_chamfer(y, nearest)
             if cfg.full_chamfer:
@@ -429,10 +417,10 @@ class _Trainer:
         if cfg.uses("distance"):
             terms["distance"] = losses.distance_preservation(x, y, cfg.constants.distance_group)
         if cfg.uses("motion"):
-            terms["motion"] = losses.local_motion(dx, out[:, b : 2 * b] - y, frames_h, frames_r, reach, share)
+            terms["motion"] = losses.local_motion(dx, out[:, b : 2 * b] - y, frames_h, frames_r)
             if cfg.constants.global_motion_weight > 0:
                 terms["global_motion"] = cfg.constants.global_motion_weight * losses.global_motion(
-                    dx @ self.glove_to_hand, out[:, b : 2 * b] - y, self.global_finger_weights, reach, share
+                    dx @ self.glove_to_hand, out[:, b : 2 * b] - y, self.global_finger_weights
                 )
         if self.use_anchor:
             robot_anchor = torch.stack([a[i] for a, i in zip(self.r_anchor, picks)])

@@ -39,7 +39,7 @@ def test_robot_index_finds_true_nearest_and_dedups_curves():
     frames[:, 1] = np.eye(3)[[1, 2, 0]]
     index = losses.RobotIndex(pts, frames)
     y = _human() * 1.5
-    pos, rot, _ = index.nearest(y)
+    pos, rot = index.nearest(y)
     for f in range(F):
         brute = pts[np.linalg.norm(pts[None, :, f] - y[f].numpy()[:, None].astype(np.float64), axis=-1).argmin(1), f]
         np.testing.assert_allclose(pos[f].numpy(), brute, atol=1e-6)
@@ -195,47 +195,3 @@ def test_global_motion_weights_each_finger_s_cosines():
     assert losses.global_motion(dx, dy, weights).item() == pytest.approx(losses.global_motion(dx, dy).item(), abs=1e-6)
     weights[0] = 3.0
     assert losses.global_motion(dx, dy, weights).item() == pytest.approx((3.0 - (F - 1)) / F, abs=1e-5)
-
-
-def test_robot_index_reach_is_a_curve_s_tangent_a_surface_s_plane_and_a_volume_s_identity():
-    t = np.linspace(0.0, 1.0, 4000)
-    curve = np.stack([np.cos(t), np.sin(t), 0 * t], -1)
-    rng = np.random.default_rng(3)
-    plane = np.concatenate([rng.uniform(-1, 1, (4000, 2)), np.zeros((4000, 1))], -1)
-    volume = rng.uniform(-1, 1, (4000, 3))
-    eye = np.broadcast_to(np.eye(3), (4000, 3, 3, 3))
-    index = losses.RobotIndex(np.stack([curve, plane, volume], 1), eye)
-    tangent = np.stack([-np.sin(t[2000]), np.cos(t[2000]), 0.0])
-    near = index.trees[0].query(curve[2000:2001])[1][0]
-    np.testing.assert_allclose(index.reach[0][near].numpy(), np.outer(tangent, tangent), atol=1e-3)
-    plane_reach = index.reach[1].numpy()
-    np.testing.assert_allclose(plane_reach, np.broadcast_to(np.diag([1.0, 1.0, 0.0]), plane_reach.shape), atol=1e-4)
-    assert torch.equal(index.reach[2], torch.eye(3).expand_as(index.reach[2]))
-
-
-def test_followable_scores_only_the_part_of_the_motion_the_robot_can_follow():
-    g = torch.Generator().manual_seed(4)
-    dx = torch.randn(F, B, 3, generator=g)
-    tangent = torch.tensor([1.0, 0.0, 0.0])
-    line = torch.outer(tangent, tangent).expand(F, B, 3, 3)
-    along = torch.sign(dx[..., :1]) * tangent  # a one-DoF finger's best answer: the tangent, with the motion's sign
-    # Scored by the whole human direction, the answer along the tangent loses to an answer the finger cannot give.
-    assert losses.global_motion(dx, along).item() > losses.global_motion(dx, dx).item()
-    assert (
-        losses.global_motion(dx, along, reach=line, share=1.0).item()
-        < losses.global_motion(dx, dx, reach=line, share=1.0).item()
-    )
-    eye = torch.eye(3).expand(F, B, 3, 3)
-    frames = torch.linalg.qr(torch.randn(F, B, 3, 3, generator=g))[0]
-    for share in (0.5, 1.0):  # a volume's reach changes nothing, to the bit
-        assert torch.equal(losses.global_motion(dx, along, reach=eye, share=share), losses.global_motion(dx, along))
-        assert torch.equal(
-            losses.local_motion(dx, along, eye, frames, reach=eye, share=share),
-            losses.local_motion(dx, along, eye, frames),
-        )
-    # Off the tangent a response is scored by its part along it only: the human direction carried into the
-    # robot's frame and projected, then turned back.
-    projected = losses.local_motion(dx, dx, eye, frames, reach=line, share=1.0)
-    carried = (frames @ torch.nn.functional.normalize(dx, dim=-1)[..., None])[..., 0]
-    expected = -((carried[..., :1] * tangent) * torch.nn.functional.normalize(dx, dim=-1)).sum(-1).mean()
-    assert projected.item() == pytest.approx(expected.item(), abs=1e-5)
