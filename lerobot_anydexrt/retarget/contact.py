@@ -90,7 +90,6 @@ class ContactConfig:
     hold_open_m: float = 0.012  # a robot pair the glove reads open (past open_gap_m..far_gap_m) is kept this far apart
     neighbours: int = 4  # pinch templates blended into the contact
     frame_weight_m: float = 0.05  # template look-up: metres a unit of tip-frame axis difference counts as
-    contact_at: float = 0.5  # where on the mapped pair the contact sits: 0 at the thumb's target, 1 at the finger's
     smoothing: float = 0.2  # per frame, fraction of the way the weights and the contact offsets move to this frame's
     max_weight_step: float = 0.15  # per frame, the most a weight changes
     partner_margin: float = 0.3  # score by which another tied pair must beat the thumb's partner to take the thumb
@@ -315,11 +314,9 @@ class ContactRefinement:
             f = self.templates.pairs[p].finger
             thumb, finger = targets[rows, 0], targets[rows, f]
             open_axes = self.solver.nearest_axes(targets[rows])
-            point = (1.0 - self.config.contact_at) * thumb + self.config.contact_at * finger
-            shift = point - (thumb + finger) / 2
-            axes = np.concatenate([open_axes[:, 0], open_axes[:, f]], -1)
-            c_thumb, c_finger = self._contact(p, thumb + shift, finger + shift, axes)
-            out[rows, 0], out[rows, f] = c_thumb - point, c_finger - point
+            c_thumb, c_finger = self._contact(p, thumb, finger, np.concatenate([open_axes[:, 0], open_axes[:, f]], -1))
+            mid = (thumb + finger) / 2
+            out[rows, 0], out[rows, f] = c_thumb - mid, c_finger - mid
             for other in range(weights.shape[-1]):
                 pulled = weights[rows, other] > 0  # only a pulled finger's offset is ever applied
                 if other != p and self._thumb_index[other] is not None and pulled.any():
@@ -340,10 +337,10 @@ class ContactRefinement:
         for p, rows in self._partners(weights, partner):
             f = self.templates.pairs[p].finger
             thumb, finger = out[rows, 0], out[rows, f]
-            point = (1.0 - self.config.contact_at) * thumb + self.config.contact_at * finger
+            mid = (thumb + finger) / 2
             w = weights[rows, p][:, None]
-            out[rows, 0] = thumb + w * (point + offsets[rows, 0] - thumb)
-            out[rows, f] = finger + w * (point + offsets[rows, f] - finger)
+            out[rows, 0] = thumb + w * (mid + offsets[rows, 0] - thumb)
+            out[rows, f] = finger + w * (mid + offsets[rows, f] - finger)
             for other in range(weights.shape[-1]):
                 if other != p:
                     g = self.templates.pairs[other].finger
