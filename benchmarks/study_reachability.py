@@ -10,9 +10,14 @@ on the validation operators 1-4 (ε = 5 mm, 4 random directions).
 - `--by finger`: per robot finger, end-to-end GMC / LMC with the refinement on and off, the mapper's own and
   dex-retargeting's vector optimizer's on the same frames, with the share of zero responses. A finger whose GMC and
   LMC trade against each other between methods has a tip frame that disagrees with the human's.
+- `--by tangent` (refinement off): per one-joint finger (its tip moves on a curve), the end-to-end GMC beside
+  the most a response along the curve can score (|cos(d, t)|, t the curve's tangent at the solved joints), that
+  bound with the sign of the mapped motion along t, and how often the mapped motion and the robot's response go
+  against the human's along t. A finger at the signed bound loses nothing in the solver: what it loses is the
+  mapper sending the motion the wrong way along the curve.
 
     ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_reachability.py \
-        --hands wuji allegro leap xhand shadow inspire ability --cache /tmp/pinch_cache [--by finger]
+        --hands wuji allegro leap xhand shadow inspire ability --cache /tmp/pinch_cache [--by finger | tangent]
 """
 
 from __future__ import annotations
@@ -32,6 +37,8 @@ from lerobot_anydexrt.settings import cache_dir
 
 BINS_MM = ((0.0, float("inf")), (0.0, 1.0), (1.0, 5.0), (5.0, float("inf")))  # all frames first
 MIN_FRAMES = 5  # a finger's bin with fewer frames is left out of the pooled figure
+TANGENT_EPS_M = 0.005  # the perturbation of `--by tangent`, the metrics' ε
+_FD_RAD = 1e-3  # joint step of the curve's tangent (finite difference)
 
 
 def reach_error(r, tips: np.ndarray) -> np.ndarray:
@@ -107,11 +114,50 @@ def by_finger(names: list[str], cache: Path, size: pinch_study.StudySize, train,
             print(f"| {name} | {finger} | " + " | ".join(cells) + " |", flush=True)
 
 
+def by_tangent(names: list[str], cache: Path, size: pinch_study.StudySize, train, val) -> None:
+    print("Each cell: one random direction per frame and finger, ε = 5 mm, refinement off.\n")
+    print(
+        "| hand | finger | e2e GMC | bound along the curve | bound, mapped sign | mapped sign wrong | response wrong |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    rng = np.random.default_rng(size.seed)
+    for name in names:
+        r, _ = pinch_study.artifact(name, cache, size, train)
+        r.use_contact = False
+        tips, _ = scored_frames(r, val, size)
+        q = r.retarget_batch(tips)
+        solved, mapped = np.asarray(r.hand.forward(q)[0]), r.map_fingertips(tips)
+        for j, finger in enumerate(r.hand.fingers):
+            joints = r.solver.own[j]
+            if len(joints) != 1:
+                continue
+            d = rng.normal(size=(len(tips), 3))
+            d /= np.linalg.norm(d, axis=1, keepdims=True)
+            moved = tips.copy()
+            moved[:, j] += TANGENT_EPS_M * d
+            response = np.asarray(r.hand.forward(r.retarget_batch(moved, q))[0])[:, j] - solved[:, j]
+            motion = r.map_fingertips(moved)[:, j] - mapped[:, j]
+            bent = q.copy()
+            bent[:, joints] += np.where(q[:, joints] + _FD_RAD <= r.hand.upper[joints], _FD_RAD, -_FD_RAD)
+            t = np.asarray(r.hand.forward(bent)[0])[:, j] - solved[:, j]
+            t /= np.linalg.norm(t, axis=1, keepdims=True)
+            along = (d * t).sum(1)
+            mapped_sign = np.sign((motion * t).sum(1) * along)
+            response_sign = np.sign((response * t).sum(1) * along)
+            gmc = (d * response).sum(1) / np.maximum(np.linalg.norm(response, axis=1), 1e-12)
+            print(
+                f"| {name} | {finger} | {100 * gmc.mean():.1f} | {100 * np.abs(along).mean():.1f} | "
+                f"{100 * (np.abs(along) * mapped_sign).mean():.1f} | {100 * (mapped_sign < 0).mean():.0f} % | "
+                f"{100 * (response_sign < 0).mean():.0f} % |",
+                flush=True,
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hands", nargs="+", default=["wuji"])
-    parser.add_argument("--by", choices=("reach", "finger"), default="reach")
-    parser.add_argument("--samples", type=int, help="validation frames scored per hand (150 by reach, 100 by finger)")
+    parser.add_argument("--by", choices=("reach", "finger", "tangent"), default="reach")
+    parser.add_argument("--samples", type=int, help="validation frames scored per hand (150 by reach, 100 otherwise)")
     parser.add_argument("--cache", default=str(cache_dir() / "pinch_study"), help="the pinch study's artifact cache")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -119,7 +165,7 @@ def main() -> None:
     size = pinch_study.StudySize(motion_samples=samples)
     train = pinch_study.training_data(size)
     val = pinch_study.datasets(size, operator_palm_length(train[0].keypoints), None)["validation"][0]
-    study = by_reach if args.by == "reach" else by_finger
+    study = {"reach": by_reach, "finger": by_finger, "tangent": by_tangent}[args.by]
     study(args.hands, Path(args.cache), size, train, val)
 
 
