@@ -10,6 +10,10 @@ on the validation operators 1-4 (ε = 5 mm, 4 random directions).
 - `--by finger`: per robot finger, end-to-end GMC / LMC with the refinement on and off, the mapper's own and
   dex-retargeting's vector optimizer's on the same frames, with the share of zero responses. A finger whose GMC and
   LMC trade against each other between methods has a tip frame that disagrees with the human's.
+- `--by frame` (true pinch frames): per robot finger, end-to-end LMC with the refinement on, the same responses
+  scored in the tip frames of the refinement-off solution, and LMC off, with the median angle between the two
+  solutions' tip frames. Where the middle figure is the off one, what the refinement costs in LMC is the tip's
+  frame turning as the pair closes, not the motion it passes on.
 - `--by tangent` (refinement off): per one-joint finger (its tip moves on a curve), the end-to-end GMC beside
   the most a response along the curve can score (|cos(d, t)|, t the curve's tangent at the solved joints), that
   bound with the sign of the mapped motion along t, and how often the mapped motion and the robot's response go
@@ -17,7 +21,7 @@ on the validation operators 1-4 (ε = 5 mm, 4 random directions).
   mapper sending the motion the wrong way along the curve.
 
     ANYDEXRT_HAND_DIR=../shared/hands .venv/bin/python benchmarks/study_reachability.py \
-        --hands wuji allegro leap xhand shadow inspire ability --cache /tmp/pinch_cache [--by finger | tangent]
+        --hands wuji allegro leap xhand shadow inspire ability --cache /tmp/pinch_cache [--by finger | frame | tangent]
 """
 
 from __future__ import annotations
@@ -114,6 +118,30 @@ def by_finger(names: list[str], cache: Path, size: pinch_study.StudySize, train,
             print(f"| {name} | {finger} | " + " | ".join(cells) + " |", flush=True)
 
 
+def by_frame(names: list[str], cache: Path, size: pinch_study.StudySize, train, val) -> None:
+    print("Each cell: end-to-end LMC (%) on true pinch frames; median turn of the tip frame, off -> on.\n")
+    print("| hand | finger | on | on, in the off solution's frames | off | frame turn |")
+    print("|---|---|---|---|---|---|")
+    for name in names:
+        r, _ = pinch_study.artifact(name, cache, size, train)
+        pick = pinch_study.subsets(r.hand, val, size)["pinch"]
+        tips, frames = val.tips[pick], val.frames[pick]
+        on = end_to_end(pinch_study.with_contact(r, True), r.hand)
+        off = end_to_end(pinch_study.with_contact(r, False), r.hand)
+
+        def on_in_off_frames(x, state, with_frames, on=on, off=off):
+            moved, _, state = on(x, state, False)
+            return moved, (off(x, None, True)[1] if with_frames else None), state
+
+        results = [motion_consistency(respond, tips, frames) for respond in (on, on_in_off_frames, off)]
+        closed, opened = on(tips, None, True)[1], off(tips, None, True)[1]  # (N, F, 3, 3)
+        cos = (np.einsum("nfij,nfij->nf", closed, opened) - 1.0) / 2.0  # cos of the rotation angle
+        turn = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+        for j, finger in enumerate(r.hand.fingers):
+            cells = " | ".join(f"{res.per_finger_lmc[j]:.1f}" for res in results)
+            print(f"| {name} | {finger} | {cells} | {np.median(turn[:, j]):.0f}° |", flush=True)
+
+
 def by_tangent(names: list[str], cache: Path, size: pinch_study.StudySize, train, val) -> None:
     print("Each cell: one random direction per frame and finger, ε = 5 mm, refinement off.\n")
     print(
@@ -156,7 +184,7 @@ def by_tangent(names: list[str], cache: Path, size: pinch_study.StudySize, train
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hands", nargs="+", default=["wuji"])
-    parser.add_argument("--by", choices=("reach", "finger", "tangent"), default="reach")
+    parser.add_argument("--by", choices=("reach", "finger", "frame", "tangent"), default="reach")
     parser.add_argument("--samples", type=int, help="validation frames scored per hand (150 by reach, 100 otherwise)")
     parser.add_argument("--cache", default=str(cache_dir() / "pinch_study"), help="the pinch study's artifact cache")
     args = parser.parse_args()
@@ -165,7 +193,7 @@ def main() -> None:
     size = pinch_study.StudySize(motion_samples=samples)
     train = pinch_study.training_data(size)
     val = pinch_study.datasets(size, operator_palm_length(train[0].keypoints), None)["validation"][0]
-    study = {"reach": by_reach, "finger": by_finger, "tangent": by_tangent}[args.by]
+    study = {"reach": by_reach, "finger": by_finger, "frame": by_frame, "tangent": by_tangent}[args.by]
     study(args.hands, Path(args.cache), size, train, val)
 
 

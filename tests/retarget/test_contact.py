@@ -470,6 +470,9 @@ def test_the_pulled_fingers_step_onto_their_refined_targets_by_their_pull(setup)
     assert (missed(stepped)[:2] < 0.5 * missed(q)[:2]).all()  # thumb and index onto their targets
     others = np.setdiff1d(np.arange(hand.dof), np.concatenate([solver.own[0], solver.own[1]]))
     np.testing.assert_array_equal(stepped[:, others], q[:, others])
+    beyond = q.copy()
+    beyond[:, others] = solver.q_high[others] + 0.1  # other fingers outside the table's range are not clipped
+    np.testing.assert_array_equal(follow.follow(beyond, targets, weights)[:, others], beyond[:, others])
     weights[0, 0] = 0.5
     halfway = follow.follow(q, targets, weights)
     np.testing.assert_allclose(halfway - q, 0.5 * (stepped - q), atol=1e-12)
