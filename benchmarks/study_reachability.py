@@ -96,10 +96,16 @@ def by_reach(names: list[str], cache: Path, size: pinch_study.StudySize, train, 
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
 
 
+def _header(caption: str, columns: str) -> None:
+    """A caption and a markdown table's header of `columns` ("a|b|c")."""
+    names = columns.split("|")
+    print(f"{caption}\n")
+    print("| " + " | ".join(names) + " |")
+    print("|" + "---|" * len(names))
+
+
 def by_finger(names: list[str], cache: Path, size: pinch_study.StudySize, train, val) -> None:
-    print("Each cell: GMC / LMC (%), zero responses end to end in brackets.\n")
-    print("| hand | finger | on | off | mapper | vector |")
-    print("|---|---|---|---|---|---|")
+    _header("Each cell: GMC / LMC (%), zero responses end to end in brackets.", "hand|finger|on|off|mapper|vector")
     for name in names:
         r, _ = pinch_study.artifact(name, cache, size, train)
         tips, frames = scored_frames(r, val, size)
@@ -119,9 +125,10 @@ def by_finger(names: list[str], cache: Path, size: pinch_study.StudySize, train,
 
 
 def by_frame(names: list[str], cache: Path, size: pinch_study.StudySize, train, val) -> None:
-    print("Each cell: end-to-end LMC (%) on true pinch frames; median turn of the tip frame, off -> on.\n")
-    print("| hand | finger | on | on, in the off solution's frames | off | frame turn |")
-    print("|---|---|---|---|---|---|")
+    _header(
+        "Each cell: end-to-end LMC (%) on true pinch frames; median turn of the tip frame, off -> on.",
+        "hand|finger|on|on, in the off solution's frames|off|frame turn",
+    )
     for name in names:
         r, _ = pinch_study.artifact(name, cache, size, train)
         pick = pinch_study.subsets(r.hand, val, size)["pinch"]
@@ -143,11 +150,10 @@ def by_frame(names: list[str], cache: Path, size: pinch_study.StudySize, train, 
 
 
 def by_tangent(names: list[str], cache: Path, size: pinch_study.StudySize, train, val) -> None:
-    print("Each cell: one random direction per frame and finger, ε = 5 mm, refinement off.\n")
-    print(
-        "| hand | finger | e2e GMC | bound along the curve | bound, mapped sign | mapped sign wrong | response wrong |"
+    _header(
+        "Each cell: one random direction per frame and finger, ε = 5 mm, refinement off.",
+        "hand|finger|e2e GMC|bound along the curve|bound, mapped sign|mapped sign wrong|response wrong",
     )
-    print("|---|---|---|---|---|---|---|")
     rng = np.random.default_rng(size.seed)
     for name in names:
         r, _ = pinch_study.artifact(name, cache, size, train)
