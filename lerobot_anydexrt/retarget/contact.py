@@ -39,7 +39,7 @@ open_gap_m..far_gap_m) is moved away from the thumb's target until the pair is `
 mapper nor a partial pull closes on the robot a pair the operator holds centimetres apart.
 
 After the solver (`PinchTracker.follow`, `ik_steps`): a damped least-squares step on the thumb's and each pulled
-finger's own joints toward its refined target, scaled by its pull, where the table's samples leave a refined
+finger's own joints (`FingerSolver.own_step`, the solver's optional IK step) toward its refined target, scaled by its pull, where the table's samples leave a refined
 target (a pair closing) a millimetre or so off.
 The same kind of step holds a held-open pair open on the robot (`PinchTracker.keep_open`), where the solved
 finger lands inside the floor its target was held to.
@@ -60,7 +60,7 @@ from pykdtree.kdtree import KDTree
 from lerobot_anydexrt.errors import AnyDexRTError
 from lerobot_anydexrt.hands.finger_fk import FingerKinematics
 from lerobot_anydexrt.retarget.pinch_templates import PinchTemplates
-from lerobot_anydexrt.retarget.solver import FingerSolver
+from lerobot_anydexrt.retarget.solver import FingerSolver, damped_step
 
 if TYPE_CHECKING:
     from lerobot_anydexrt.hands.model import HandModel
@@ -412,7 +412,7 @@ class PinchTracker:
         for _ in range(self.config.ik_steps):
             tips, jac = self.kinematics.tips_and_jacobians(q_rows, fingers)
             for c, f in enumerate(fingers):
-                self._own_step(q_rows, jac[:, c], tips[:, c] - goal[:, f], f, scale[:, f])
+                self.solver.own_step(q_rows, jac[:, c], tips[:, c] - goal[:, f], f, scale[:, f])
         out[rows] = q_rows
         return out
 
@@ -446,23 +446,9 @@ class PinchTracker:
             for c, f in enumerate(fingers[1:]):
                 if (short[:, c] > 0).any():
                     residual = -(short[:, c] / distance[:, c])[:, None] * apart[:, c]  # tip - goal
-                    self._own_step(q_rows, jac[:, c + 1], residual, f)
+                    self.solver.own_step(q_rows, jac[:, c + 1], residual, f)
         out[rows] = q_rows
         return out
-
-    def _own_step(
-        self, q: np.ndarray, jac: np.ndarray, residual: np.ndarray, finger: int, scale: np.ndarray | None = None
-    ) -> None:
-        """In place on q (n, D): one damped least-squares step of `finger`'s own joints against its tip's residual
-        (tip - goal, (n, 3)) with the tip's Jacobian (n, 3, D), times `scale` (n,) where given, those joints clipped
-        to the table's range (the other joints are left as they are)."""
-        joints = self.solver.own[finger]
-        if len(joints) == 0:
-            return
-        step = self._step(jac[..., joints], residual, self.solver.config.ik_damping * np.eye(len(joints)))
-        if scale is not None:
-            step = scale[:, None] * step
-        q[:, joints] = np.clip(q[:, joints] - step, self.solver.q_low[joints], self.solver.q_high[joints])
 
     def track(
         self, q: np.ndarray, mapped: np.ndarray, weights: np.ndarray, start: np.ndarray | None = None
@@ -519,20 +505,14 @@ class PinchTracker:
                 ],
                 axis=1,
             ).reshape(n, -1, len(cols))
-            step = self._step(system, residual, damping)
+            step = damped_step(system, residual, damping)
             # Joints at a limit that the step pushes further out are held there and the step solved again
             # (a clipped step stalls against the limit instead of closing the pair with the other joints).
             blocked = ((q[:, cols] <= low) & (step > 0)) | ((q[:, cols] >= high) & (step < 0))
             if blocked.any():
-                step = self._step(system * ~blocked[:, None, :], residual, damping)
+                step = damped_step(system * ~blocked[:, None, :], residual, damping)
             q[:, cols] = np.clip(q[:, cols] - step, low, high)
         return q
-
-    @staticmethod
-    def _step(system: np.ndarray, residual: np.ndarray, damping: np.ndarray) -> np.ndarray:
-        """The damped least-squares step (n, J) of residuals (n, R) with Jacobians (n, R, J)."""
-        lhs = system.transpose(0, 2, 1) @ system + damping
-        return np.linalg.solve(lhs, system.transpose(0, 2, 1) @ residual[..., None])[..., 0]
 
 
 class ContactState:

@@ -108,6 +108,12 @@ def blend_joints(sq_dist: np.ndarray, joints: np.ndarray, gate_rad: float, weigh
     return blended / blended[..., -1:] if weight_column else blended
 
 
+def damped_step(system: np.ndarray, residual: np.ndarray, damping: np.ndarray) -> np.ndarray:
+    """The damped least-squares step (n, J) of residuals (n, R) with Jacobians (n, R, J) and damping (J, J)."""
+    lhs = system.transpose(0, 2, 1) @ system + damping
+    return np.linalg.solve(lhs, system.transpose(0, 2, 1) @ residual[..., None])[..., 0]
+
+
 def frame_axes(frames: np.ndarray) -> np.ndarray:
     """A tip frame's distal and bending axes, e1 then e3, as one vector (..., 6) from frames (..., 3, 3)."""
     return np.concatenate([frames[..., :, 0], frames[..., :, 2]], axis=-1)
@@ -356,21 +362,28 @@ class FingerSolver:
         return self.refine(q[None], tips[None])[0] if self.config.ik_iters > 0 else q
 
     def refine(self, q: np.ndarray, tips: np.ndarray) -> np.ndarray:
-        """`ik_iters` damped least-squares steps per finger on its own joints, towards targets (N, F, 3)."""
+        """In place on q (N, D): `ik_iters` damped least-squares steps per finger on its own joints, towards targets
+        (N, F, 3), with finite-difference Jacobians of the hand's FK."""
         n, d = q.shape
         eye = np.eye(d) * _FD_STEP
-        lam = self.config.ik_damping
         for _ in range(self.config.ik_iters):
             probes = np.concatenate([q[:, None], q[:, None] + eye], axis=1).reshape(-1, d)
             fk = np.asarray(self.hand.fingertips(probes), dtype=np.float64).reshape(n, d + 1, self.n_fingers, 3)
-            jac = (fk[:, 1:] - fk[:, :1]) / _FD_STEP  # (N, D, F, 3)
-            residual = tips - fk[:, 0]  # (N, F, 3)
-            for f, joints in enumerate(self.own):
-                if len(joints) == 0:
-                    continue
-                jf = jac[:, joints, f, :].transpose(0, 2, 1)  # (N, 3, J)
-                lhs = jf.transpose(0, 2, 1) @ jf + lam * np.eye(len(joints))
-                step = np.linalg.solve(lhs, (jf.transpose(0, 2, 1) @ residual[:, f, :, None]))[..., 0]
-                q[:, joints] += step
-            q = np.clip(q, self.q_low, self.q_high)
+            jac = ((fk[:, 1:] - fk[:, :1]) / _FD_STEP).transpose(0, 2, 3, 1)  # (N, F, 3, D)
+            for f in range(self.n_fingers):
+                self.own_step(q, jac[:, f], fk[:, 0, f] - tips[:, f], f)
         return q
+
+    def own_step(
+        self, q: np.ndarray, jac: np.ndarray, residual: np.ndarray, finger: int, scale: np.ndarray | None = None
+    ) -> None:
+        """In place on q (n, D): one damped least-squares step of `finger`'s own joints against its tip's residual
+        (tip - goal, (n, 3)) with the tip's Jacobian (n, 3, D), times `scale` (n,) where given, those joints clipped
+        to the table's range (the other joints are left as they are)."""
+        joints = self.own[finger]
+        if len(joints) == 0:
+            return
+        step = damped_step(jac[..., joints], residual, self.config.ik_damping * np.eye(len(joints)))
+        if scale is not None:
+            step = scale[:, None] * step
+        q[:, joints] = np.clip(q[:, joints] - step, self.q_low[joints], self.q_high[joints])

@@ -1,5 +1,5 @@
 """The nearest-neighbour solver on real hand tables: accuracy, per-finger independence, shared joints,
-continuity, deduplication of low-DoF fingers, optional IK, and clear errors."""
+continuity, deduplication of low-DoF fingers, optional IK and its per-finger step, and clear errors."""
 
 from __future__ import annotations
 
@@ -134,6 +134,25 @@ def test_ik_iterations_refine_towards_the_target(wuji):
     refined = FingerSolver(hand, table.q, table.tips, SolverConfig(ik_iters=3))
     err = np.linalg.norm(hand.fingertips(refined.solve(targets.tips[:20])) - targets.tips[:20], axis=-1)
     assert np.median(err) < 2e-4
+
+
+def test_one_finger_step_moves_and_clips_only_that_fingers_joints(wuji, solver):
+    hand, _, targets = wuji
+    index, others = solver.own[1], np.setdiff1d(np.arange(hand.dof), solver.own[1])
+    q = solver.solve(targets.tips[:3])
+    q[:, others] = solver.q_high[others] + 0.1  # other fingers outside the table's range: left as they are
+    jac = np.full((3, 3, hand.dof), 0.01)
+    goal_far = np.full((3, 3), 10.0)  # a residual no step within the range can meet
+    stepped = q.copy()
+    solver.own_step(stepped, jac, goal_far, 1)
+    np.testing.assert_array_equal(stepped[:, others], q[:, others])
+    assert (stepped[:, index] != q[:, index]).any()
+    assert (stepped[:, index] >= solver.q_low[index]).all() and (stepped[:, index] <= solver.q_high[index]).all()
+    halfway = q.copy()
+    solver.own_step(halfway, jac, 1e-4 * goal_far, 1, scale=np.full(3, 0.5))
+    whole = q.copy()
+    solver.own_step(whole, jac, 1e-4 * goal_far, 1)
+    np.testing.assert_allclose(halfway - q, 0.5 * (whole - q), atol=1e-12)
 
 
 @pytest.fixture(scope="module")
