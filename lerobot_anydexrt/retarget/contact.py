@@ -39,8 +39,8 @@ open_gap_m..far_gap_m) is moved away from the thumb's target until the pair is `
 mapper nor a partial pull closes on the robot a pair the operator holds centimetres apart.
 
 After the solver (`PinchTracker.follow`, `ik_steps`): a damped least-squares step on the thumb's and each pulled
-finger's own joints (`FingerSolver.own_step`, the solver's optional IK step) toward its refined target, scaled by its pull, where the table's samples leave a refined
-target (a pair closing) a millimetre or so off.
+finger's own joints (`FingerSolver.own_step`, the solver's optional IK step) toward its refined target, scaled by
+its pull, where the table's samples leave a refined target (a pair closing) a millimetre or so off.
 The same kind of step holds a held-open pair open on the robot (`PinchTracker.keep_open`), where the solved
 finger lands inside the floor its target was held to.
 
