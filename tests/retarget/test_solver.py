@@ -142,16 +142,16 @@ def test_one_finger_step_moves_and_clips_only_that_fingers_joints(wuji, solver):
     q = solver.solve(targets.tips[:3])
     q[:, others] = solver.q_high[others] + 0.1  # other fingers outside the table's range: left as they are
     jac = np.full((3, 3, hand.dof), 0.01)
-    goal_far = np.full((3, 3), 10.0)  # a residual no step within the range can meet
+    residual_far = np.full((3, 3), 10.0)  # a residual no step within the range can meet
     stepped = q.copy()
-    solver.own_step(stepped, jac, goal_far, 1)
+    solver.own_step(stepped, jac, residual_far, 1)
     np.testing.assert_array_equal(stepped[:, others], q[:, others])
     assert (stepped[:, index] != q[:, index]).any()
     assert (stepped[:, index] >= solver.q_low[index]).all() and (stepped[:, index] <= solver.q_high[index]).all()
     halfway = q.copy()
-    solver.own_step(halfway, jac, 1e-4 * goal_far, 1, scale=np.full(3, 0.5))
+    solver.own_step(halfway, jac, 1e-4 * residual_far, 1, scale=np.full(3, 0.5))
     whole = q.copy()
-    solver.own_step(whole, jac, 1e-4 * goal_far, 1)
+    solver.own_step(whole, jac, 1e-4 * residual_far, 1)
     np.testing.assert_allclose(halfway - q, 0.5 * (whole - q), atol=1e-12)
 
 
